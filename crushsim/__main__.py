@@ -1,0 +1,3 @@
+from crushsim.cli import app
+
+app()
