@@ -1,0 +1,252 @@
+"""The chunk loop: run the compiled step loop in chunks sized by the next event.
+
+A ``Simulation`` owns the state arrays and calls ``kernels.step.advance`` for as many steps as
+remain before the next event (a history sample, a snapshot, a protocol check), then handles
+the events in a fixed order: capacity growth, instability, history writer, snapshot writer,
+protocol check. Python runs once per chunk, never per step.
+
+Energy budget (J), sampled with every history row at the last step of the chunk:
+
+    E_kin + E_strain + D_friction + D_damping + D_viscous - W_boundary - W_gravity = E_0
+
+E_0 is the kinetic plus strain energy at the start. The closure error reported is the
+left-hand side minus E_0, divided by E_0 + |W_boundary| + |W_gravity| (the energy that entered
+the system); it measures the time-integration error of the run.
+"""
+
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from crushsim.kernels import layout as L
+from crushsim.kernels.step import advance, rebuild
+from crushsim.scenario import Scenario
+from crushsim.state import Contacts, Disks, Walls, grow_pairs, grow_wall_pairs, make_contacts
+
+
+class UnstableRun(RuntimeError):
+    """The run went numerically unstable; the message says how and what to change."""
+
+
+@dataclass(frozen=True)
+class Every:
+    """A writer trigger: due at every multiple of ``interval`` steps."""
+
+    interval: int
+
+    def steps_to_next(self, step: int) -> int:
+        return self.interval - step % self.interval
+
+    def due(self, step: int) -> bool:
+        return step % self.interval == 0
+
+
+def critical_timestep(disks: Disks, walls: Walls) -> float:
+    """min over disks of sqrt(m/k) and sqrt(I/(k_s r^2)), s.
+
+    k is the disk's stiffness in series with the stiffest body it can touch (any disk or wall),
+    for the normal spring (translation) and the shear spring (rotation, arm r).
+    """
+    n = disks.n
+    kn_max = max(disks.kn[:n].max(), walls.kn.max(initial=0.0))
+    ks_max = max(disks.ks[:n].max(), walls.ks.max(initial=0.0))
+    kn = disks.kn[:n] * kn_max / (disks.kn[:n] + kn_max)
+    dt = np.sqrt(disks.mass[:n] / kn).min()
+    ks_sum = disks.ks[:n] + ks_max
+    ks = np.divide(disks.ks[:n] * ks_max, ks_sum, out=np.zeros(n), where=ks_sum > 0)
+    rot = ks > 0
+    if rot.any():
+        r = disks.radius[:n][rot]
+        dt = min(dt, np.sqrt(disks.inertia[:n][rot] / (ks[rot] * r * r)).min())
+    return float(dt)
+
+
+class Simulation:
+    """One DEM system and its chunked time loop.
+
+    ``observe(sim) -> dict`` adds protocol columns to each history row; ``writer`` (an
+    ``output.hdf5.RunWriter`` or None) receives history rows and snapshots.
+    """
+
+    def __init__(self, sc: Scenario, disks: Disks, walls: Walls, writer=None,
+                 observe: Callable[["Simulation"], dict] | None = None):
+        self.sc = sc
+        self.disks = disks
+        self.walls = walls
+        self.contacts: Contacts = make_contacts(disks.capacity, wall_pairs=4 * disks.capacity)
+        self.writer = writer
+        self.observe = observe
+        self.step = 0
+        self.t = 0.0
+        self.kernel_seconds = 0.0
+        self.energy = np.zeros(L.N_ENERGY)
+        self.sample = np.zeros(L.N_SAMPLE)
+        self.history_every = Every(sc.output.history_every)
+        self.snapshot_every = Every(sc.output.snapshot_every)
+        self.dt_crit = critical_timestep(disks, walls)
+        self.dt = sc.numerics.dt if sc.numerics.dt is not None else sc.numerics.safety * self.dt_crit
+        self.dt0 = self.dt  # timestep of the initial assembly: converts m/step speeds
+        n = disks.n
+        self.e0 = 0.5 * float(
+            (disks.mass[:n] * (disks.vel[:n] ** 2).sum(axis=1)).sum()
+            + (disks.inertia[:n] * disks.spin[:n] ** 2).sum()
+        )
+        self.params = np.zeros(L.N_PARAMS)
+        self._set_params()
+        self.rebuild()
+
+    # --- set-up -------------------------------------------------------------------------------
+    def _set_params(self) -> None:
+        sc, p = self.sc, self.params
+        p[L.DT] = self.dt
+        p[L.GY] = -sc.gravity.g if sc.gravity is not None else 0.0
+        p[L.ALPHA] = sc.damping.alpha if sc.damping is not None else 0.0
+        p[L.BETA_N] = sc.viscous.beta_n if sc.viscous is not None else 0.0
+        p[L.SKIN] = sc.numerics.skin_over_radius * float(self.disks.radius[: self.disks.n].mean())
+        p[L.MAX_OVERLAP] = sc.numerics.max_overlap_over_radius
+
+    def rebuild(self) -> None:
+        """Rebuild the neighbour lists now (after a wall or disk was placed by hand)."""
+        d, w, c = self.disks, self.walls, self.contacts
+        while True:
+            code, needed = rebuild(d.n, d.pos, d.radius, d.pos_ref, w.n, w.seg, w.disp, w.disp_ref,
+                                   c.rowptr, c.col, c.fs, c.fn, c.wp_count, c.wp_disk, c.wp_wall,
+                                   c.wp_fs, c.wp_fn, self.params[L.SKIN])
+            if code == L.DONE:
+                return
+            self._grow(code, needed)
+
+    def _grow(self, code: int, needed: int) -> None:
+        if code == L.GROW_PAIRS:
+            grow_pairs(self.contacts, needed)
+        else:
+            grow_wall_pairs(self.contacts, needed)
+
+    # --- the loop -------------------------------------------------------------------------------
+    def _advance(self, n_steps: int) -> None:
+        d, w, c = self.disks, self.walls, self.contacts
+        remaining = n_steps
+        while remaining > 0:
+            t0 = time.perf_counter()
+            done, code, info = advance(
+                remaining, d.n, d.pos, d.vel, d.spin, d.force, d.torque, d.radius, d.mass,
+                d.inertia, d.kn, d.ks, d.mu, d.coord, d.pos_ref, w.n, w.seg, w.kn, w.ks, w.mu,
+                w.body, w.force, w.vel, w.disp, w.disp_ref, c.rowptr, c.col, c.fs, c.fn,
+                c.wp_count, c.wp_disk, c.wp_wall, c.wp_fs, c.wp_fn, self.params, self.energy,
+                self.sample,
+            )
+            self.kernel_seconds += time.perf_counter() - t0
+            self.step += done
+            self.t += done * self.dt
+            remaining -= done
+            if code in (L.GROW_PAIRS, L.GROW_WALL_PAIRS):
+                self._grow(code, info)
+                self.rebuild()
+            elif code != L.DONE:
+                raise UnstableRun(self._instability_message(code, info))
+
+    def _instability_message(self, code: int, i: int) -> str:
+        where = f"disk {int(self.disks.ids[i])} at step {self.step}, t = {self.t:.6g} s"
+        if code == L.UNSTABLE_NAN:
+            what = "a position or velocity became NaN or infinite"
+        else:
+            what = (f"an overlap exceeded {self.sc.numerics.max_overlap_over_radius:g} of the disk "
+                    "radius")
+        return (f"unstable run: {what} ({where}, dt = {self.dt:.4g} s, dt_crit = {self.dt_crit:.4g} s);"
+                " lower [numerics] safety or dt, or slow the loading")
+
+    def run(self, max_steps: int, until: Callable[["Simulation"], bool] | None = None,
+            check_every: int | None = None) -> bool:
+        """Advance up to ``max_steps`` steps; stop early, returning True, once ``until(sim)``
+        holds at a check (every ``check_every`` steps, default the history interval)."""
+        check = Every(check_every or self.history_every.interval)
+        target = self.step + max_steps
+        while self.step < target:
+            n = min(target - self.step, self.history_every.steps_to_next(self.step),
+                    self.snapshot_every.steps_to_next(self.step), check.steps_to_next(self.step))
+            self._advance(n)
+            if self.history_every.due(self.step):
+                self.record()
+            if self.snapshot_every.due(self.step):
+                self.snapshot()
+            if until is not None and check.due(self.step) and until(self):
+                return True
+        return False
+
+    # --- measures ---------------------------------------------------------------------------------
+    def budget(self) -> dict[str, float]:
+        """The energy budget at the last sample (see the module docstring), J."""
+        s, own = self.sample, L.N_SAMPLE_OWN
+        e = {
+            "e_kin": s[L.E_KIN_TRANS] + s[L.E_KIN_ROT],
+            "e_kin_rot": s[L.E_KIN_ROT],
+            "e_strain": s[L.E_STRAIN_N] + s[L.E_STRAIN_S],
+            "w_boundary": s[own + L.W_BOUNDARY],
+            "w_gravity": s[own + L.W_GRAVITY],
+            "d_friction": s[own + L.D_FRICTION],
+            "d_damping": s[own + L.D_DAMPING],
+            "d_viscous": s[own + L.D_VISCOUS],
+        }
+        held = e["e_kin"] + e["e_strain"] + e["d_friction"] + e["d_damping"] + e["d_viscous"]
+        supplied = self.e0 + e["w_boundary"] + e["w_gravity"]
+        scale = self.e0 + abs(e["w_boundary"]) + abs(e["w_gravity"])
+        e["energy_error"] = (held - supplied) / scale if scale > 0 else 0.0
+        return {k: float(v) for k, v in e.items()}
+
+    def unbalanced_ratio(self) -> float:
+        """Mean unbalanced force over mean contact force at the last sample (inf with no contact)."""
+        s = self.sample
+        if s[L.N_CONTACTS] == 0 or s[L.SUM_CONTACT] == 0:
+            return float("inf")
+        return float((s[L.SUM_UNBALANCED] / self.disks.n) / (s[L.SUM_CONTACT] / s[L.N_CONTACTS]))
+
+    def coordination(self) -> float:
+        """Mean number of force-carrying contacts per disk, walls included."""
+        return float(self.disks.coord[: self.disks.n].mean())
+
+    def history_row(self) -> dict[str, float]:
+        row = {"step": float(self.step), "t": self.t, "dt": self.dt, "dt_crit": self.dt_crit,
+               "n_disks": float(self.disks.n), "coordination": self.coordination(),
+               "unbalanced_ratio": self.unbalanced_ratio()}
+        row.update(self.budget())
+        if self.observe is not None:
+            row.update(self.observe(self))
+        return row
+
+    def record(self) -> None:
+        """Write a history row; stop the run if the energy budget no longer closes."""
+        row = self.history_row()
+        if self.writer is not None:
+            self.writer.append_history(row)
+        limit = self.sc.numerics.max_energy_error
+        if abs(row["energy_error"]) > limit:
+            raise UnstableRun(
+                f"unstable run: the energy budget closure error is {row['energy_error']:.3g}, beyond "
+                f"[numerics] max_energy_error = {limit:g} (step {self.step}, dt = {self.dt:.4g} s); "
+                "lower [numerics] safety or dt, or slow the loading")
+
+    def snapshot_arrays(self) -> dict[str, np.ndarray]:
+        d, c, w = self.disks, self.contacts, self.walls
+        n = d.n
+        n_pairs = int(c.rowptr[n])
+        pair_i = np.repeat(np.arange(n), np.diff(c.rowptr[: n + 1]))
+        live = c.fn[:n_pairs] > 0
+        nw = int(c.wp_count[0])
+        wlive = c.wp_fn[:nw] > 0
+        return {
+            "x": d.pos[:n, 0].copy(), "y": d.pos[:n, 1].copy(), "r": d.radius[:n].copy(),
+            "vx": d.vel[:n, 0].copy(), "vy": d.vel[:n, 1].copy(), "spin": d.spin[:n].copy(),
+            "id": d.ids[:n].copy(), "generation": d.generation[:n].copy(),
+            "parent": d.parent[:n].copy(),
+            "pair_i": pair_i[live], "pair_j": c.col[:n_pairs][live].copy(),
+            "fn": c.fn[:n_pairs][live].copy(), "fs": c.fs[:n_pairs][live].copy(),
+            "wall_i": c.wp_disk[:nw][wlive].copy(), "wall_w": c.wp_wall[:nw][wlive].copy(),
+            "wall_fn": c.wp_fn[:nw][wlive].copy(), "wall_fs": c.wp_fs[:nw][wlive].copy(),
+            "walls": w.seg.copy(),
+        }
+
+    def snapshot(self) -> None:
+        if self.writer is not None:
+            self.writer.write_snapshot(self.step, self.t, self.snapshot_arrays())

@@ -1,0 +1,69 @@
+"""Linear spring contact laws as small scalar functions (Cundall & Strack 1979; PFC2D manual).
+
+Sign convention, used by every kernel: for a contact between body i and body j, the unit
+normal ``n_ij`` points from i to j and the tangent is ``t_ij = (-n_y, n_x)`` (n rotated by
++90 deg). ``overlap > 0`` means the bodies interpenetrate. ``fn`` is the compressive normal
+force magnitude (N): the force on i is ``-fn * n_ij + fs * t_ij``, the force on j its opposite.
+``vn`` is the approach speed ``(v_i - v_j) . n_ij`` and ``vt`` the tangential speed of i's
+contact point relative to j's, ``(v_ci - v_cj) . t_ij`` (m/s).
+
+In 2D the shear force is kept as its scalar component ``fs`` along ``t_ij``; the stored force
+vector therefore turns with the contact normal exactly, which is the rotation step of the
+incremental shear law in 3D codes.
+"""
+
+import math
+
+from crushsim.kernels._jit import jit
+
+
+@jit
+def series(k_a, k_b):
+    """Stiffness of two springs in series, k = k_a k_b / (k_a + k_b) (N/m); 0 if both are 0."""
+    total = k_a + k_b
+    return k_a * k_b / total if total > 0.0 else 0.0
+
+
+@jit
+def normal_force(kn, overlap):
+    """Elastic normal force of the linear spring, fn = kn * overlap (N). No tension."""
+    return kn * overlap if overlap > 0.0 else 0.0
+
+
+@jit
+def dashpot_coefficient(beta, m_eff, kn):
+    """Viscous normal dashpot c = 2 beta sqrt(m_eff kn) (N s/m), beta the fraction of critical."""
+    return 2.0 * beta * math.sqrt(m_eff * kn)
+
+
+@jit
+def coulomb_cap(fs_trial, mu, fn):
+    """Slip model: |fs| <= mu fn; the trial force is scaled back onto the cone when it exceeds it."""
+    limit = mu * fn
+    if fs_trial > limit:
+        return limit
+    if fs_trial < -limit:
+        return -limit
+    return fs_trial
+
+
+@jit
+def shear_force(fs_old, ks, vt, dt, mu, fn):
+    """Incremental shear force: fs = cap(fs_old - ks vt dt), and the energy lost to slip (J).
+
+    The loss is the work put into the tangential spring over the step, -(fs_old + fs)/2 * du
+    (trapezoidal rule, du = vt dt), less the change of its stored energy (fs^2 - fs_old^2)/(2 ks):
+    zero while the contact sticks, positive when it slips or when a falling fn lowers the cap.
+    """
+    du = vt * dt
+    fs = coulomb_cap(fs_old - ks * du, mu, fn)
+    loss = -0.5 * (fs_old + fs) * du
+    if ks > 0.0:
+        loss -= (fs * fs - fs_old * fs_old) / (2.0 * ks)
+    return fs, loss
+
+
+@jit
+def spring_energy(f, k):
+    """Energy stored in a linear spring carrying force f, f^2 / (2 k) (J); 0 for k = 0."""
+    return 0.5 * f * f / k if k > 0.0 else 0.0

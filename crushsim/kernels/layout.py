@@ -1,0 +1,47 @@
+"""Index constants for the small parameter, accumulator and sample arrays the kernels share.
+
+Plain module-level integers, so numba folds them as compile-time constants.
+
+``params`` (float64, length N_PARAMS): the run constants the step loop needs.
+``energy`` (float64, length N_ENERGY): running integrals since the start of the run, J.
+``sample`` (float64, length N_SAMPLE): instantaneous quantities at the last step of a call,
+taken at integer time t (positions and forces of step t, velocities synchronised to t as
+v(t) = v(t - dt/2) + a(t) dt / 2, as velocity Verlet does).
+"""
+
+# params
+DT = 0
+GX = 1
+GY = 2
+ALPHA = 3  # local damping coefficient (0 = off)
+BETA_N = 4  # viscous normal damping, fraction of critical (0 = off)
+SKIN = 5  # neighbour-list skin, m
+MAX_OVERLAP = 6  # overlap / smaller radius that stops the run as unstable
+N_PARAMS = 7
+
+# energy accumulators
+W_BOUNDARY = 0  # work done on the disks by moving walls
+W_GRAVITY = 1  # work done by gravity
+D_FRICTION = 2  # dissipated in contact slip
+D_DAMPING = 3  # dissipated by local damping
+D_VISCOUS = 4  # dissipated by viscous contact dashpots
+N_ENERGY = 5
+
+# instantaneous sample
+E_KIN_TRANS = 0
+E_KIN_ROT = 1
+E_STRAIN_N = 2
+E_STRAIN_S = 3
+SUM_UNBALANCED = 4  # sum over disks of |contact force + weight|, N
+SUM_CONTACT = 5  # sum over contacts of |contact force|, N
+N_CONTACTS = 6  # contacts carrying force (disk-disk + disk-wall)
+N_SAMPLE_OWN = 7
+# followed by a copy of the energy integrals up to time t, at the same offsets as in ``energy``
+N_SAMPLE = N_SAMPLE_OWN + N_ENERGY
+
+# return codes of advance()
+DONE = 0  # all requested steps taken
+GROW_PAIRS = 1  # the pair list needs more capacity than it has: grow it in Python, call again
+GROW_WALL_PAIRS = 2
+UNSTABLE_NAN = 3  # a position or velocity became NaN or infinite
+UNSTABLE_OVERLAP = 4  # an overlap exceeded MAX_OVERLAP of the smaller radius

@@ -1,0 +1,195 @@
+"""Neighbour lists: a half pair list in CSR rows built from a cell grid, and disk-wall pairs.
+
+Disk-disk pairs: row i of the CSR list (``rowptr[i]:rowptr[i+1]`` of ``col``) holds, sorted
+ascending, every j > i with |x_i - x_j| < r_i + r_j + skin. The cell side is
+2 r_max + skin, so all such pairs lie in the 3 x 3 cells around i (Allen & Tildesley 1987).
+
+Disk-wall pairs: every (i, w) with the distance from disk centre i to segment w below
+r_i + skin, sorted by (i, w).
+
+The tangential-spring history lives in arrays parallel to these lists (``fs``); a rebuild
+carries it over to the new list by merging the sorted rows, so a contact that persists keeps
+its shear force however often the list is rebuilt.
+"""
+
+import math
+
+import numpy as np
+
+from crushsim.kernels._jit import jit
+
+
+@jit
+def segment_closest_point(px, py, x0, y0, x1, y1):
+    """Closest point of the segment (x0, y0)-(x1, y1) to (px, py)."""
+    ex = x1 - x0
+    ey = y1 - y0
+    length2 = ex * ex + ey * ey
+    s = 0.0
+    if length2 > 0.0:
+        s = ((px - x0) * ex + (py - y0) * ey) / length2
+        s = min(1.0, max(0.0, s))
+    return x0 + s * ex, y0 + s * ey
+
+
+@jit
+def _insertion_sort(a, n):
+    for k in range(1, n):
+        v = a[k]
+        m = k - 1
+        while m >= 0 and a[m] > v:
+            a[m + 1] = a[m]
+            m -= 1
+        a[m + 1] = v
+
+
+@jit
+def build_pairs(n, pos, radius, skin, rowptr, col):
+    """Fill ``rowptr`` (n+1) and ``col`` with the half pair list; returns the pair count.
+
+    If ``col`` is too small the rows are still counted but not stored and the (positive)
+    number of pairs needed is returned as a negative number.
+    """
+    if n == 0:
+        rowptr[0] = 0
+        return 0
+    r_max = radius[:n].max()
+    xmin = pos[:n, 0].min()
+    ymin = pos[:n, 1].min()
+    xmax = pos[:n, 0].max()
+    ymax = pos[:n, 1].max()
+    cell = 2.0 * r_max + skin
+    # a runaway disk must not blow the grid up: coarsen until it has at most ~4 cells per disk
+    while ((xmax - xmin) / cell + 1.0) * ((ymax - ymin) / cell + 1.0) > 4.0 * n + 16.0:
+        cell *= 2.0
+    nx = int((xmax - xmin) / cell) + 1
+    ny = int((ymax - ymin) / cell) + 1
+    cell_of = np.empty(n, np.int64)
+    count = np.zeros(nx * ny + 1, np.int64)
+    for i in range(n):
+        cx = min(int((pos[i, 0] - xmin) / cell), nx - 1)
+        cy = min(int((pos[i, 1] - ymin) / cell), ny - 1)
+        cell_of[i] = cx + nx * cy
+        count[cell_of[i] + 1] += 1
+    for c in range(nx * ny):
+        count[c + 1] += count[c]
+    order = np.empty(n, np.int64)
+    fill = count[:-1].copy()
+    for i in range(n):
+        order[fill[cell_of[i]]] = i
+        fill[cell_of[i]] += 1
+
+    capacity = col.shape[0]
+    row = np.empty(64, np.int64)
+    total = 0
+    for i in range(n):
+        rowptr[i] = total
+        cx = cell_of[i] % nx
+        cy = cell_of[i] // nx
+        k = 0
+        for gy in range(max(cy - 1, 0), min(cy + 2, ny)):
+            for gx in range(max(cx - 1, 0), min(cx + 2, nx)):
+                c = gx + nx * gy
+                for m in range(count[c], count[c + 1]):
+                    j = order[m]
+                    if j <= i:
+                        continue
+                    dx = pos[j, 0] - pos[i, 0]
+                    dy = pos[j, 1] - pos[i, 1]
+                    reach = radius[i] + radius[j] + skin
+                    if dx * dx + dy * dy < reach * reach:
+                        if k == row.shape[0]:
+                            bigger = np.empty(2 * k, np.int64)
+                            bigger[:k] = row
+                            row = bigger
+                        row[k] = j
+                        k += 1
+        _insertion_sort(row, k)
+        if total + k <= capacity:
+            col[total : total + k] = row[:k]
+        total += k
+    rowptr[n] = total
+    if total > capacity:
+        return -total
+    return total
+
+
+@jit
+def build_wall_pairs(n, pos, radius, n_walls, seg, skin, wp_disk, wp_wall):
+    """Fill ``wp_disk``/``wp_wall`` with the disk-wall pairs; returns their count (negative if
+    the arrays are too small, as in ``build_pairs``)."""
+    capacity = wp_disk.shape[0]
+    total = 0
+    for i in range(n):
+        for w in range(n_walls):
+            qx, qy = segment_closest_point(pos[i, 0], pos[i, 1], seg[w, 0], seg[w, 1], seg[w, 2], seg[w, 3])
+            reach = radius[i] + skin
+            dx = pos[i, 0] - qx
+            dy = pos[i, 1] - qy
+            if dx * dx + dy * dy < reach * reach:
+                if total < capacity:
+                    wp_disk[total] = i
+                    wp_wall[total] = w
+                total += 1
+    if total > capacity:
+        return -total
+    return total
+
+
+@jit
+def carry_pair_history(n, rowptr_old, col_old, fs_old, rowptr, col, fs):
+    """Shear history of the new CSR list from the old one: a pair in both keeps its ``fs``,
+    a new pair starts at 0. Rows of both lists are sorted, so each row is one merge."""
+    for i in range(n):
+        a = rowptr_old[i]
+        a_end = rowptr_old[i + 1]
+        for k in range(rowptr[i], rowptr[i + 1]):
+            j = col[k]
+            while a < a_end and col_old[a] < j:
+                a += 1
+            if a < a_end and col_old[a] == j:
+                fs[k] = fs_old[a]
+            else:
+                fs[k] = 0.0
+
+
+@jit
+def carry_wall_history(n_old, disk_old, wall_old, fs_old, n_new, disk_new, wall_new, fs_new):
+    """The same merge for the disk-wall pairs, both sorted by (disk, wall)."""
+    a = 0
+    for k in range(n_new):
+        while a < n_old and (disk_old[a] < disk_new[k] or (disk_old[a] == disk_new[k] and wall_old[a] < wall_new[k])):
+            a += 1
+        if a < n_old and disk_old[a] == disk_new[k] and wall_old[a] == wall_new[k]:
+            fs_new[k] = fs_old[a]
+        else:
+            fs_new[k] = 0.0
+
+
+@jit
+def brute_force_pairs(n, pos, radius, skin):
+    """Reference O(n^2) search, for tests: an (m, 2) array of pairs i < j in row order."""
+    out = []
+    for i in range(n):
+        for j in range(i + 1, n):
+            dx = pos[j, 0] - pos[i, 0]
+            dy = pos[j, 1] - pos[i, 1]
+            reach = radius[i] + radius[j] + skin
+            if dx * dx + dy * dy < reach * reach:
+                out.append((i, j))
+    result = np.empty((len(out), 2), np.int64)
+    for k in range(len(out)):
+        result[k, 0] = out[k][0]
+        result[k, 1] = out[k][1]
+    return result
+
+
+@jit
+def max_displacement(n, pos, pos_ref):
+    """Largest |x_i - x_ref_i| over the disks, m."""
+    worst = 0.0
+    for i in range(n):
+        dx = pos[i, 0] - pos_ref[i, 0]
+        dy = pos[i, 1] - pos_ref[i, 1]
+        worst = max(worst, dx * dx + dy * dy)
+    return math.sqrt(worst)

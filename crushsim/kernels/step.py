@@ -1,0 +1,292 @@
+"""The step loop: one compiled call advances many steps and returns at events.
+
+Per step, in order (leapfrog / central differences, Cundall & Strack 1979):
+
+1. rebuild the neighbour lists if a disk has moved more than half the skin, or a disk and a
+   wall together more than the skin, since the last build (history carried over);
+2. contact forces at x(t) from the disk-disk and disk-wall lists, with velocities v(t - dt/2);
+3. local non-viscous damping F_c -= alpha |F_c| sign(v_c) on every force and moment component
+   (F includes gravity), then v(t + dt/2) = v(t - dt/2) + F/m dt, x(t + dt) = x(t) + v dt, the
+   same for the spin;
+4. walls move rigidly with the velocity of their body.
+
+Energy integrals are kept as the step goes (layout.W_*, layout.D_*); the sample at the last step
+of a call gives kinetic and strain energy at integer time so that their sum with the integrals is
+the run's energy budget. Shapes: ``pos, vel, force`` (capacity, 2); disk arrays (capacity,);
+``seg`` (n_walls, 4) as x0, y0, x1, y1; ``bvel, bdisp`` (n_bodies, 2); CSR ``rowptr`` (capacity+1,),
+``col, fs, fn`` (pair capacity,); wall pairs ``wp_*`` (wall-pair capacity,), count in ``wp_count[0]``.
+"""
+
+import math
+
+import numpy as np
+
+from crushsim.kernels import layout as L
+from crushsim.kernels._jit import jit
+from crushsim.kernels.contacts import (
+    dashpot_coefficient,
+    normal_force,
+    series,
+    shear_force,
+    spring_energy,
+)
+from crushsim.kernels.neighbours import (
+    build_pairs,
+    build_wall_pairs,
+    carry_pair_history,
+    carry_wall_history,
+    segment_closest_point,
+)
+
+
+@jit
+def rebuild(n, pos, radius, pos_ref, n_walls, seg, bdisp, bdisp_ref, rowptr, col, fs, fn,
+            wp_count, wp_disk, wp_wall, wp_fs, wp_fn, skin):
+    """Rebuild both neighbour lists and carry the shear history over.
+
+    Returns (code, needed): code DONE, or GROW_PAIRS / GROW_WALL_PAIRS with the capacity needed;
+    on a GROW code the old lists are left as they were.
+    """
+    n_pairs = rowptr[n]
+    rowptr_old = rowptr[: n + 1].copy()
+    col_old = col[:n_pairs].copy()
+    fs_old = fs[:n_pairs].copy()
+    got = build_pairs(n, pos, radius, skin, rowptr, col)
+    if got < 0:
+        rowptr[: n + 1] = rowptr_old
+        col[:n_pairs] = col_old
+        return L.GROW_PAIRS, -got
+    carry_pair_history(n, rowptr_old, col_old, fs_old, rowptr, col, fs)
+    fn[:got] = 0.0
+
+    n_wp = wp_count[0]
+    disk_old = wp_disk[:n_wp].copy()
+    wall_old = wp_wall[:n_wp].copy()
+    wfs_old = wp_fs[:n_wp].copy()
+    got_w = build_wall_pairs(n, pos, radius, n_walls, seg, skin, wp_disk, wp_wall)
+    if got_w < 0:
+        wp_disk[:n_wp] = disk_old
+        wp_wall[:n_wp] = wall_old
+        return L.GROW_WALL_PAIRS, -got_w
+    carry_wall_history(n_wp, disk_old, wall_old, wfs_old, got_w, wp_disk, wp_wall, wp_fs)
+    wp_fn[:got_w] = 0.0
+    wp_count[0] = got_w
+    pos_ref[:n] = pos[:n]
+    bdisp_ref[:] = bdisp
+    return L.DONE, 0
+
+
+@jit
+def _needs_rebuild(n, pos, pos_ref, bdisp, bdisp_ref, skin):
+    disk = 0.0
+    for i in range(n):
+        dx = pos[i, 0] - pos_ref[i, 0]
+        dy = pos[i, 1] - pos_ref[i, 1]
+        disk = max(disk, dx * dx + dy * dy)
+    wall = 0.0
+    for b in range(bdisp.shape[0]):
+        dx = bdisp[b, 0] - bdisp_ref[b, 0]
+        dy = bdisp[b, 1] - bdisp_ref[b, 1]
+        wall = max(wall, dx * dx + dy * dy)
+    disk = math.sqrt(disk)
+    wall = math.sqrt(wall)
+    return 2.0 * disk > skin or disk + wall > skin
+
+
+@jit
+def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn, ks, mu, coord,
+            pos_ref, n_walls, seg, wkn, wks, wmu, wbody, wforce, bvel, bdisp, bdisp_ref,
+            rowptr, col, fs, fn, wp_count, wp_disk, wp_wall, wp_fs, wp_fn,
+            params, energy, sample):
+    """Advance up to ``n_steps`` steps. Returns (steps_done, code, info).
+
+    code is layout.DONE, a GROW_* code (info = capacity needed; grow, rebuild, call again), or
+    an UNSTABLE_* code (info = the disk concerned). The step that meets an instability is not
+    integrated, so the state returned is the last sound one plus its forces.
+    """
+    dt = params[L.DT]
+    gx = params[L.GX]
+    gy = params[L.GY]
+    alpha = params[L.ALPHA]
+    beta_n = params[L.BETA_N]
+    skin = params[L.SKIN]
+    max_overlap = params[L.MAX_OVERLAP]
+    n_bodies = bvel.shape[0]
+
+    for step in range(n_steps):
+        last = step == n_steps - 1
+        if _needs_rebuild(n, pos, pos_ref, bdisp, bdisp_ref, skin):
+            code, needed = rebuild(n, pos, radius, pos_ref, n_walls, seg, bdisp, bdisp_ref, rowptr,
+                                   col, fs, fn, wp_count, wp_disk, wp_wall, wp_fs, wp_fn, skin)
+            if code != L.DONE:
+                return step, code, needed
+
+        force[:n] = 0.0
+        torque[:n] = 0.0
+        coord[:n] = 0
+        wforce[:n_walls] = 0.0
+        if last:
+            sample[:] = 0.0
+
+        # --- disk-disk contacts -------------------------------------------------------------
+        for i in range(n):
+            for k in range(rowptr[i], rowptr[i + 1]):
+                j = col[k]
+                dx = pos[j, 0] - pos[i, 0]
+                dy = pos[j, 1] - pos[i, 1]
+                dist = math.sqrt(dx * dx + dy * dy)
+                overlap = radius[i] + radius[j] - dist
+                if overlap <= 0.0 or dist == 0.0:
+                    fs[k] = 0.0
+                    fn[k] = 0.0
+                    continue
+                if overlap > max_overlap * min(radius[i], radius[j]):
+                    return step, L.UNSTABLE_OVERLAP, i
+                nx = dx / dist
+                ny = dy / dist
+                tx = -ny
+                ty = nx
+                arm_i = radius[i] - 0.5 * overlap
+                arm_j = radius[j] - 0.5 * overlap
+                dvx = vel[i, 0] - vel[j, 0]
+                dvy = vel[i, 1] - vel[j, 1]
+                vn = dvx * nx + dvy * ny
+                vt = dvx * tx + dvy * ty + spin[i] * arm_i + spin[j] * arm_j
+                k_n = series(kn[i], kn[j])
+                k_s = series(ks[i], ks[j])
+                fn_el = normal_force(k_n, overlap)
+                fn_tot = fn_el
+                if beta_n > 0.0:
+                    m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
+                    c_n = dashpot_coefficient(beta_n, m_eff, k_n)
+                    fn_tot += c_n * vn
+                    energy[L.D_VISCOUS] += c_n * vn * vn * dt
+                fs_new, loss = shear_force(fs[k], k_s, vt, dt, min(mu[i], mu[j]), fn_el)
+                energy[L.D_FRICTION] += loss
+                fs[k] = fs_new
+                fn[k] = fn_el
+                fx = -fn_tot * nx + fs_new * tx
+                fy = -fn_tot * ny + fs_new * ty
+                force[i, 0] += fx
+                force[i, 1] += fy
+                force[j, 0] -= fx
+                force[j, 1] -= fy
+                torque[i] += arm_i * fs_new
+                torque[j] += arm_j * fs_new
+                coord[i] += 1
+                coord[j] += 1
+                if last:
+                    sample[L.E_STRAIN_N] += spring_energy(fn_el, k_n)
+                    sample[L.E_STRAIN_S] += spring_energy(fs_new, k_s)
+                    sample[L.SUM_CONTACT] += math.sqrt(fn_tot * fn_tot + fs_new * fs_new)
+                    sample[L.N_CONTACTS] += 1.0
+
+        # --- disk-wall contacts (the wall is body j: no spin, velocity of its rigid body) ------
+        w_boundary = 0.0
+        for k in range(wp_count[0]):
+            i = wp_disk[k]
+            w = wp_wall[k]
+            qx, qy = segment_closest_point(pos[i, 0], pos[i, 1], seg[w, 0], seg[w, 1], seg[w, 2], seg[w, 3])
+            dx = qx - pos[i, 0]
+            dy = qy - pos[i, 1]
+            dist = math.sqrt(dx * dx + dy * dy)
+            overlap = radius[i] - dist
+            if overlap <= 0.0 or dist == 0.0:
+                wp_fs[k] = 0.0
+                wp_fn[k] = 0.0
+                continue
+            if overlap > max_overlap * radius[i]:
+                return step, L.UNSTABLE_OVERLAP, i
+            nx = dx / dist
+            ny = dy / dist
+            tx = -ny
+            ty = nx
+            arm_i = radius[i] - 0.5 * overlap
+            b = wbody[w]
+            dvx = vel[i, 0] - bvel[b, 0]
+            dvy = vel[i, 1] - bvel[b, 1]
+            vn = dvx * nx + dvy * ny
+            vt = dvx * tx + dvy * ty + spin[i] * arm_i
+            k_n = series(kn[i], wkn[w])
+            k_s = series(ks[i], wks[w])
+            fn_el = normal_force(k_n, overlap)
+            fn_tot = fn_el
+            if beta_n > 0.0:
+                c_n = dashpot_coefficient(beta_n, mass[i], k_n)
+                fn_tot += c_n * vn
+                energy[L.D_VISCOUS] += c_n * vn * vn * dt
+            fs_new, loss = shear_force(wp_fs[k], k_s, vt, dt, min(mu[i], wmu[w]), fn_el)
+            energy[L.D_FRICTION] += loss
+            wp_fs[k] = fs_new
+            wp_fn[k] = fn_el
+            fx = -fn_tot * nx + fs_new * tx
+            fy = -fn_tot * ny + fs_new * ty
+            force[i, 0] += fx
+            force[i, 1] += fy
+            torque[i] += arm_i * fs_new
+            wforce[w, 0] -= fx
+            wforce[w, 1] -= fy
+            # work done on the disk by the wall as it moves by bvel dt, from t to t + dt
+            w_boundary += (fx * bvel[b, 0] + fy * bvel[b, 1]) * dt
+            coord[i] += 1
+            if last:
+                sample[L.E_STRAIN_N] += spring_energy(fn_el, k_n)
+                sample[L.E_STRAIN_S] += spring_energy(fs_new, k_s)
+                sample[L.SUM_CONTACT] += math.sqrt(fn_tot * fn_tot + fs_new * fs_new)
+                sample[L.N_CONTACTS] += 1.0
+
+        # friction and dashpot losses of this step belong to the motion up to t, boundary,
+        # gravity and damping work to the motion from t to t + dt: the sample sits between them
+        if last:
+            sample[L.N_SAMPLE_OWN :] = energy
+        energy[L.W_BOUNDARY] += w_boundary
+
+        # --- damping and leapfrog update -----------------------------------------------------
+        for i in range(n):
+            fx = force[i, 0] + mass[i] * gx
+            fy = force[i, 1] + mass[i] * gy
+            tq = torque[i]
+            if last:
+                sample[L.SUM_UNBALANCED] += math.sqrt(fx * fx + fy * fy)
+            if alpha > 0.0:
+                dfx = -alpha * abs(fx) * np.sign(vel[i, 0])
+                dfy = -alpha * abs(fy) * np.sign(vel[i, 1])
+                dtq = -alpha * abs(tq) * np.sign(spin[i])
+                fx += dfx
+                fy += dfy
+                tq += dtq
+            ax = fx / mass[i]
+            ay = fy / mass[i]
+            aw = tq / inertia[i]
+            if last:
+                ux = vel[i, 0] + 0.5 * ax * dt
+                uy = vel[i, 1] + 0.5 * ay * dt
+                uw = spin[i] + 0.5 * aw * dt
+                sample[L.E_KIN_TRANS] += 0.5 * mass[i] * (ux * ux + uy * uy)
+                sample[L.E_KIN_ROT] += 0.5 * inertia[i] * uw * uw
+            vx = vel[i, 0] + ax * dt
+            vy = vel[i, 1] + ay * dt
+            w = spin[i] + aw * dt
+            if not (math.isfinite(vx) and math.isfinite(vy) and math.isfinite(w)):
+                return step, L.UNSTABLE_NAN, i
+            if alpha > 0.0:
+                energy[L.D_DAMPING] -= (dfx * vx + dfy * vy + dtq * w) * dt
+            energy[L.W_GRAVITY] += mass[i] * (gx * vx + gy * vy) * dt
+            vel[i, 0] = vx
+            vel[i, 1] = vy
+            spin[i] = w
+            pos[i, 0] += vx * dt
+            pos[i, 1] += vy * dt
+
+        # --- walls move with their rigid bodies ----------------------------------------------
+        for w in range(n_walls):
+            b = wbody[w]
+            seg[w, 0] += bvel[b, 0] * dt
+            seg[w, 1] += bvel[b, 1] * dt
+            seg[w, 2] += bvel[b, 0] * dt
+            seg[w, 3] += bvel[b, 1] * dt
+        for b in range(n_bodies):
+            bdisp[b, 0] += bvel[b, 0] * dt
+            bdisp[b, 1] += bvel[b, 1] * dt
+
+    return n_steps, L.DONE, 0

@@ -1,0 +1,219 @@
+"""One HDF5 file per run: writer and readers.
+
+Layout (DESIGN.md, "Output"):
+
+``/scenario``
+    attrs ``toml`` (the resolved scenario text), ``crushsim_version`` and every item passed as
+    ``attrs`` (seed, name, protocol, ...).
+``/history/<key>``
+    1-D float64 datasets, resizable (``maxshape=(None,)``), all of the same length: one entry per
+    history sample. The first row fixes the key set.
+``/snapshots/NNNNNN``
+    one group per snapshot, ``N`` the running snapshot index zero-padded to 6 digits; attrs
+    ``step`` and ``t`` [s]; one dataset per particle or contact array (gzip level 4 above 1000
+    elements).
+``/<table>`` (e.g. ``/events/breakage``)
+    columns of equal length, resizable along axis 0; each ``write_table`` call appends rows.
+
+The file is flushed after every history row, snapshot, table append and attribute change, so a
+run that is killed leaves a readable file holding everything written before the kill.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from crushsim import __version__
+
+SNAPSHOTS = "snapshots"
+HISTORY = "history"
+SCENARIO = "scenario"
+GZIP_MIN_SIZE = 1000
+GZIP_LEVEL = 4
+CHUNK_ROWS = 1024
+
+
+def _attr_value(key: str, value: Any) -> Any:
+    """Convert ``value`` to something h5py stores as an attribute; reject what it cannot."""
+    if isinstance(value, (str, bool, int, float, np.generic)):
+        return value
+    if isinstance(value, Path):
+        return str(value)
+    if isinstance(value, (list, tuple, np.ndarray)):
+        arr = np.asarray(value)
+        if arr.dtype.kind in "biuf":
+            return arr
+        if arr.dtype.kind in "US" or (arr.dtype == object and all(isinstance(v, str) for v in value)):
+            return [str(v) for v in value]
+    raise TypeError(f"attribute {key!r}: cannot store a value of type {type(value).__name__} in HDF5")
+
+
+def _python_value(value: Any) -> Any:
+    """HDF5 attribute value -> plain Python (str, int, float, bool) or numpy array."""
+    if isinstance(value, bytes):
+        return value.decode("utf-8")
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray) and value.dtype.kind in "OS":
+        return [v.decode("utf-8") if isinstance(v, bytes) else v for v in value.tolist()]
+    return value
+
+
+class RunWriter:
+    """Write one run's HDF5 file (see the module docstring for the layout).
+
+    ``RunWriter(path, scenario_toml, attrs, overwrite=False)`` creates the parent folders and
+    the file; an existing file is refused unless ``overwrite=True``. Use as a context manager.
+    """
+
+    def __init__(self, path: Path, scenario_toml: str, attrs: dict | None = None, *, overwrite: bool = False):
+        self.path = Path(path)
+        if self.path.exists() and not overwrite:
+            raise FileExistsError(f"{self.path} already exists; pass --overwrite to replace it")
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._file = h5py.File(self.path, "w")
+        self._history_keys: tuple[str, ...] | None = None
+        self._n_history = 0
+        self._n_snapshots = 0
+        self._tables: dict[str, tuple[str, ...]] = {}
+        self.set_attrs(SCENARIO, toml=scenario_toml, crushsim_version=__version__, **(attrs or {}))
+
+    # -- history ---------------------------------------------------------------------------
+
+    def append_history(self, row: dict[str, float]) -> None:
+        """Append one sample to every ``/history/<key>`` dataset; the first row fixes the keys."""
+        keys = tuple(row)
+        if self._history_keys is None:
+            group = self._file.require_group(HISTORY)
+            for key in keys:
+                group.create_dataset(key, shape=(0,), maxshape=(None,), dtype="f8", chunks=(CHUNK_ROWS,))
+            self._history_keys = keys
+        elif set(keys) != set(self._history_keys):
+            missing = sorted(set(self._history_keys) - set(keys))
+            extra = sorted(set(keys) - set(self._history_keys))
+            raise ValueError(f"history row keys differ from the first row's: missing {missing}, extra {extra}")
+        group = self._file[HISTORY]
+        n = self._n_history
+        for key in self._history_keys:
+            ds = group[key]
+            ds.resize((n + 1,))
+            ds[n] = float(row[key])
+        self._n_history = n + 1
+        self._file.flush()
+
+    # -- snapshots -------------------------------------------------------------------------
+
+    def write_snapshot(self, step: int, t: float, arrays: dict[str, np.ndarray]) -> None:
+        """Write ``/snapshots/NNNNNN`` with attrs ``step``, ``t`` and one dataset per array."""
+        group = self._file.require_group(SNAPSHOTS).create_group(f"{self._n_snapshots:06d}")
+        group.attrs["step"] = int(step)
+        group.attrs["t"] = float(t)
+        for name, values in arrays.items():
+            arr = np.asarray(values)
+            if arr.size > GZIP_MIN_SIZE:
+                group.create_dataset(name, data=arr, compression="gzip", compression_opts=GZIP_LEVEL)
+            else:
+                group.create_dataset(name, data=arr)
+        self._n_snapshots += 1
+        self._file.flush()
+
+    # -- tables ----------------------------------------------------------------------------
+
+    def write_table(self, name: str, rows: dict[str, np.ndarray]) -> None:
+        """Append rows to the table ``/<name>`` (one resizable dataset per column).
+
+        All columns of one call must have the same length; the first call fixes the columns and
+        their dtypes (later values are cast to them).
+        """
+        columns = {key: np.asarray(values) for key, values in rows.items()}
+        lengths = {key: (arr.shape[0] if arr.ndim else 1) for key, arr in columns.items()}
+        if len(set(lengths.values())) > 1:
+            raise ValueError(f"table {name!r}: columns of unequal length {lengths}")
+        columns = {key: (arr.reshape(1) if arr.ndim == 0 else arr) for key, arr in columns.items()}
+        if name not in self._tables:
+            if name in self._file:
+                raise ValueError(f"table {name!r}: {name} already exists in {self.path}")
+            group = self._file.require_group(name)
+            for key, arr in columns.items():
+                chunks = (CHUNK_ROWS,) + arr.shape[1:]
+                group.create_dataset(
+                    key, shape=(0,) + arr.shape[1:], maxshape=(None,) + arr.shape[1:], dtype=arr.dtype, chunks=chunks
+                )
+            self._tables[name] = tuple(columns)
+        elif set(columns) != set(self._tables[name]):
+            raise ValueError(f"table {name!r}: columns {sorted(columns)} differ from {sorted(self._tables[name])}")
+        group = self._file[name]
+        n_new = next(iter(lengths.values()), 0)
+        for key, arr in columns.items():
+            ds = group[key]
+            n = ds.shape[0]
+            ds.resize((n + n_new,) + ds.shape[1:])
+            ds[n:] = arr
+        self._file.flush()
+
+    # -- attributes, closing ---------------------------------------------------------------
+
+    def set_attrs(self, group: str, **attrs) -> None:
+        """Set attributes on ``group`` (created if needed) and flush."""
+        g = self._file.require_group(group)
+        for key, value in attrs.items():
+            g.attrs[key] = _attr_value(key, value)
+        self._file.flush()
+
+    def close(self) -> None:
+        """Flush and close the file (idempotent)."""
+        if self._file.id.valid:
+            self._file.flush()
+            self._file.close()
+
+    def __enter__(self) -> RunWriter:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+# -- readers -------------------------------------------------------------------------------
+
+
+def read_history(path: Path) -> dict[str, np.ndarray]:
+    """All ``/history`` datasets as float64 arrays (empty dict when the run wrote none)."""
+    with h5py.File(path, "r") as f:
+        if HISTORY not in f:
+            return {}
+        return {key: ds[()] for key, ds in f[HISTORY].items()}
+
+
+def _snapshot_names(f: h5py.File) -> list[str]:
+    return sorted(f[SNAPSHOTS]) if SNAPSHOTS in f else []
+
+
+def snapshot_count(path: Path) -> int:
+    """Number of snapshots in the file."""
+    with h5py.File(path, "r") as f:
+        return len(_snapshot_names(f))
+
+
+def read_snapshot(path: Path, index: int = -1) -> dict[str, np.ndarray]:
+    """Arrays of snapshot ``index`` (Python indexing, -1 = last), plus ``step`` and ``t`` as floats."""
+    with h5py.File(path, "r") as f:
+        names = _snapshot_names(f)
+        if not -len(names) <= index < len(names):
+            raise IndexError(f"{path}: snapshot index {index} out of range ({len(names)} snapshots)")
+        group = f[SNAPSHOTS][names[index]]
+        snap: dict[str, Any] = {key: ds[()] for key, ds in group.items()}
+        snap["step"] = float(group.attrs["step"])
+        snap["t"] = float(group.attrs["t"])
+        return snap
+
+
+def read_attrs(path: Path, group: str) -> dict:
+    """Attributes of ``group`` as plain Python values (KeyError naming the group if absent)."""
+    with h5py.File(path, "r") as f:
+        if group not in f:
+            raise KeyError(f"{path}: no group {group!r}")
+        return {key: _python_value(value) for key, value in f[group].attrs.items()}

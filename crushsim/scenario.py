@@ -1,0 +1,388 @@
+"""Scenario files: TOML text -> frozen dataclasses, checked once, the TOML key in every message.
+
+All quantities are SI (m, kg, s, N); disks are 2D with unit thickness L = 1 m. Required tables
+([run], [box], [disks]) must be in the file; settings tables ([walls], [numerics], [settle],
+[output]) are filled with defaults when left out; mode tables ([gravity], [damping], [viscous])
+are None when left out, which switches that feature off, and present (even empty) means on with
+the defaults; a protocol table ([oedometer]) is required exactly when run.protocol names it.
+
+    [run]       name ^[A-Za-z0-9_.-]+$, protocol in PROTOCOL_NAMES (both required), seed >= 0 = 0
+    [box]       width, height > 0 [m] (required)
+    [disks]     count >= 1, radius > 0 [m, mean] (both required); radius_spread in [0, 0.5] = 0
+                (radii uniform in radius*(1 +- spread)); density = 2500 [kg/m^3];
+                kn = 1e8, ks = 1e8 [N/m]; mu = 0.7
+    [walls]     kn = 1e9, ks = 1e9 [N/m]; mu = 0.7
+    [gravity]   g = 9.8 [m/s^2], acting in -y
+    [damping]   alpha in [0, 1) = 0.7 (local non-viscous damping, F -= alpha*|F|*sign(v))
+    [viscous]   beta_n in [0, 1) = 0.05 (normal dashpot, fraction of critical damping)
+    [numerics]  safety in (0, 1] = 0.2 (dt = safety*dt_crit); dt [s] (fixed; default automatic);
+                skin_over_radius = 0.5 [mean radii]; max_overlap_over_radius in (0, 1] = 0.25
+                (of the smaller radius); max_energy_error = 0.05 (relative budget closure error)
+    [settle]    ratio = 1e-3 (mean unbalanced / mean contact force at quiescence);
+                max_steps = 2000000, check_every = 1000 [steps]
+    [output]    history_every = 200, snapshot_every = 20000 [steps]
+    [oedometer] wall_speed = "1e-7 m/step"; stop_force > 0 [N] and/or stop_strain in (0, 1)
+                (axial strain); gap_over_radius = 0.5 [mean radii above the highest disk]
+
+A speed is a string with a unit, "1e-7 m/step" or "0.025 m/s"; m/step is converted once with
+the timestep of the initial unbroken assembly (Speed.per_second). Each field's metadata holds
+its doc (meaning, unit) and checks (ge/gt/le/lt bounds, choices, pattern); one small builder
+walks dataclasses.fields. Dataclasses made in Python (dataclasses.replace) are not re-checked;
+loads(dump(sc)) checks them.
+"""
+
+import difflib
+import math
+import operator
+import re
+import tomllib
+from dataclasses import MISSING, dataclass, field, fields
+from pathlib import Path
+from typing import Any, get_args
+
+import tomli_w
+
+PROTOCOL_NAMES = ("oedometer",)
+SPEED_UNITS = ("m/step", "m/s")
+DENSEST_PACKING = math.pi / (2.0 * math.sqrt(3.0))  # 0.9069: hexagonal packing of equal disks
+NAME_PATTERN = r"[A-Za-z0-9_.-]+"
+SPEED_EXAMPLE = 'write e.g. "1e-7 m/step" or "0.025 m/s"'
+
+
+class ScenarioError(ValueError):
+    """A scenario defect. The message is one line: source, table and key, value, and the fix."""
+
+
+class _Problem(Exception):
+    """A defect found while reading; loads() prefixes the source name and re-raises."""
+
+
+def _key(doc: str, default: Any = MISSING, **checks: Any) -> Any:
+    """A table field: its doc (meaning, unit) and checks (ge, gt, le, lt, choices, pattern)."""
+    return field(default=default, metadata={"doc": doc, **checks})
+
+
+_SPEED_RE = re.compile(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*")
+
+
+@dataclass(frozen=True)
+class Speed:
+    """A loading speed: ``value`` > 0 in ``unit`` ("m/step" or "m/s")."""
+    value: float
+    unit: str
+
+    def __post_init__(self) -> None:
+        if self.unit not in SPEED_UNITS:
+            raise ValueError(f"unknown unit {self.unit!r}; allowed units: {', '.join(SPEED_UNITS)}")
+        if not (math.isfinite(self.value) and self.value > 0):
+            raise ValueError(f"speed must be a finite number > 0, got {self.value!r}")
+
+    @classmethod
+    def parse(cls, text: str) -> "Speed":
+        """Speed from its TOML form "<number> <unit>"; ValueError saying the fix otherwise."""
+        m = _SPEED_RE.fullmatch(text)
+        if m is None:
+            raise ValueError(f"not a speed; {SPEED_EXAMPLE}")
+        if not m[2]:
+            raise ValueError(f"a speed needs a unit; {SPEED_EXAMPLE}")
+        return cls(float(m[1]), m[2])
+
+    def per_second(self, dt0: float) -> float:
+        """Speed in m/s; m/step is divided by dt0 (s), the timestep of the initial assembly."""
+        if self.unit == "m/s":
+            return self.value
+        if not dt0 > 0:
+            raise ValueError(f"dt0 must be > 0 to convert {self} to m/s, got {dt0!r}")
+        return self.value / dt0
+
+    def __str__(self) -> str:
+        return f"{self.value!r} {self.unit}"
+
+
+@dataclass(frozen=True)
+class Run:
+    """[run]: what to run."""
+    name: str = _key("run name, used in output file names", pattern=NAME_PATTERN)
+    protocol: str = _key("loading protocol", choices=PROTOCOL_NAMES)
+    seed: int = _key("random seed of the initial packing", 0, ge=0)
+
+
+@dataclass(frozen=True)
+class Box:
+    """[box]: the container, its lower left corner at the origin."""
+    width: float = _key("inner width of the box, m", gt=0.0)
+    height: float = _key("inner height of the box, m", gt=0.0)
+
+
+@dataclass(frozen=True)
+class Disks:
+    """[disks]: the initial sample and the disk material."""
+    count: int = _key("number of disks", ge=1)
+    radius: float = _key("mean disk radius, m", gt=0.0)
+    radius_spread: float = _key("radii uniform in radius*(1 +- spread)", 0.0, ge=0.0, le=0.5)
+    density: float = _key("disk density, kg/m^3", 2500.0, gt=0.0)
+    kn: float = _key("disk normal stiffness, N/m", 1e8, gt=0.0)
+    ks: float = _key("disk shear stiffness, N/m", 1e8, ge=0.0)
+    mu: float = _key("disk friction coefficient", 0.7, ge=0.0)
+
+
+@dataclass(frozen=True)
+class Walls:
+    """[walls]: wall material."""
+    kn: float = _key("wall normal stiffness, N/m", 1e9, gt=0.0)
+    ks: float = _key("wall shear stiffness, N/m", 1e9, ge=0.0)
+    mu: float = _key("wall friction coefficient", 0.7, ge=0.0)
+
+
+@dataclass(frozen=True)
+class Gravity:
+    """[gravity]: gravity acting in -y; left out means no gravity."""
+    g: float = _key("gravitational acceleration, m/s^2, acting in -y", 9.8, ge=0.0)
+
+
+@dataclass(frozen=True)
+class Damping:
+    """[damping]: local non-viscous damping, F -= alpha*|F|*sign(v); left out means none."""
+    alpha: float = _key("local damping coefficient", 0.7, ge=0.0, lt=1.0)
+
+
+@dataclass(frozen=True)
+class Viscous:
+    """[viscous]: viscous dashpot on the normal contact force; left out means none."""
+    beta_n: float = _key("normal dashpot, fraction of critical damping", 0.05, ge=0.0, lt=1.0)
+
+
+@dataclass(frozen=True)
+class Numerics:
+    """[numerics]: timestep, neighbour list and stability limits."""
+    safety: float = _key("timestep = safety * critical timestep", 0.2, gt=0.0, le=1.0)
+    dt: float | None = _key("fixed timestep, s (left out: automatic)", None, gt=0.0)
+    skin_over_radius: float = _key("neighbour-list skin, in mean radii", 0.5, gt=0.0)
+    max_overlap_over_radius: float = _key(
+        "overlap beyond this fraction of the smaller radius stops the run", 0.25, gt=0.0, le=1.0)
+    max_energy_error: float = _key(
+        "relative energy-budget closure error that stops the run", 0.05, gt=0.0)
+
+
+@dataclass(frozen=True)
+class Settle:
+    """[settle]: settling under gravity to quiescence."""
+    ratio: float = _key("quiescent when mean unbalanced / mean contact force < ratio", 1e-3, gt=0.0)
+    max_steps: int = _key("most steps spent settling", 2_000_000, ge=1)
+    check_every: int = _key("steps between quiescence checks", 1000, ge=1)
+
+
+@dataclass(frozen=True)
+class Output:
+    """[output]: how often the writers run."""
+    history_every: int = _key("steps between history samples", 200, ge=1)
+    snapshot_every: int = _key("steps between particle snapshots", 20_000, ge=1)
+
+
+@dataclass(frozen=True)
+class Oedometer:
+    """[oedometer]: confined uniaxial compression by a top wall moving down at constant speed."""
+    wall_speed: Speed = _key("top wall speed, m/step or m/s", Speed(1e-7, "m/step"))
+    stop_force: float | None = _key("stop when the top wall force reaches this, N", None, gt=0.0)
+    stop_strain: float | None = _key("stop at this axial strain of the sample", None, gt=0.0, lt=1.0)
+    gap_over_radius: float = _key(
+        "initial clearance of the top wall above the highest disk, mean radii", 0.5, ge=0.0)
+
+
+def _table(kind: str, doc: str, cls: type | None = None) -> Any:
+    """A Scenario field: kind is required, settings (default cls()), mode or protocol (None)."""
+    md = {"kind": kind, "doc": doc}
+    if kind == "required":
+        return field(metadata=md)
+    if kind == "settings":
+        return field(default_factory=cls, metadata=md)
+    return field(default=None, metadata=md)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A fully resolved scenario: one attribute per TOML table."""
+    run: Run = _table("required", "run name, protocol and seed")
+    box: Box = _table("required", "box width and height, m")
+    disks: Disks = _table("required", "disk count, mean radius (m) and material")
+    walls: Walls = _table("settings", "wall stiffness and friction", Walls)
+    gravity: Gravity | None = _table("mode", "gravity; left out means none")
+    damping: Damping | None = _table("mode", "local damping; left out means none")
+    viscous: Viscous | None = _table("mode", "viscous contact damping; left out means none")
+    numerics: Numerics = _table("settings", "timestep and stability limits", Numerics)
+    settle: Settle = _table("settings", "settling to quiescence", Settle)
+    output: Output = _table("settings", "history and snapshot intervals", Output)
+    oedometer: Oedometer | None = _table(
+        "protocol", "wall_speed, and stop_force and/or stop_strain")
+
+
+_BOUNDS = {"ge": (operator.ge, ">="), "gt": (operator.gt, ">"),
+           "le": (operator.le, "<="), "lt": (operator.lt, "<")}
+
+
+def _base(tp: Any) -> Any:
+    """The type inside ``X | None``; X itself otherwise."""
+    args = [a for a in get_args(tp) if a is not type(None)]
+    return args[0] if args else tp
+
+
+def _show(value: Any) -> str:
+    """A value as one short line, booleans as TOML writes them."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _suggest(word: str, options: list[str], fmt: str, label: str) -> str:
+    close = difflib.get_close_matches(word, options, n=1)
+    if close:
+        return f"did you mean {fmt.format(close[0])}?"
+    return f"valid {label}: " + ", ".join(fmt.format(o) for o in options)
+
+
+def _range_text(md: dict) -> str:
+    lo = next((k for k in ("ge", "gt") if k in md), None)
+    hi = next((k for k in ("le", "lt") if k in md), None)
+    if lo and hi:
+        left, right = "[" if lo == "ge" else "(", "]" if hi == "le" else ")"
+        return f"in {left}{md[lo]:g}, {md[hi]:g}{right}"
+    k = lo or hi
+    return f"{_BOUNDS[k][1]} {md[k]:g}"
+
+
+def _value(f: Any, value: Any, where: str) -> Any:
+    """Convert and check one TOML value for dataclass field f; where is "[table] key"."""
+    tp, md = _base(f.type), f.metadata
+    shown = f"{where} = {_show(value)}"
+    if tp is Speed:
+        if not isinstance(value, str):
+            raise _Problem(f"{shown}: a speed is a string with a unit; {SPEED_EXAMPLE}")
+        try:
+            return Speed.parse(value)
+        except ValueError as e:
+            raise _Problem(f"{shown}: {e}") from None
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise _Problem(f"{shown}: expected a number ({md['doc']})")
+        value = float(value)
+        if not math.isfinite(value):
+            raise _Problem(f"{shown}: must be a finite number ({md['doc']})")
+    elif tp is int and (isinstance(value, bool) or not isinstance(value, int)):
+        raise _Problem(f"{shown}: expected an integer ({md['doc']})")
+    elif tp is str and not isinstance(value, str):
+        raise _Problem(f"{shown}: expected a string ({md['doc']})")
+    if any(k in md and not op(value, md[k]) for k, (op, _) in _BOUNDS.items()):
+        raise _Problem(f"{shown}: must be {_range_text(md)} ({md['doc']})")
+    if "choices" in md and value not in md["choices"]:
+        choices = ", ".join(repr(c) for c in md["choices"])
+        close = difflib.get_close_matches(value, md["choices"], n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise _Problem(f"{shown}: must be one of {choices}{hint}")
+    if "pattern" in md and not re.fullmatch(md["pattern"], value):
+        raise _Problem(f"{shown}: use only letters, digits, '_', '.' and '-' (^{md['pattern']}$)")
+    return value
+
+
+def _build(cls: type, table: dict, name: str) -> Any:
+    """One table dataclass from its TOML dict: unknown, missing, mistyped, out-of-range keys."""
+    known = {f.name: f for f in fields(cls)}
+    for key in table:
+        if key not in known:
+            hint = _suggest(key, list(known), "'{}'", "keys")
+            raise _Problem(f"unknown key {key!r} in [{name}]; {hint}")
+    values = {}
+    for f in fields(cls):
+        if f.name in table:
+            values[f.name] = _value(f, table[f.name], f"[{name}] {f.name}")
+        elif f.default is MISSING:
+            raise _Problem(f"[{name}] missing required key {f.name!r} ({f.metadata['doc']})")
+    return cls(**values)
+
+
+def _resolve(doc: dict) -> Scenario:
+    tables = {f.name: f for f in fields(Scenario)}
+    for name, value in doc.items():
+        if name not in tables and isinstance(value, dict):
+            hint = _suggest(name, list(tables), "[{}]", "tables")
+            raise _Problem(f"unknown table [{name}]; {hint}")
+        if name not in tables:
+            owners = [t for t, f in tables.items() if name in {k.name for k in fields(_base(f.type))}]
+            where = f"put it under [{owners[0]}]" if owners else "every key belongs in a table"
+            raise _Problem(f"{name} = {_show(value)} is outside any table; {where}")
+        if not isinstance(value, dict):
+            raise _Problem(f"{name} = {_show(value)}: [{name}] must be a table, written [{name}]")
+    values = {}
+    for name, f in tables.items():
+        if name in doc:
+            values[name] = _build(_base(f.type), doc[name], name)
+        elif f.metadata["kind"] == "required":
+            raise _Problem(f"missing table [{name}] ({f.metadata['doc']})")
+    sc = Scenario(**values)
+    _check(sc)
+    return sc
+
+
+def _check(sc: Scenario) -> None:
+    """Checks across keys and tables: the protocol table, disks that fit, a stop condition."""
+    proto = sc.run.protocol
+    for f in fields(Scenario):
+        if f.metadata["kind"] != "protocol":
+            continue
+        given = getattr(sc, f.name) is not None
+        if given and f.name != proto:
+            raise _Problem(f"[{f.name}] given but run.protocol = {proto!r}; "
+                           f"remove [{f.name}] or set run.protocol = {f.name!r}")
+        if not given and f.name == proto:
+            raise _Problem(f"missing table [{proto}]: run.protocol = {proto!r} needs it "
+                           f"({f.metadata['doc']})")
+    d, box = sc.disks, sc.box
+    diameter = 2.0 * d.radius * (1.0 + d.radius_spread)
+    if diameter >= box.width:
+        raise _Problem(f"[disks] radius = {d.radius!r}: the largest disk diameter "
+                       f"2*radius*(1+radius_spread) = {diameter:g} m must be smaller than "
+                       f"[box] width = {box.width:g} m")
+    disk_area = math.pi * d.radius**2 * (1.0 + d.radius_spread**2 / 3.0)  # mean of pi*r^2
+    room = DENSEST_PACKING * box.width * box.height
+    if d.count * disk_area > room:
+        raise _Problem(f"[disks] count = {d.count}: {d.count} disks of mean radius {d.radius:g} m "
+                       f"cannot fit at all in the {box.width:g} m x {box.height:g} m box (densest "
+                       f"packing holds at most {int(room // disk_area)}); lower [disks] count or "
+                       f"radius, or enlarge [box]")
+    if proto == "oedometer" and sc.oedometer.stop_force is None and sc.oedometer.stop_strain is None:
+        raise _Problem("[oedometer] has no stop condition: give stop_force (N) or "
+                       "stop_strain (axial strain in (0, 1)), or both")
+
+
+def loads(text: str, source: str = "<string>") -> Scenario:
+    """Scenario from TOML text; ScenarioError (one line, starting with source) on any defect."""
+    try:
+        try:
+            doc = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as e:
+            raise _Problem(f"not valid TOML: {e}") from None
+        return _resolve(doc)
+    except _Problem as p:
+        raise ScenarioError(f"{source}: {p}".replace("\r", " ").replace("\n", " ")) from None
+
+
+def load(path: str | Path) -> Scenario:
+    """Scenario from a TOML file; the path is the source named in error messages."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as e:
+        raise ScenarioError(f"{path}: cannot read scenario file: {e}") from None
+    return loads(text, source=str(path))
+
+
+def dump(sc: Scenario) -> str:
+    """Fully resolved TOML text: every default written, None tables and keys left out."""
+    doc = {}
+    for f in fields(Scenario):
+        table = getattr(sc, f.name)
+        if table is None:
+            continue
+        items = ((k.name, getattr(table, k.name)) for k in fields(table))
+        doc[f.name] = {k: str(v) if isinstance(v, Speed) else v for k, v in items if v is not None}
+    return tomli_w.dumps(doc)

@@ -1,0 +1,171 @@
+"""The simulation state as plain numpy arrays: disks, walls, contacts.
+
+This module is the only code that allocates or resizes these arrays. All are float64 or int64
+and keep their ndim for the life of a run, so the compiled kernels never recompile.
+
+Disks (``Disks``, capacity C, the first ``n`` rows live): ``pos, vel, force`` (C, 2) in m, m/s, N;
+``spin`` (C,) rad/s, ``torque`` (C,) N m; ``radius`` m, ``mass`` kg, ``inertia`` kg m^2 (a disk of
+unit thickness L = 1 m: m = rho pi r^2 L, I = m r^2 / 2); ``kn, ks`` N/m, ``mu``; ``coord`` contacts
+carrying force; ``ids, generation, parent`` (int64; parent -1 for an original disk);
+``pos_ref`` positions at the last neighbour-list build.
+
+Walls (``Walls``, W segments grouped into B rigid bodies): ``seg`` (W, 4) x0, y0, x1, y1 in m;
+``kn, ks, mu`` (W,); ``body`` (W,) index of the rigid body; ``force`` (W, 2) force exerted on the
+segment by the disks in the last step, N; per body ``vel`` (B, 2) prescribed velocity, ``disp``
+(B, 2) displacement since the start, ``disp_ref`` (B, 2) at the last build; ``body_names`` (B,).
+
+Contacts (``Contacts``): the half pair list in CSR rows (``rowptr`` (C+1,), ``col``) with the
+shear force ``fs`` and elastic normal force ``fn`` of each pair; disk-wall pairs ``wp_disk,
+wp_wall, wp_fs, wp_fn`` with their count in ``wp_count[0]``.
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+THICKNESS = 1.0  # m, out-of-plane length L of every disk (as in PFC2D)
+
+
+@dataclass
+class Disks:
+    n: int
+    pos: np.ndarray
+    vel: np.ndarray
+    spin: np.ndarray
+    force: np.ndarray
+    torque: np.ndarray
+    radius: np.ndarray
+    mass: np.ndarray
+    inertia: np.ndarray
+    kn: np.ndarray
+    ks: np.ndarray
+    mu: np.ndarray
+    coord: np.ndarray
+    ids: np.ndarray
+    generation: np.ndarray
+    parent: np.ndarray
+    pos_ref: np.ndarray
+
+    @property
+    def capacity(self) -> int:
+        return self.radius.shape[0]
+
+
+def make_disks(x, y, r, density, kn, ks, mu, spare=0.0) -> Disks:
+    """Disks at rest at (x, y) with radii r; ``spare`` extra capacity as a fraction of n."""
+    n = len(r)
+    cap = max(int(n * (1.0 + spare)), 1)
+
+    def zeros(*shape, dtype=np.float64):
+        return np.zeros((cap, *shape), dtype)
+
+    d = Disks(
+        n=n, pos=zeros(2), vel=zeros(2), spin=zeros(), force=zeros(2), torque=zeros(),
+        radius=zeros(), mass=zeros(), inertia=zeros(), kn=zeros(), ks=zeros(), mu=zeros(),
+        coord=zeros(dtype=np.int64), ids=zeros(dtype=np.int64),
+        generation=zeros(dtype=np.int64), parent=np.full(cap, -1, np.int64), pos_ref=zeros(2),
+    )
+    d.pos[:n, 0] = x
+    d.pos[:n, 1] = y
+    d.radius[:n] = r
+    d.mass[:n] = density * np.pi * np.asarray(r) ** 2 * THICKNESS
+    d.inertia[:n] = 0.5 * d.mass[:n] * np.asarray(r) ** 2
+    d.kn[:n] = kn
+    d.ks[:n] = ks
+    d.mu[:n] = mu
+    d.ids[:n] = np.arange(n)
+    d.pos_ref[:n] = d.pos[:n]
+    return d
+
+
+@dataclass
+class Walls:
+    seg: np.ndarray
+    kn: np.ndarray
+    ks: np.ndarray
+    mu: np.ndarray
+    body: np.ndarray
+    force: np.ndarray
+    vel: np.ndarray
+    disp: np.ndarray
+    disp_ref: np.ndarray
+    body_names: list[str] = field(default_factory=list)
+
+    @property
+    def n(self) -> int:
+        return self.seg.shape[0]
+
+    def body_index(self, name: str) -> int:
+        return self.body_names.index(name)
+
+    def body_force(self, name: str) -> np.ndarray:
+        """Total force (2,) the disks exert on the segments of body ``name``, N."""
+        return self.force[self.body == self.body_index(name)].sum(axis=0)
+
+    def translate_body(self, name: str, dx: float, dy: float) -> None:
+        """Move a body by (dx, dy) at once (a placement, not a motion: no work is booked)."""
+        sel = self.body == self.body_index(name)
+        self.seg[sel] += (dx, dy, dx, dy)
+
+
+def make_walls(bodies: dict[str, list[tuple[float, float, float, float]]], kn, ks, mu) -> Walls:
+    """Walls from ``{body name: [segment (x0, y0, x1, y1), ...]}``, all of one material."""
+    segs, owner = [], []
+    for b, segments in enumerate(bodies.values()):
+        segs.extend(segments)
+        owner.extend([b] * len(segments))
+    w, nb = len(segs), len(bodies)
+    return Walls(
+        seg=np.array(segs, np.float64).reshape(w, 4), kn=np.full(w, float(kn)),
+        ks=np.full(w, float(ks)), mu=np.full(w, float(mu)), body=np.array(owner, np.int64),
+        force=np.zeros((w, 2)), vel=np.zeros((nb, 2)), disp=np.zeros((nb, 2)),
+        disp_ref=np.zeros((nb, 2)), body_names=list(bodies),
+    )
+
+
+@dataclass
+class Contacts:
+    rowptr: np.ndarray
+    col: np.ndarray
+    fs: np.ndarray
+    fn: np.ndarray
+    wp_count: np.ndarray
+    wp_disk: np.ndarray
+    wp_wall: np.ndarray
+    wp_fs: np.ndarray
+    wp_fn: np.ndarray
+
+
+
+def make_contacts(disk_capacity: int, pairs_per_disk: int = 8, wall_pairs: int = 64) -> Contacts:
+    """Empty lists with room for ``pairs_per_disk`` pairs a disk and ``wall_pairs`` wall pairs."""
+    p = max(pairs_per_disk * disk_capacity, 16)
+    return Contacts(
+        rowptr=np.zeros(disk_capacity + 1, np.int64), col=np.zeros(p, np.int64),
+        fs=np.zeros(p), fn=np.zeros(p), wp_count=np.zeros(1, np.int64),
+        wp_disk=np.zeros(wall_pairs, np.int64), wp_wall=np.zeros(wall_pairs, np.int64),
+        wp_fs=np.zeros(wall_pairs), wp_fn=np.zeros(wall_pairs),
+    )
+
+
+def _grown(a: np.ndarray, size: int) -> np.ndarray:
+    out = np.zeros(size, a.dtype)
+    out[: a.shape[0]] = a
+    return out
+
+
+def grow_pairs(c: Contacts, needed: int) -> None:
+    """Double the disk-disk pair capacity until it holds ``needed`` pairs (history kept)."""
+    size = c.col.shape[0]
+    while size < needed:
+        size *= 2
+    c.col, c.fs, c.fn = _grown(c.col, size), _grown(c.fs, size), _grown(c.fn, size)
+
+
+def grow_wall_pairs(c: Contacts, needed: int) -> None:
+    """Double the disk-wall pair capacity until it holds ``needed`` pairs (history kept)."""
+    size = c.wp_disk.shape[0]
+    while size < needed:
+        size *= 2
+    c.wp_disk, c.wp_wall = _grown(c.wp_disk, size), _grown(c.wp_wall, size)
+    c.wp_fs, c.wp_fn = _grown(c.wp_fs, size), _grown(c.wp_fn, size)
