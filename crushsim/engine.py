@@ -30,6 +30,10 @@ class UnstableRun(RuntimeError):
     """The run went numerically unstable; the message says how and what to change."""
 
 
+class StepLimit(Exception):
+    """The run reached the step limit set for it (``Simulation.step_limit``)."""
+
+
 @dataclass(frozen=True)
 class Every:
     """A writer trigger: due at every multiple of ``interval`` steps."""
@@ -79,6 +83,7 @@ class Simulation:
         self.writer = writer
         self.observe = observe
         self.step = 0
+        self.step_limit: int | None = None  # total steps after which run() raises StepLimit
         self.t = 0.0
         self.kernel_seconds = 0.0
         self.energy = np.zeros(L.N_ENERGY)
@@ -164,7 +169,10 @@ class Simulation:
         check = Every(check_every or self.history_every.interval)
         target = self.step + max_steps
         while self.step < target:
-            n = min(target - self.step, self.history_every.steps_to_next(self.step),
+            if self.step_limit is not None and self.step >= self.step_limit:
+                raise StepLimit(f"step limit {self.step_limit} reached")
+            n = min(target - self.step, self._steps_to_limit(),
+                    self.history_every.steps_to_next(self.step),
                     self.snapshot_every.steps_to_next(self.step), check.steps_to_next(self.step))
             self._advance(n)
             if self.history_every.due(self.step):
@@ -174,6 +182,9 @@ class Simulation:
             if until is not None and check.due(self.step) and until(self):
                 return True
         return False
+
+    def _steps_to_limit(self) -> int:
+        return self.step_limit - self.step if self.step_limit is not None else 1 << 62
 
     # --- measures ---------------------------------------------------------------------------------
     def budget(self) -> dict[str, float]:
@@ -215,13 +226,13 @@ class Simulation:
             row.update(self.observe(self))
         return row
 
-    def record(self) -> None:
+    def record(self, check: bool = True) -> None:
         """Write a history row; stop the run if the energy budget no longer closes."""
         row = self.history_row()
         if self.writer is not None:
             self.writer.append_history(row)
         limit = self.sc.numerics.max_energy_error
-        if abs(row["energy_error"]) > limit:
+        if check and abs(row["energy_error"]) > limit:
             raise UnstableRun(
                 f"unstable run: the energy budget closure error is {row['energy_error']:.3g}, beyond "
                 f"[numerics] max_energy_error = {limit:g} (step {self.step}, dt = {self.dt:.4g} s); "

@@ -137,6 +137,8 @@ def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn
                 dist = math.sqrt(dx * dx + dy * dy)
                 overlap = radius[i] + radius[j] - dist
                 if overlap <= 0.0 or dist == 0.0:
+                    # the contact opened: the energy left in its shear spring is lost
+                    energy[L.D_FRICTION] += spring_energy(fs[k], series(ks[i], ks[j]))
                     fs[k] = 0.0
                     fn[k] = 0.0
                     continue
@@ -192,6 +194,7 @@ def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn
             dist = math.sqrt(dx * dx + dy * dy)
             overlap = radius[i] - dist
             if overlap <= 0.0 or dist == 0.0:
+                energy[L.D_FRICTION] += spring_energy(wp_fs[k], series(ks[i], wks[w]))
                 wp_fs[k] = 0.0
                 wp_fn[k] = 0.0
                 continue
@@ -270,7 +273,10 @@ def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn
             if not (math.isfinite(vx) and math.isfinite(vy) and math.isfinite(w)):
                 return step, L.UNSTABLE_NAN, i
             if alpha > 0.0:
-                energy[L.D_DAMPING] -= (dfx * vx + dfy * vy + dtq * w) * dt
+                # work of the damping force over the step, with the mid-step velocity
+                # (v(t - dt/2) + v(t + dt/2)) / 2 that the leapfrog kinetic energy change uses
+                energy[L.D_DAMPING] -= 0.5 * (dfx * (vx + vel[i, 0]) + dfy * (vy + vel[i, 1])
+                                              + dtq * (w + spin[i])) * dt
             energy[L.W_GRAVITY] += mass[i] * (gx * vx + gy * vy) * dt
             vel[i, 0] = vx
             vel[i, 1] = vy

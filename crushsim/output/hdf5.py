@@ -15,12 +15,16 @@ Layout (DESIGN.md, "Output"):
 ``/<table>`` (e.g. ``/events/breakage``)
     columns of equal length, resizable along axis 0; each ``write_table`` call appends rows.
 
-The file is flushed after every history row, snapshot, table append and attribute change, so a
-run that is killed leaves a readable file holding everything written before the kill.
+History rows are buffered and written in blocks, at most ``flush_seconds`` (1 s by default)
+apart: writing and flushing one row costs about 5 ms of h5py calls, several times the compiled
+work between two rows of a small system. Snapshots, tables and attributes write the pending rows
+first and flush at once. A run that is killed leaves a readable file holding everything up to at
+most ``flush_seconds`` before the kill; a closed file holds every row.
 """
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 from typing import Any
 
@@ -70,7 +74,8 @@ class RunWriter:
     the file; an existing file is refused unless ``overwrite=True``. Use as a context manager.
     """
 
-    def __init__(self, path: Path, scenario_toml: str, attrs: dict | None = None, *, overwrite: bool = False):
+    def __init__(self, path: Path, scenario_toml: str, attrs: dict | None = None, *,
+                 overwrite: bool = False, flush_seconds: float = 1.0):
         self.path = Path(path)
         if self.path.exists() and not overwrite:
             raise FileExistsError(f"{self.path} already exists; pass --overwrite to replace it")
@@ -78,6 +83,9 @@ class RunWriter:
         self._file = h5py.File(self.path, "w")
         self._history_keys: tuple[str, ...] | None = None
         self._n_history = 0
+        self._pending: list[list[float]] = []
+        self._flush_seconds = flush_seconds
+        self._last_flush = time.monotonic()
         self._n_snapshots = 0
         self._tables: dict[str, tuple[str, ...]] = {}
         self.set_attrs(SCENARIO, toml=scenario_toml, crushsim_version=__version__, **(attrs or {}))
@@ -96,14 +104,24 @@ class RunWriter:
             missing = sorted(set(self._history_keys) - set(keys))
             extra = sorted(set(keys) - set(self._history_keys))
             raise ValueError(f"history row keys differ from the first row's: missing {missing}, extra {extra}")
-        group = self._file[HISTORY]
-        n = self._n_history
-        for key in self._history_keys:
-            ds = group[key]
-            ds.resize((n + 1,))
-            ds[n] = float(row[key])
-        self._n_history = n + 1
+        self._pending.append([float(row[key]) for key in self._history_keys])
+        if time.monotonic() - self._last_flush >= self._flush_seconds:
+            self.flush()
+
+    def flush(self) -> None:
+        """Write the buffered history rows and flush the file to disk."""
+        if self._pending:
+            block = np.array(self._pending, np.float64)
+            group = self._file[HISTORY]
+            n = self._n_history
+            for k, key in enumerate(self._history_keys):
+                ds = group[key]
+                ds.resize((n + len(block),))
+                ds[n:] = block[:, k]
+            self._n_history = n + len(block)
+            self._pending.clear()
         self._file.flush()
+        self._last_flush = time.monotonic()
 
     # -- snapshots -------------------------------------------------------------------------
 
@@ -119,7 +137,7 @@ class RunWriter:
             else:
                 group.create_dataset(name, data=arr)
         self._n_snapshots += 1
-        self._file.flush()
+        self.flush()
 
     # -- tables ----------------------------------------------------------------------------
 
@@ -153,7 +171,7 @@ class RunWriter:
             n = ds.shape[0]
             ds.resize((n + n_new,) + ds.shape[1:])
             ds[n:] = arr
-        self._file.flush()
+        self.flush()
 
     # -- attributes, closing ---------------------------------------------------------------
 
@@ -162,12 +180,12 @@ class RunWriter:
         g = self._file.require_group(group)
         for key, value in attrs.items():
             g.attrs[key] = _attr_value(key, value)
-        self._file.flush()
+        self.flush()
 
     def close(self) -> None:
         """Flush and close the file (idempotent)."""
         if self._file.id.valid:
-            self._file.flush()
+            self.flush()
             self._file.close()
 
     def __enter__(self) -> RunWriter:

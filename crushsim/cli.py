@@ -1,0 +1,75 @@
+"""The command line: thin Typer shims over scenario, runner and output.
+
+Exit status: 0 done, 2 bad input (scenario, file exists, geometry), 3 unstable run.
+Errors are one line on stderr, never a traceback.
+"""
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from crushsim import __version__
+from crushsim.build.packing import PackingError
+from crushsim.engine import UnstableRun
+from crushsim.protocols.oedometer import SampleTooTall
+from crushsim.protocols.settle import NotSettled
+from crushsim.scenario import ScenarioError, dump, load
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="crushsim: 2D DEM of crushable granular materials.")
+
+ScenarioFile = Annotated[Path, typer.Argument(help="scenario TOML file", show_default=False)]
+
+
+def fail(message: str, code: int) -> None:
+    typer.echo(f"error: {message}", err=True)
+    raise typer.Exit(code)
+
+
+def read(path: Path):
+    try:
+        return load(path)
+    except ScenarioError as exc:
+        fail(str(exc), 2)
+
+
+@app.command()
+def check(scenario: ScenarioFile) -> None:
+    """Validate a scenario and print it fully resolved (every default filled in)."""
+    typer.echo(dump(read(scenario)), nl=False)
+
+
+@app.command()
+def run(
+    scenario: ScenarioFile,
+    output: Annotated[Path | None, typer.Option("--output", "-o",
+                      help="HDF5 file to write [default: results/<run.name>.h5]")] = None,
+    overwrite: Annotated[bool, typer.Option(help="replace an existing output file")] = False,
+    plots: Annotated[bool, typer.Option(help="write PNG figures beside the output")] = True,
+    max_steps: Annotated[int | None, typer.Option(help="stop after this many steps (smoke runs)",
+                                                  min=1)] = None,
+) -> None:
+    """Run a scenario: HDF5 history and snapshots, then PNG figures."""
+    from crushsim.runner import run_scenario  # numba compiles on first use: keep `check` quick
+
+    sc = read(scenario)
+    path = output or Path("results") / f"{sc.run.name}.h5"
+    try:
+        s = run_scenario(sc, path, overwrite=overwrite, plots=plots, max_steps=max_steps)
+    except (FileExistsError, PackingError, SampleTooTall, NotSettled) as exc:
+        fail(f"{scenario}: {exc}", 2)
+    except UnstableRun as exc:
+        fail(f"{scenario}: {exc}; the file {path} holds the run up to that point", 3)
+    typer.echo(f"{s.status}: {s.steps} steps of {s.n_disks} disks in {s.wall_seconds:.1f} s "
+               f"({s.particle_steps_per_second:.3g} particle-steps/s in the kernel), "
+               f"energy closure error {s.energy_error:.2e}")
+    typer.echo(f"wrote {s.path}")
+    for fig in s.figures:
+        typer.echo(f"wrote {fig}")
+
+
+@app.command()
+def version() -> None:
+    """Print the crushsim version."""
+    typer.echo(__version__)

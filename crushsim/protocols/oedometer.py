@@ -1,0 +1,105 @@
+"""Oedometer (confined uniaxial compression), SPEC section 3, first row.
+
+Stages: 0 settle the random sample under gravity in an open box; place the top platen just
+above the highest disk (``gap_over_radius`` mean radii); 1 move it down at ``wall_speed``
+until the top-wall force reaches ``stop_force`` or the axial strain reaches ``stop_strain``
+(strain = platen travel / sample height at the start of loading).
+
+History columns added: stage, top_force and bottom_force (N, compressive positive), top_y (m),
+strain, void_ratio of the whole sample and of its upper and lower halves (from the exact disk
+areas inside the region between the bottom wall and the platen, split at mid height).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from crushsim import analyze
+from crushsim.build.packing import draw_radii, generation_height, place_disks
+from crushsim.build.walls import open_box, platen
+from crushsim.engine import Simulation
+from crushsim.protocols.settle import settle
+from crushsim.scenario import Scenario
+from crushsim.state import make_disks, make_walls
+
+
+@dataclass
+class Oedometer:
+    """What the observer needs to know of the test in progress."""
+
+    width: float
+    stage: int = 0
+    height0: float = np.nan  # sample height at the start of loading, m
+
+
+def build(sc: Scenario) -> tuple:
+    rng = np.random.default_rng(sc.run.seed)
+    d, w = sc.disks, sc.box
+    radii = draw_radii(rng, d.count, d.radius, d.radius_spread)
+    top = generation_height(radii, w.width, w.height)
+    x, y, r = place_disks(rng, radii, 0.0, w.width, 0.0, top)
+    disks = make_disks(x, y, r, d.density, d.kn, d.ks, d.mu)
+    bodies = open_box(w.width, top + 2.0 * r.max())
+    bodies["top"] = platen(0.0, w.width, top + 2.0 * r.max())
+    walls = make_walls(bodies, sc.walls.kn, sc.walls.ks, sc.walls.mu)
+    return disks, walls
+
+
+def observe(test: Oedometer, sim: Simulation) -> dict[str, float]:
+    d, walls = sim.disks, sim.walls
+    top_y = float(walls.seg[walls.body_index("top"), 1])
+    row = {
+        "stage": float(test.stage),
+        "top_force": float(walls.body_force("top")[1]),
+        "bottom_force": float(-walls.body_force("bottom")[1]),
+        "top_y": top_y,
+        "strain": (test.height0 - top_y) / test.height0 if test.stage == 1 else 0.0,
+        "void_ratio": np.nan, "void_ratio_upper": np.nan, "void_ratio_lower": np.nan,
+    }
+    if test.stage == 1:
+        yc, r = d.pos[: d.n, 1], d.radius[: d.n]
+        mid = 0.5 * top_y
+        for key, (y0, y1) in (("void_ratio", (0.0, top_y)), ("void_ratio_lower", (0.0, mid)),
+                              ("void_ratio_upper", (mid, top_y))):
+            solid = analyze.disk_area_in_band(yc, r, y0, y1).sum()
+            row[key] = float(analyze.void_ratio(solid, test.width * (y1 - y0)))
+    return row
+
+
+class SampleTooTall(RuntimeError):
+    """The settled sample does not fit in the box."""
+
+
+def run(sim: Simulation) -> None:
+    sc = sim.sc
+    cfg = sc.oedometer
+    test = Oedometer(width=sc.box.width)
+    sim.observe = lambda s: observe(test, s)
+    settle(sim)
+
+    d = sim.disks
+    surface = float((d.pos[: d.n, 1] + d.radius[: d.n]).max())
+    if surface > sc.box.height:
+        raise SampleTooTall(
+            f"the settled sample is {surface:.4g} m tall, more than [box] height = "
+            f"{sc.box.height:g} m; lower [disks] count or raise [box] height")
+    walls = sim.walls
+    for side in ("left", "right"):  # the sides were as tall as the generation region
+        walls.seg[walls.body == walls.body_index(side), 3] = sc.box.height
+    top = walls.body_index("top")
+    place_at = surface + cfg.gap_over_radius * sc.disks.radius
+    walls.translate_body("top", 0.0, place_at - walls.seg[walls.body == top][0, 1])
+    sim.rebuild()
+    speed = cfg.wall_speed.per_second(sim.dt0)
+    walls.vel[top] = (0.0, -speed)
+    test.stage = 1
+    test.height0 = place_at
+    sim.snapshot()
+
+    def done(s: Simulation) -> bool:
+        row = observe(test, s)
+        return ((cfg.stop_force is not None and row["top_force"] >= cfg.stop_force)
+                or (cfg.stop_strain is not None and row["strain"] >= cfg.stop_strain))
+
+    travel = (cfg.stop_strain or 0.9) * place_at
+    sim.run(int(travel / (speed * sim.dt)) + 1, until=done)
