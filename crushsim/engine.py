@@ -21,6 +21,7 @@ from typing import Callable
 import numpy as np
 
 from crushsim.kernels import layout as L
+from crushsim.kernels.energy import strain_energy
 from crushsim.kernels.step import advance, rebuild
 from crushsim.scenario import Scenario
 from crushsim.state import Contacts, Disks, Walls, grow_pairs, grow_wall_pairs, make_contacts
@@ -93,11 +94,7 @@ class Simulation:
         self.dt_crit = critical_timestep(disks, walls)
         self.dt = sc.numerics.dt if sc.numerics.dt is not None else sc.numerics.safety * self.dt_crit
         self.dt0 = self.dt  # timestep of the initial assembly: converts m/step speeds
-        n = disks.n
-        self.e0 = 0.5 * float(
-            (disks.mass[:n] * (disks.vel[:n] ** 2).sum(axis=1)).sum()
-            + (disks.inertia[:n] * disks.spin[:n] ** 2).sum()
-        )
+        self.e0: float | None = None  # set when the first step is taken: see initial_energy()
         self.params = np.zeros(L.N_PARAMS)
         self._set_params()
         self.rebuild()
@@ -129,9 +126,21 @@ class Simulation:
         else:
             grow_wall_pairs(self.contacts, needed)
 
+    def initial_energy(self) -> float:
+        """Kinetic energy of the current velocities plus the energy in the contact springs, J."""
+        d, w, c = self.disks, self.walls, self.contacts
+        n = d.n
+        kinetic = 0.5 * float((d.mass[:n] * (d.vel[:n] ** 2).sum(axis=1)).sum()
+                              + (d.inertia[:n] * d.spin[:n] ** 2).sum())
+        return kinetic + strain_energy(n, d.pos, d.radius, d.kn, d.ks, c.rowptr, c.col, c.fs,
+                                       int(c.wp_count[0]), c.wp_disk, c.wp_wall, c.wp_fs, w.seg,
+                                       w.kn, w.ks)
+
     # --- the loop -------------------------------------------------------------------------------
     def _advance(self, n_steps: int) -> None:
         d, w, c = self.disks, self.walls, self.contacts
+        if self.e0 is None:
+            self.e0 = self.initial_energy()
         remaining = n_steps
         while remaining > 0:
             t0 = time.perf_counter()
@@ -200,9 +209,10 @@ class Simulation:
             "d_damping": s[own + L.D_DAMPING],
             "d_viscous": s[own + L.D_VISCOUS],
         }
+        e0 = self.e0 or 0.0
         held = e["e_kin"] + e["e_strain"] + e["d_friction"] + e["d_damping"] + e["d_viscous"]
-        supplied = self.e0 + e["w_boundary"] + e["w_gravity"]
-        scale = self.e0 + abs(e["w_boundary"]) + abs(e["w_gravity"])
+        supplied = e0 + e["w_boundary"] + e["w_gravity"]
+        scale = e0 + abs(e["w_boundary"]) + abs(e["w_gravity"])
         e["energy_error"] = (held - supplied) / scale if scale > 0 else 0.0
         return {k: float(v) for k, v in e.items()}
 

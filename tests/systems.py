@@ -1,0 +1,81 @@
+"""Tiny named DEM systems for the physics tests, each a Simulation ready to run."""
+
+import math
+
+import numpy as np
+
+from crushsim.engine import Simulation
+from crushsim.scenario import loads
+from crushsim.state import make_disks, make_walls
+
+BASE = """
+[run]
+name = "test"
+protocol = "oedometer"
+[box]
+width = 1.0
+height = 1.0
+[disks]
+count = 1
+radius = 0.003
+[oedometer]
+stop_strain = 0.1
+"""
+
+
+def scenario(extra: str = ""):
+    """The base scenario plus TOML text ``extra`` (tables it adds or replaces keys of)."""
+    text = BASE
+    for block in extra.strip().split("\n\n"):
+        if block.strip():
+            text += "\n" + block.strip() + "\n"
+    return loads(text)
+
+
+def far_wall():
+    """A wall nobody touches (the kernels want at least one segment)."""
+    return make_walls({"far": [(-10.0, -10.0, -9.0, -10.0)]}, 1e9, 1e9, 0.0)
+
+
+def two_disks(r1, r2, speed, gap=1e-5, extra="", kn=1e8, ks=1e8, mu=0.0, density=2500.0):
+    """Disks of radii r1 (left) and r2 (right) approaching head-on along x, each at ``speed``,
+    with a surface gap ``gap``; no gravity, no damping unless ``extra`` adds them."""
+    sc = scenario(extra)
+    d = make_disks([0.0, r1 + r2 + gap], [0.0, 0.0], [r1, r2], density, kn, ks, mu)
+    d.vel[0, 0] = speed
+    d.vel[1, 0] = -speed
+    return Simulation(sc, d, far_wall())
+
+
+def disk_on_wall(r, angle_deg, mu, length=1.0, extra="[gravity]", kn=1e8, wall_kn=1e9):
+    """A disk resting at its equilibrium overlap on a straight wall through the origin inclined
+    at ``angle_deg``; gravity acts in -y. Returns (sim, unit vector down the slope)."""
+    sc = scenario(extra)
+    th = math.radians(angle_deg)
+    down = np.array([-math.cos(th), -math.sin(th)])  # the wall rises to the right
+    normal = np.array([-math.sin(th), math.cos(th)])
+    m = 2500.0 * math.pi * r * r
+    k = kn * wall_kn / (kn + wall_kn)
+    overlap = m * sc.gravity.g * math.cos(th) / k if sc.gravity else 0.0
+    c = (r - overlap) * normal
+    d = make_disks([c[0]], [c[1]], [r], 2500.0, kn, kn, mu)
+    walls = make_walls({"slope": [(-length * math.cos(th), -length * math.sin(th),
+                                   length * math.cos(th), length * math.sin(th))]},
+                       wall_kn, wall_kn, mu)
+    return Simulation(sc, d, walls), down
+
+
+def disks_in_box(n, width, height, seed=0, mu=0.5, wall_mu=0.0, extra="[gravity]\n\n[damping]",
+                 spread=0.2, r=0.003):
+    """``n`` disks placed at random in a closed box of the given size (walls: bottom, left,
+    right, top as separate bodies)."""
+    from crushsim.build.packing import draw_radii, place_disks
+
+    sc = scenario(extra)
+    rng = np.random.default_rng(seed)
+    x, y, rr = place_disks(rng, draw_radii(rng, n, r, spread), 0.0, width, 0.0, height)
+    d = make_disks(x, y, rr, 2500.0, 1e8, 1e8, mu)
+    walls = make_walls({"bottom": [(0.0, 0.0, width, 0.0)], "left": [(0.0, 0.0, 0.0, height)],
+                        "right": [(width, 0.0, width, height)],
+                        "top": [(0.0, height, width, height)]}, 1e9, 1e9, wall_mu)
+    return Simulation(sc, d, walls)
