@@ -1,0 +1,53 @@
+"""The pair list against brute force, and shear history across rebuilds."""
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from systems import disks_in_box
+
+from crushsim.kernels.neighbours import brute_force_pairs, build_pairs
+from crushsim.protocols.settle import settle
+
+
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(1, 300), seed=st.integers(0, 2**31), ratio=st.floats(1.0, 36.0),
+       skin=st.floats(0.0, 2e-3), size=st.floats(0.01, 0.2))
+def test_pair_list_equals_brute_force(n, seed, ratio, skin, size):
+    rng = np.random.default_rng(seed)
+    r_max = 0.003
+    radius = r_max * np.exp(-np.log(ratio) * rng.uniform(0, 1, n))  # 1 : ratio polydisperse
+    pos = rng.uniform(0.0, size, (n, 2))  # overlaps allowed: the list must not care
+    rowptr = np.zeros(n + 1, np.int64)
+    col = np.zeros(4, np.int64)
+    got = build_pairs(n, pos, radius, skin, rowptr, col)
+    if got < 0:  # too small: it must say how much it needs
+        col = np.zeros(-got, np.int64)
+        got = build_pairs(n, pos, radius, skin, rowptr, col)
+    pairs = np.column_stack([np.repeat(np.arange(n), np.diff(rowptr)), col[:got]])
+    expected = brute_force_pairs(n, pos, radius, skin)
+    np.testing.assert_array_equal(pairs, expected)
+
+
+def test_shear_history_survives_forced_rebuilds():
+    def settled():
+        sim = disks_in_box(30, 0.04, 0.06, seed=2, mu=0.5, wall_mu=0.5,
+                           extra="[gravity]\n\n[damping]\n\n[settle]\nratio = 1e-2")
+        settle(sim)
+        top = sim.walls.body_index("top")
+        sim.walls.vel[top] = (0.002, -0.002)  # shear and press the lid a little
+        return sim
+
+    plain, rebuilt = settled(), settled()
+    for _ in range(50):
+        plain.run(20)
+        for _ in range(20):
+            rebuilt.rebuild()
+            rebuilt.run(1)
+    c = plain.contacts
+    loaded = np.abs(c.fs[: c.rowptr[plain.disks.n]]) > 0
+    assert loaded.sum() >= 10 and int(c.wp_count[0]) > 0
+    n = plain.disks.n
+    np.testing.assert_array_equal(plain.disks.pos[:n], rebuilt.disks.pos[:n])
+    a, b = plain.snapshot_arrays(), rebuilt.snapshot_arrays()
+    for key in ("pair_i", "pair_j", "fs", "fn", "wall_i", "wall_w", "wall_fs"):
+        np.testing.assert_array_equal(a[key], b[key])
