@@ -11,6 +11,7 @@ from pathlib import Path
 from crushsim.engine import Simulation, StepLimit, UnstableRun
 from crushsim.output.hdf5 import RunWriter
 from crushsim.output.plots import plot_run
+from crushsim.output.xdmf import write_xdmf
 from crushsim.protocols import PROTOCOLS
 from crushsim.scenario import Scenario, dump
 
@@ -66,6 +67,7 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
                              dt_crit=sim.dt_crit, energy_error=energy_error,
                              message=str(failure) if failure else "")
         writer.close()
+        write_xdmf(path)  # lets ParaView open the snapshots
     figures = tuple(plot_run(path, path.parent)) if plots else ()
     if failure is not None:
         raise failure
