@@ -7,9 +7,11 @@ protocol check. Python runs once per chunk, never per step.
 
 Energy budget (J), sampled with every history row at the last step of the chunk:
 
-    E_kin + E_strain + D_friction + D_damping + D_viscous - W_boundary - W_gravity = E_0
+    E_kin + E_strain + D_friction + D_damping + D_viscous + D_breakage - W_boundary - W_gravity
+        = E_0
 
-E_0 is the kinetic plus strain energy at the start. The closure error reported is the
+E_0 is the kinetic plus strain energy at the start; D_breakage the kinetic and strain energy
+that breakage took out (the removed mass, the parent's contacts). The closure error reported is the
 left-hand side minus E_0, divided by E_0 + |W_boundary| + |W_gravity| (the energy that entered
 the system); it measures the time-integration error of the run.
 """
@@ -20,6 +22,7 @@ from typing import Callable
 
 import numpy as np
 
+from crushsim.breakage import break_batch, strengths
 from crushsim.kernels import layout as L
 from crushsim.kernels.energy import strain_energy
 from crushsim.kernels.step import advance, rebuild
@@ -96,7 +99,18 @@ class Simulation:
         self.dt0 = self.dt  # timestep of the initial assembly: converts m/step speeds
         self.e0: float | None = None  # set when the first step is taken: see initial_energy()
         self.params = np.zeros(L.N_PARAMS)
+        self.iparams = np.zeros(L.N_IPARAMS, np.int64)
         self._set_params()
+        # breakage books: energy taken out (J), mass removed and added by scaling (kg)
+        self.d_breakage = 0.0
+        self.mass_removed = 0.0
+        self.mass_added = 0.0
+        self.n_broken = 0
+        self.last_events: dict[str, np.ndarray] | None = None  # the last breakage batch
+        if sc.breakage is not None:
+            n = disks.n
+            disks.strength[:n] = strengths(sc.breakage, sc.run.seed, disks.radius[:n],
+                                           disks.ids[:n])
         self.rebuild()
 
     # --- set-up -------------------------------------------------------------------------------
@@ -108,6 +122,28 @@ class Simulation:
         p[L.BETA_N] = sc.viscous.beta_n if sc.viscous is not None else 0.0
         p[L.SKIN] = sc.numerics.skin_over_radius * float(self.disks.radius[: self.disks.n].mean())
         p[L.MAX_OVERLAP] = sc.numerics.max_overlap_over_radius
+        b, ip = sc.breakage, self.iparams
+        if b is not None:
+            p[L.MIN_BREAK_RADIUS] = b.min_radius_over_radius * sc.disks.radius
+            ip[L.BREAK_ON] = 1
+            ip[L.MAX_COORD] = b.max_coordination
+            ip[L.COUNT_WALLS] = int(b.count_walls)
+            ip[L.CHECK_EVERY] = b.check_every
+            ip[L.FRAGMENT_DELAY] = b.fragment_delay
+
+    def update_timestep(self) -> None:
+        """Recompute dt_crit (after breakage made smaller disks) and, unless fixed, dt."""
+        self.dt_crit = critical_timestep(self.disks, self.walls)
+        if self.sc.numerics.dt is None:
+            self.dt = self.sc.numerics.safety * self.dt_crit
+        self.params[L.DT] = self.dt
+
+    def mass_floor(self) -> float:
+        """Smallest fragment mass that keeps dt_crit * safety at dt0 under mass scaling, kg."""
+        d, w = self.disks, self.walls
+        k_max = max(d.kn[: d.n].max(), w.kn.max(initial=0.0), 2 * d.ks[: d.n].max(),
+                    2 * w.ks.max(initial=0.0))
+        return k_max * (self.dt0 / self.sc.numerics.safety) ** 2
 
     def rebuild(self) -> None:
         """Rebuild the neighbour lists now (after a wall or disk was placed by hand)."""
@@ -144,12 +180,14 @@ class Simulation:
         remaining = n_steps
         while remaining > 0:
             t0 = time.perf_counter()
+            self.iparams[L.STEP0] = self.step
             done, code, info = advance(
                 remaining, d.n, d.pos, d.vel, d.spin, d.force, d.torque, d.radius, d.mass,
-                d.inertia, d.kn, d.ks, d.mu, d.coord, d.pos_ref, w.n, w.seg, w.kn, w.ks, w.mu,
+                d.inertia, d.kn, d.ks, d.mu, d.coord, d.wcoord, d.pmax, d.pdir, d.strength,
+                d.born, d.util, d.pos_ref, w.n, w.seg, w.kn, w.ks, w.mu,
                 w.body, w.force, w.vel, w.disp, w.disp_ref, c.rowptr, c.col, c.fs, c.fn,
-                c.wp_count, c.wp_disk, c.wp_wall, c.wp_fs, c.wp_fn, self.params, self.energy,
-                self.sample,
+                c.wp_count, c.wp_disk, c.wp_wall, c.wp_fs, c.wp_fn, self.params, self.iparams,
+                self.energy, self.sample,
             )
             self.kernel_seconds += time.perf_counter() - t0
             self.step += done
@@ -158,8 +196,28 @@ class Simulation:
             if code in (L.GROW_PAIRS, L.GROW_WALL_PAIRS):
                 self._grow(code, info)
                 self.rebuild()
+            elif code == L.BREAK:
+                self._break()
             elif code != L.DONE:
                 raise UnstableRun(self._instability_message(code, info))
+
+    def _break(self) -> None:
+        """Replace the overloaded disks, book energy and mass, rebuild, update dt, log events."""
+        cfg = self.sc.breakage
+        before = self.initial_energy()
+        floor = self.mass_floor() if cfg.mass_scaling else 0.0
+        # the step that found the break is complete: it belongs to the step before self.step
+        rows = break_batch(self.disks, self.contacts, cfg, self.sc.run.seed, self.step - 1,
+                           self.t - self.dt, floor)
+        self.rebuild()
+        self.d_breakage += before - self.initial_energy()
+        self.mass_removed += float(rows["mass_removed"].sum())
+        self.mass_added += float(rows["mass_added"].sum())
+        self.n_broken += len(rows["id"])
+        self.last_events = rows
+        self.update_timestep()
+        if self.writer is not None:
+            self.writer.write_table("events/breakage", rows)
 
     def _instability_message(self, code: int, i: int) -> str:
         where = f"disk {int(self.disks.ids[i])} at step {self.step}, t = {self.t:.6g} s"
@@ -210,7 +268,9 @@ class Simulation:
             "d_viscous": s[own + L.D_VISCOUS],
         }
         e0 = self.e0 or 0.0
-        held = e["e_kin"] + e["e_strain"] + e["d_friction"] + e["d_damping"] + e["d_viscous"]
+        e["d_breakage"] = self.d_breakage
+        held = (e["e_kin"] + e["e_strain"] + e["d_friction"] + e["d_damping"] + e["d_viscous"]
+                + e["d_breakage"])
         supplied = e0 + e["w_boundary"] + e["w_gravity"]
         scale = e0 + abs(e["w_boundary"]) + abs(e["w_gravity"])
         e["energy_error"] = (held - supplied) / scale if scale > 0 else 0.0
@@ -232,6 +292,11 @@ class Simulation:
                "n_disks": float(self.disks.n), "coordination": self.coordination(),
                "unbalanced_ratio": self.unbalanced_ratio()}
         row.update(self.budget())
+        if self.sc.breakage is not None:
+            gen = self.disks.generation[: self.disks.n]
+            row.update({f"n_gen{g}": float((gen == g).sum()) for g in range(3)})
+            row.update({"n_gen3plus": float((gen >= 3).sum()), "n_broken": float(self.n_broken),
+                        "mass_removed": self.mass_removed, "mass_added": self.mass_added})
         if self.observe is not None:
             row.update(self.observe(self))
         return row

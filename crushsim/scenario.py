@@ -15,8 +15,11 @@ the defaults; a protocol table ([oedometer]) is required exactly when run.protoc
     [gravity]   g = 9.8 [m/s^2], acting in -y
     [damping]   alpha in [0, 1) = 0.7 (local non-viscous damping, F -= alpha*|F|*sign(v))
     [viscous]   beta_n in [0, 1) = 0.05 (normal dashpot, fraction of critical damping)
+    [breakage]  sigma_ref = 3e6 [Pa], r_ref = 1e-3 [m], size_exponent = 1, weibull_modulus (optional),
+                max_coordination = 3, count_walls = true, check_every = 1, fragment_delay = 100
+                [steps], min_radius_over_radius = 0.4, conserve_mass = false, mass_scaling = false
     [numerics]  safety in (0, 1] = 0.2 (dt = safety*dt_crit); dt [s] (fixed; default automatic);
-                skin_over_radius = 0.5 [mean radii]; max_overlap_over_radius in (0, 1] = 0.25
+                skin_over_radius = 0.5 [mean radii]; max_overlap_over_radius in (0, 1] = 0.5
                 (of the smaller radius); max_energy_error = 0.05 (relative budget closure error)
     [settle]    ratio = 1e-3 (mean unbalanced / mean contact force at quiescence);
                 max_steps = 2000000, check_every = 1000 [steps]
@@ -159,7 +162,7 @@ class Numerics:
     dt: float | None = _key("fixed timestep, s (left out: automatic)", None, gt=0.0)
     skin_over_radius: float = _key("neighbour-list skin, in mean radii", 0.5, gt=0.0)
     max_overlap_over_radius: float = _key(
-        "overlap beyond this fraction of the smaller radius stops the run", 0.25, gt=0.0, le=1.0)
+        "overlap beyond this fraction of the smaller radius stops the run", 0.5, gt=0.0, le=1.0)
     max_energy_error: float = _key(
         "relative energy-budget closure error that stops the run", 0.05, gt=0.0)
 
@@ -189,6 +192,31 @@ class Oedometer:
         "initial clearance of the top wall above the highest disk, mean radii", 0.5, ge=0.0)
 
 
+@dataclass(frozen=True)
+class Breakage:
+    """[breakage]: disks break as in a Brazilian test (SPEC section 2); left out: unbreakable."""
+    sigma_ref: float = _key("tensile strength of a disk of radius r_ref, Pa", 3e6, gt=0.0)
+    r_ref: float = _key("reference radius of sigma_ref, m", 1e-3, gt=0.0)
+    size_exponent: float = _key("b in sigma_max = sigma_ref * (r / r_ref)^-b", 1.0, ge=0.0)
+    weibull_modulus: float | None = _key(
+        "Weibull modulus of the strength scatter (left out: no scatter)", None, gt=0.0)
+    max_coordination: int = _key("only disks with at most this many contacts may break", 3, ge=0)
+    count_walls: bool = _key("wall contacts count in the coordination number", True)
+    check_every: int = _key("steps between breakage checks", 1, ge=1)
+    fragment_delay: int = _key(
+        "steps a fragment must exist before it may break (the load redistributes after a split)",
+        100, ge=0)
+    min_radius_over_radius: float = _key(
+        "comminution limit: disks smaller than this times [disks] radius do not break", 0.4,
+        ge=0.0, lt=1.0)
+    conserve_mass: bool = _key(
+        "scale fragment density by 6/5 so the fragments keep the parent's mass "
+        "(default: they keep 5/6 of it, as the source model)", False)
+    mass_scaling: bool = _key(
+        "scale up the mass of disks whose critical timestep would fall below the initial one",
+        False)
+
+
 def _table(kind: str, doc: str, cls: type | None = None) -> Any:
     """A Scenario field: kind is required, settings (default cls()), mode or protocol (None)."""
     md = {"kind": kind, "doc": doc}
@@ -209,6 +237,7 @@ class Scenario:
     gravity: Gravity | None = _table("mode", "gravity; left out means none")
     damping: Damping | None = _table("mode", "local damping; left out means none")
     viscous: Viscous | None = _table("mode", "viscous contact damping; left out means none")
+    breakage: Breakage | None = _table("mode", "disk breakage; left out means unbreakable")
     numerics: Numerics = _table("settings", "timestep and stability limits", Numerics)
     settle: Settle = _table("settings", "settling to quiescence", Settle)
     output: Output = _table("settings", "history and snapshot intervals", Output)
@@ -270,6 +299,8 @@ def _value(f: Any, value: Any, where: str) -> Any:
             raise _Problem(f"{shown}: must be a finite number ({md['doc']})")
     elif tp is int and (isinstance(value, bool) or not isinstance(value, int)):
         raise _Problem(f"{shown}: expected an integer ({md['doc']})")
+    elif tp is bool and not isinstance(value, bool):
+        raise _Problem(f"{shown}: expected true or false ({md['doc']})")
     elif tp is str and not isinstance(value, str):
         raise _Problem(f"{shown}: expected a string ({md['doc']})")
     if any(k in md and not op(value, md[k]) for k, (op, _) in _BOUNDS.items()):

@@ -6,8 +6,11 @@ and keep their ndim for the life of a run, so the compiled kernels never recompi
 Disks (``Disks``, capacity C, the first ``n`` rows live): ``pos, vel, force`` (C, 2) in m, m/s, N;
 ``spin`` (C,) rad/s, ``torque`` (C,) N m; ``radius`` m, ``mass`` kg, ``inertia`` kg m^2 (a disk of
 unit thickness L = 1 m: m = rho pi r^2 L, I = m r^2 / 2); ``kn, ks`` N/m, ``mu``; ``coord`` contacts
-carrying force; ``ids, generation, parent`` (int64; parent -1 for an original disk);
-``pos_ref`` positions at the last neighbour-list build.
+carrying force, ``wcoord`` those of them with walls; ``ids, generation, parent`` (int64; parent
+-1 for an original disk); ``pos_ref`` positions at the last neighbour-list build. Breakage:
+``pmax`` the largest normal contact force of the last step (N) and ``pdir`` (C, 2) its
+direction, ``strength`` the tensile strength sigma_max (Pa), ``born`` the step the disk was
+made, ``util`` sigma_t / sigma_max at the last check (0 where the disk may not break).
 
 Walls (``Walls``, W segments grouped into B rigid bodies): ``seg`` (W, 4) x0, y0, x1, y1 in m;
 ``kn, ks, mu`` (W,); ``body`` (W,) index of the rigid body; ``force`` (W, 2) force exerted on the
@@ -45,10 +48,20 @@ class Disks:
     generation: np.ndarray
     parent: np.ndarray
     pos_ref: np.ndarray
+    wcoord: np.ndarray
+    pmax: np.ndarray
+    pdir: np.ndarray
+    strength: np.ndarray
+    born: np.ndarray
+    util: np.ndarray
 
     @property
     def capacity(self) -> int:
         return self.radius.shape[0]
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """Every per-disk array by field name."""
+        return {k: v for k, v in vars(self).items() if isinstance(v, np.ndarray)}
 
 
 def make_disks(x, y, r, density, kn, ks, mu, spare=0.0) -> Disks:
@@ -64,6 +77,8 @@ def make_disks(x, y, r, density, kn, ks, mu, spare=0.0) -> Disks:
         radius=zeros(), mass=zeros(), inertia=zeros(), kn=zeros(), ks=zeros(), mu=zeros(),
         coord=zeros(dtype=np.int64), ids=zeros(dtype=np.int64),
         generation=zeros(dtype=np.int64), parent=np.full(cap, -1, np.int64), pos_ref=zeros(2),
+        wcoord=zeros(dtype=np.int64), pmax=zeros(), pdir=zeros(2), strength=np.full(cap, np.inf),
+        born=zeros(dtype=np.int64), util=zeros(),
     )
     d.pos[:n, 0] = x
     d.pos[:n, 1] = y
@@ -149,9 +164,23 @@ def make_contacts(disk_capacity: int, pairs_per_disk: int = 8, wall_pairs: int =
 
 
 def _grown(a: np.ndarray, size: int) -> np.ndarray:
-    out = np.zeros(size, a.dtype)
+    out = np.zeros((size, *a.shape[1:]), a.dtype)
     out[: a.shape[0]] = a
     return out
+
+
+def grow_disks(d: Disks, c: "Contacts", needed: int) -> None:
+    """Double the disk capacity (and the pair list's row pointers) until it holds ``needed``."""
+    size = d.capacity
+    if size >= needed:
+        return
+    while size < needed:
+        size *= 2
+    for name, a in d.arrays().items():
+        setattr(d, name, _grown(a, size))
+    rowptr = np.full(size + 1, c.rowptr[d.n], np.int64)
+    rowptr[: d.n + 1] = c.rowptr[: d.n + 1]
+    c.rowptr = rowptr
 
 
 def grow_pairs(c: Contacts, needed: int) -> None:

@@ -79,3 +79,19 @@ def disks_in_box(n, width, height, seed=0, mu=0.5, wall_mu=0.0, extra="[gravity]
                         "right": [(width, 0.0, width, height)],
                         "top": [(0.0, height, width, height)]}, 1e9, 1e9, wall_mu)
     return Simulation(sc, d, walls)
+
+
+def disk_between_platens(r, speed=1e-8, extra="[damping]\n\n[breakage]", sides=False):
+    """One disk on a fixed bottom platen, a top platen touching it that moves down at
+    ``speed`` m/step; no gravity. ``sides`` adds side walls 5 % of r clear of the disk, which
+    keep its fragments between the platens. Bodies ``bottom``, ``top`` (and ``sides``)."""
+    sc = scenario(extra)
+    d = make_disks([0.0], [r], [r], 2500.0, 1e8, 1e8, 0.7)
+    bodies = {"bottom": [(-2 * r, 0.0, 2 * r, 0.0)], "top": [(-2 * r, 2 * r, 2 * r, 2 * r)]}
+    if sides:
+        a = 1.05 * r
+        bodies["sides"] = [(-a, -r, -a, 3 * r), (a, -r, a, 3 * r)]
+    walls = make_walls(bodies, 1e9, 1e9, 0.7)
+    sim = Simulation(sc, d, walls)
+    sim.walls.vel[walls.body_index("top")] = (0.0, -speed / sim.dt)
+    return sim

@@ -17,7 +17,17 @@ ALPHA = 3  # local damping coefficient (0 = off)
 BETA_N = 4  # viscous normal damping, fraction of critical (0 = off)
 SKIN = 5  # neighbour-list skin, m
 MAX_OVERLAP = 6  # overlap / smaller radius that stops the run as unstable
-N_PARAMS = 7
+MIN_BREAK_RADIUS = 7  # comminution limit: smaller disks do not break, m
+N_PARAMS = 8
+
+# ``iparams`` (int64, length N_IPARAMS): breakage switches and the global step count
+BREAK_ON = 0  # 1 when the scenario has a [breakage] table
+MAX_COORD = 1  # only disks with at most this many force-carrying contacts may break
+COUNT_WALLS = 2  # 1: wall contacts count in that coordination number
+CHECK_EVERY = 3  # steps between breakage checks
+FRAGMENT_DELAY = 4  # steps a fragment must exist before it may break
+STEP0 = 5  # global step number of the first step of this call
+N_IPARAMS = 6
 
 # energy accumulators
 W_BOUNDARY = 0  # work done on the disks by moving walls
@@ -45,3 +55,4 @@ GROW_PAIRS = 1  # the pair list needs more capacity than it has: grow it in Pyth
 GROW_WALL_PAIRS = 2
 UNSTABLE_NAN = 3  # a position or velocity became NaN or infinite
 UNSTABLE_OVERLAP = 4  # an overlap exceeded MAX_OVERLAP of the smaller radius
+BREAK = 5  # at least one disk meets the breakage criterion (``util`` > 1): break it in Python

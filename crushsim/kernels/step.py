@@ -94,15 +94,47 @@ def _needs_rebuild(n, pos, pos_ref, bdisp, bdisp_ref, skin):
 
 
 @jit
+def _keep_largest(i, fn_el, nx, ny, pmax, pdir):
+    """Remember the largest normal force on disk i and the direction it acts along."""
+    if fn_el > pmax[i]:
+        pmax[i] = fn_el
+        pdir[i, 0] = nx
+        pdir[i, 1] = ny
+
+
+@jit
+def breakage_check(n, radius, coord, wcoord, pmax, strength, born, util, step, iparams, min_radius):
+    """Brazilian criterion (Lobo-Guerrero & Vallejo 2005): a disk with at most MAX_COORD
+    force-carrying contacts, of radius >= the comminution limit and older than FRAGMENT_DELAY
+    steps, is loaded to ``util = sigma_t / sigma_max`` with sigma_t = 2 P / (pi D L), P its
+    largest normal contact force, D = 2 r, L = 1 m. ``util`` is 0 for a disk that may not
+    break. Returns the number of disks with util > 1."""
+    over = 0
+    for i in range(n):
+        c = coord[i] if iparams[L.COUNT_WALLS] == 1 else coord[i] - wcoord[i]
+        util[i] = 0.0
+        if (c <= iparams[L.MAX_COORD] and radius[i] >= min_radius
+                and step - born[i] >= iparams[L.FRAGMENT_DELAY]):
+            sigma_t = 2.0 * pmax[i] / (math.pi * 2.0 * radius[i])
+            util[i] = sigma_t / strength[i]
+            if util[i] > 1.0:
+                over += 1
+    return over
+
+
+@jit
 def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn, ks, mu, coord,
+            wcoord, pmax, pdir, strength, born, util,
             pos_ref, n_walls, seg, wkn, wks, wmu, wbody, wforce, bvel, bdisp, bdisp_ref,
             rowptr, col, fs, fn, wp_count, wp_disk, wp_wall, wp_fs, wp_fn,
-            params, energy, sample):
+            params, iparams, energy, sample):
     """Advance up to ``n_steps`` steps. Returns (steps_done, code, info).
 
-    code is layout.DONE, a GROW_* code (info = capacity needed; grow, rebuild, call again), or
-    an UNSTABLE_* code (info = the disk concerned). The step that meets an instability is not
-    integrated, so the state returned is the last sound one plus its forces.
+    code is layout.DONE, a GROW_* code (info = capacity needed; grow, rebuild, call again), an
+    UNSTABLE_* code (info = the disk concerned), or BREAK (info = how many disks meet the
+    breakage criterion; ``util`` says which). The step that meets an instability is not
+    integrated, so the state returned is the last sound one plus its forces; the step that
+    finds a break is completed, so no contact is ever updated twice.
     """
     dt = params[L.DT]
     gx = params[L.GX]
@@ -124,6 +156,8 @@ def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn
         force[:n] = 0.0
         torque[:n] = 0.0
         coord[:n] = 0
+        wcoord[:n] = 0
+        pmax[:n] = 0.0
         wforce[:n_walls] = 0.0
         if last:
             sample[:] = 0.0
@@ -177,6 +211,8 @@ def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn
                 torque[j] += arm_j * fs_new
                 coord[i] += 1
                 coord[j] += 1
+                _keep_largest(i, fn_el, nx, ny, pmax, pdir)
+                _keep_largest(j, fn_el, nx, ny, pmax, pdir)
                 if last:
                     sample[L.E_STRAIN_N] += spring_energy(fn_el, k_n)
                     sample[L.E_STRAIN_S] += spring_energy(fs_new, k_s)
@@ -232,6 +268,8 @@ def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn
             # work done on the disk by the wall as it moves by bvel dt, from t to t + dt
             w_boundary += (fx * bvel[b, 0] + fy * bvel[b, 1]) * dt
             coord[i] += 1
+            wcoord[i] += 1
+            _keep_largest(i, fn_el, nx, ny, pmax, pdir)
             if last:
                 sample[L.E_STRAIN_N] += spring_energy(fn_el, k_n)
                 sample[L.E_STRAIN_S] += spring_energy(fs_new, k_s)
@@ -294,5 +332,13 @@ def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn
         for b in range(n_bodies):
             bdisp[b, 0] += bvel[b, 0] * dt
             bdisp[b, 1] += bvel[b, 1] * dt
+
+        # --- breakage: flag the disks the forces of this step overload -------------------------
+        now = iparams[L.STEP0] + step
+        if iparams[L.BREAK_ON] == 1 and now % iparams[L.CHECK_EVERY] == 0:
+            over = breakage_check(n, radius, coord, wcoord, pmax, strength, born, util, now,
+                                  iparams, params[L.MIN_BREAK_RADIUS])
+            if over > 0:
+                return step + 1, L.BREAK, over
 
     return n_steps, L.DONE, 0

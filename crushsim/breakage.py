@@ -1,0 +1,126 @@
+"""Disk breakage: the 8-fragment template of Lobo-Guerrero & Vallejo (2005), SPEC section 2.
+
+The step loop flags the disks the Brazilian criterion overloads (``Disks.util`` > 1, see
+``kernels.step.breakage_check``); ``break_batch`` replaces them all, in a deterministic order
+(most overloaded first, then id), between two kernel calls:
+
+- the parent of radius R is deleted; in the frame of the load direction p (the normal of its
+  largest contact force) and q perpendicular to it, 8 inscribed, non-overlapping fragments
+  take its place: 2 of R/2 at +-R/2 q (the split runs along the loading line), 2 of R/3 at
+  +-2R/3 p, 4 of R/6 at +-R/2 q +-2R/3 p, each of those tangent to the rim, to a half and to a
+  third. They cover 5/6 of the parent's area;
+- fragments keep the parent's material and its rigid-body velocity field v + w x d, and its
+  spin; by default they keep its density, so 1/6 of the mass is removed and booked
+  (``conserve_mass`` scales their density by 6/5 instead);
+- the parent's contacts and their shear history are dropped; the caller rebuilds the lists;
+- strengths: sigma_max(r) = sigma_ref (r / r_ref)^-b, optionally times a Weibull factor
+  (-ln u)^(1/m) with u drawn from a stream keyed by the run seed and the disk id, so a disk's
+  strength never depends on the order of events.
+"""
+
+import numpy as np
+
+from crushsim.scenario import Breakage
+from crushsim.state import Contacts, Disks, grow_disks
+
+# fragment template in units of R: (along q, along p, radius)
+TEMPLATE = np.array([
+    (0.5, 0.0, 1 / 2), (-0.5, 0.0, 1 / 2),
+    (0.0, 2 / 3, 1 / 3), (0.0, -2 / 3, 1 / 3),
+    (0.5, 2 / 3, 1 / 6), (-0.5, 2 / 3, 1 / 6), (0.5, -2 / 3, 1 / 6), (-0.5, -2 / 3, 1 / 6),
+])
+AREA_KEPT = float((TEMPLATE[:, 2] ** 2).sum())  # 5/6
+
+EVENT_COLUMNS = ("step", "t", "id", "parent", "generation", "r", "x", "y", "P", "sigma_t",
+                 "sigma_max", "coordination", "mass_removed", "mass_added")
+INT_COLUMNS = {"step", "id", "parent", "generation", "coordination"}
+
+
+def fragments(x, y, radius, px, py):
+    """Centres and radii (8,) of the fragments of a disk at (x, y), its load along (px, py)."""
+    q = np.array([-py, px])
+    p = np.array([px, py])
+    centres = np.array([x, y]) + radius * (TEMPLATE[:, :1] * q + TEMPLATE[:, 1:2] * p)
+    return centres[:, 0], centres[:, 1], radius * TEMPLATE[:, 2]
+
+
+def strengths(cfg: Breakage, seed: int, radius: np.ndarray, ids: np.ndarray) -> np.ndarray:
+    """Tensile strength sigma_max of each disk, Pa (Weibull: sigma_max is the 63 % quantile)."""
+    sigma = cfg.sigma_ref * (np.asarray(radius) / cfg.r_ref) ** (-cfg.size_exponent)
+    if cfg.weibull_modulus is None:
+        return sigma
+    u = np.array([np.random.default_rng([seed, int(i)]).random() for i in ids])
+    return sigma * (-np.log1p(-u)) ** (1.0 / cfg.weibull_modulus)
+
+
+def order(d: Disks) -> np.ndarray:
+    """Indices of the overloaded disks, most overloaded first, ties by id."""
+    over = np.flatnonzero(d.util[: d.n] > 1.0)
+    return over[np.lexsort((d.ids[over], -d.util[over]))]
+
+
+def _forget_contacts(c: Contacts, n: int, disks: np.ndarray) -> None:
+    """Zero the shear history of every contact of ``disks`` (their slots get new disks)."""
+    n_pairs = int(c.rowptr[n])
+    rows = np.repeat(np.arange(n), np.diff(c.rowptr[: n + 1]))
+    gone = np.isin(rows, disks) | np.isin(c.col[:n_pairs], disks)
+    c.fs[:n_pairs][gone] = 0.0
+    c.fn[:n_pairs][gone] = 0.0
+    n_wp = int(c.wp_count[0])
+    wgone = np.isin(c.wp_disk[:n_wp], disks)
+    c.wp_fs[:n_wp][wgone] = 0.0
+    c.wp_fn[:n_wp][wgone] = 0.0
+
+
+def break_batch(d: Disks, c: Contacts, cfg: Breakage, seed: int, step: int, t: float,
+                min_mass: float = 0.0) -> dict[str, np.ndarray]:
+    """Replace every overloaded disk by its 8 fragments; returns the event rows (EVENT_COLUMNS).
+
+    Fragment 0 takes the parent's slot, the other seven are appended; ids continue from the
+    largest in use. ``min_mass`` (kg, 0 = off) is the mass-scaling floor of a fragment.
+    """
+    parents = order(d)
+    n0 = d.n
+    grow_disks(d, c, n0 + 7 * len(parents))
+    _forget_contacts(c, n0, parents)
+    next_id = int(d.ids[:n0].max()) + 1
+    rows = {k: np.zeros(len(parents)) for k in EVENT_COLUMNS}
+    for k, i in enumerate(parents):
+        R, m = d.radius[i], d.mass[i]
+        P = d.pmax[i]
+        coordination = d.coord[i] - (0 if cfg.count_walls else d.wcoord[i])
+        event = dict(step=step, t=t, id=d.ids[i], parent=d.parent[i], generation=d.generation[i],
+                     r=R, x=d.pos[i, 0], y=d.pos[i, 1], P=P, sigma_t=P / (np.pi * R),
+                     sigma_max=d.strength[i], coordination=coordination)
+        xs, ys, rs = fragments(d.pos[i, 0], d.pos[i, 1], R, d.pdir[i, 0], d.pdir[i, 1])
+        kept = m * (rs / R) ** 2 * (1.0 / AREA_KEPT if cfg.conserve_mass else 1.0)
+        masses = np.maximum(kept, min_mass)
+        event["mass_removed"] = m - kept.sum()
+        event["mass_added"] = masses.sum() - kept.sum()
+        slots = np.concatenate([[i], np.arange(d.n, d.n + 7)])
+        arm_x, arm_y = xs - d.pos[i, 0], ys - d.pos[i, 1]
+        vx = d.vel[i, 0] - d.spin[i] * arm_y  # rigid-body field v + w x d
+        vy = d.vel[i, 1] + d.spin[i] * arm_x
+        ids = np.arange(next_id, next_id + 8)
+        for name in ("spin", "kn", "ks", "mu"):
+            getattr(d, name)[slots] = getattr(d, name)[i]
+        d.generation[slots] = d.generation[i] + 1
+        d.parent[slots] = d.ids[i]
+        d.pos[slots, 0], d.pos[slots, 1] = xs, ys
+        d.pos_ref[slots] = d.pos[slots]
+        d.vel[slots, 0], d.vel[slots, 1] = vx, vy
+        d.radius[slots] = rs
+        d.mass[slots] = masses
+        d.inertia[slots] = 0.5 * masses * rs**2
+        d.ids[slots] = ids
+        d.strength[slots] = strengths(cfg, seed, rs, ids)
+        d.born[slots] = step
+        d.util[slots] = 0.0
+        d.force[slots] = 0.0
+        d.torque[slots] = 0.0
+        d.n += 7
+        next_id += 8
+        for key, value in event.items():
+            rows[key][k] = value
+    c.rowptr[n0 + 1 : d.n + 1] = c.rowptr[n0]  # the new disks have no pairs yet
+    return {k: v.astype(np.int64) if k in INT_COLUMNS else v for k, v in rows.items()}
