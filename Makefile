@@ -14,8 +14,8 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
-run: $(STAMP)  ## the oedometer: results/oedometer.h5 and its PNGs
-	$(VENV)/bin/crushsim run scenarios/oedometer.toml --overwrite
+run: $(STAMP)  ## the crushable oedometer and its unbreakable twin: results/*.h5 and PNGs
+	$(VENV)/bin/crushsim run scenarios/oedometer.toml --twins --overwrite
 
 test: $(STAMP)  ## the fast test suite
 	$(PY) -m pytest -q

@@ -49,24 +49,32 @@ def run(
     plots: Annotated[bool, typer.Option(help="write PNG figures beside the output")] = True,
     max_steps: Annotated[int | None, typer.Option(help="stop after this many steps (smoke runs)",
                                                   min=1)] = None,
+    twins: Annotated[bool, typer.Option(
+        help="run the crushable scenario and its unbreakable twin from one recorded sample")] = False,
+    sample: Annotated[Path | None, typer.Option(
+        help="start from this recorded sample (a *_sample.h5 file) instead of a new one")] = None,
 ) -> None:
     """Run a scenario: HDF5 history and snapshots, then PNG figures."""
-    from crushsim.runner import run_scenario  # numba compiles on first use: keep `check` quick
+    from crushsim.runner import run_scenario, run_twins  # numba compiles on first use
 
     sc = read(scenario)
     path = output or Path("results") / f"{sc.run.name}.h5"
     try:
-        s = run_scenario(sc, path, overwrite=overwrite, plots=plots, max_steps=max_steps)
-    except (FileExistsError, PackingError, SampleTooTall, NotSettled) as exc:
+        if twins:
+            summaries = run_twins(sc, path, overwrite=overwrite, plots=plots, max_steps=max_steps)
+        else:
+            summaries = [run_scenario(sc, path, overwrite=overwrite, plots=plots,
+                                      max_steps=max_steps, sample=sample)]
+    except (FileExistsError, PackingError, SampleTooTall, NotSettled, ValueError) as exc:
         fail(f"{scenario}: {exc}", 2)
     except UnstableRun as exc:
         fail(f"{scenario}: {exc}; the file {path} holds the run up to that point", 3)
-    typer.echo(f"{s.status}: {s.steps} steps of {s.n_disks} disks in {s.wall_seconds:.1f} s "
-               f"({s.particle_steps_per_second:.3g} particle-steps/s in the kernel), "
-               f"energy closure error {s.energy_error:.2e}")
-    typer.echo(f"wrote {s.path}")
-    for fig in s.figures:
-        typer.echo(f"wrote {fig}")
+    for s in summaries:
+        typer.echo(f"{s.path}: {s.status}: {s.steps} steps, {s.n_disks} disks, {s.n_broken} "
+                   f"breaks, {s.wall_seconds:.1f} s ({s.particle_steps_per_second:.3g} "
+                   f"particle-steps/s in the kernel), energy closure error {s.energy_error:.2e}")
+        for fig in s.figures:
+            typer.echo(f"wrote {fig}")
 
 
 @app.command()

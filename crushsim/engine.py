@@ -79,24 +79,29 @@ class Simulation:
     """
 
     def __init__(self, sc: Scenario, disks: Disks, walls: Walls, writer=None,
-                 observe: Callable[["Simulation"], dict] | None = None):
+                 observe: Callable[["Simulation"], dict] | None = None,
+                 contacts: Contacts | None = None, step: int = 0, t: float = 0.0,
+                 dt0: float | None = None):
+        """A new system, or (``contacts``, ``step``, ``t``, ``dt0`` given) a saved one resumed."""
         self.sc = sc
         self.disks = disks
         self.walls = walls
-        self.contacts: Contacts = make_contacts(disks.capacity, wall_pairs=4 * disks.capacity)
+        self.contacts: Contacts = contacts or make_contacts(disks.capacity,
+                                                            wall_pairs=4 * disks.capacity)
         self.writer = writer
         self.observe = observe
-        self.step = 0
+        self.step = step
         self.step_limit: int | None = None  # total steps after which run() raises StepLimit
-        self.t = 0.0
+        self.t = t
         self.kernel_seconds = 0.0
+        self.particle_steps = 0  # sum over kernel calls of disks x steps
         self.energy = np.zeros(L.N_ENERGY)
         self.sample = np.zeros(L.N_SAMPLE)
         self.history_every = Every(sc.output.history_every)
         self.snapshot_every = Every(sc.output.snapshot_every)
         self.dt_crit = critical_timestep(disks, walls)
         self.dt = sc.numerics.dt if sc.numerics.dt is not None else sc.numerics.safety * self.dt_crit
-        self.dt0 = self.dt  # timestep of the initial assembly: converts m/step speeds
+        self.dt0 = dt0 or self.dt  # timestep of the initial assembly: converts m/step speeds
         self.e0: float | None = None  # set when the first step is taken: see initial_energy()
         self.params = np.zeros(L.N_PARAMS)
         self.iparams = np.zeros(L.N_IPARAMS, np.int64)
@@ -107,7 +112,7 @@ class Simulation:
         self.mass_added = 0.0
         self.n_broken = 0
         self.last_events: dict[str, np.ndarray] | None = None  # the last breakage batch
-        if sc.breakage is not None:
+        if sc.breakage is not None:  # keyed by seed and id: a resumed state gets the same
             n = disks.n
             disks.strength[:n] = strengths(sc.breakage, sc.run.seed, disks.radius[:n],
                                            disks.ids[:n])
@@ -190,6 +195,7 @@ class Simulation:
                 self.energy, self.sample,
             )
             self.kernel_seconds += time.perf_counter() - t0
+            self.particle_steps += done * d.n
             self.step += done
             self.t += done * self.dt
             remaining -= done

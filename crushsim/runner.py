@@ -1,9 +1,14 @@
-"""Run one scenario from start to finish: output file, protocol, timing, plots.
+"""Run one scenario from start to finish: output file, protocol, timing, plots; and twins.
 
-The HDF5 file is flushed at every history sample; whatever stops the run (its end, the step
-limit, an instability, Ctrl-C) the file is closed with ``/run`` attrs saying how it ended.
+The HDF5 file is flushed as it goes; whatever stops the run (its end, the step limit, an
+instability, Ctrl-C) the file is closed with ``/run`` attrs saying how it ended.
+
+Twins (SPEC section 2): the crushable run and its unbreakable twin start from one recorded
+sample, the state after the protocol's ``prepare`` stages, settled with breakage off and saved
+to ``<name>_sample.h5``; each twin's ``/run`` attrs name the sample file and its SHA-256.
 """
 
+import dataclasses
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -11,6 +16,7 @@ from pathlib import Path
 from crushsim.engine import Simulation, StepLimit, UnstableRun
 from crushsim.output.hdf5 import RunWriter
 from crushsim.output.plots import plot_run
+from crushsim.output.states import file_digest, load_state, save_state
 from crushsim.output.xdmf import write_xdmf
 from crushsim.protocols import PROTOCOLS
 from crushsim.scenario import Scenario, dump
@@ -22,6 +28,8 @@ class RunSummary:
     status: str
     steps: int
     n_disks: int
+    particle_steps: int
+    n_broken: int
     wall_seconds: float
     kernel_seconds: float
     energy_error: float
@@ -29,24 +37,31 @@ class RunSummary:
 
     @property
     def particle_steps_per_second(self) -> float:
-        return self.n_disks * self.steps / self.kernel_seconds if self.kernel_seconds > 0 else 0.0
+        return self.particle_steps / self.kernel_seconds if self.kernel_seconds > 0 else 0.0
 
 
 def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool = True,
-                 max_steps: int | None = None) -> RunSummary:
-    """Run ``sc`` writing ``path``; ``max_steps`` caps the total steps (for smoke runs).
-    Raises UnstableRun after closing the file when the run goes unstable."""
+                 max_steps: int | None = None, sample: Path | None = None,
+                 attrs: dict | None = None) -> RunSummary:
+    """Run ``sc`` writing ``path``, from scratch or from a recorded ``sample``; ``max_steps``
+    caps the total steps (smoke runs). Raises UnstableRun after closing the file."""
     protocol = PROTOCOLS[sc.run.protocol]
     start = time.perf_counter()
-    disks, walls = protocol.build(sc)
+    if sample is None:
+        disks, walls = protocol.build(sc)
+        resume = {}
+    else:
+        disks, walls, contacts, saved = load_state(sample)
+        resume = dict(contacts=contacts, step=int(saved["step"]), t=float(saved["t"]),
+                      dt0=float(saved["dt0"]))
     writer = RunWriter(path, dump(sc), {"name": sc.run.name, "protocol": sc.run.protocol,
                                         "seed": sc.run.seed}, overwrite=overwrite)
-    status, failure = "completed", None
-    sim = None
+    status, failure, sim = "completed", None, None
+    first_step = resume.get("step", 0)
     try:
-        sim = Simulation(sc, disks, walls, writer=writer)
-        sim.step_limit = max_steps
-        protocol.run(sim)
+        sim = Simulation(sc, disks, walls, writer=writer, **resume)
+        sim.step_limit = None if max_steps is None else first_step + max_steps
+        (protocol.run if sample is None else protocol.load)(sim)
     except StepLimit:
         status = "step limit reached"
     except UnstableRun as exc:
@@ -56,21 +71,57 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
         raise
     finally:
         if sim is not None:
-            if sim.step > 0 and not sim.history_every.due(sim.step):
+            if sim.step > first_step and not sim.history_every.due(sim.step):
                 sim.record(check=False)
             if not sim.snapshot_every.due(sim.step):
                 sim.snapshot()
             energy_error = sim.budget()["energy_error"]
-            writer.set_attrs("run", status=status, steps=sim.step, n_disks=sim.disks.n,
-                             wall_seconds=time.perf_counter() - start,
-                             kernel_seconds=sim.kernel_seconds, dt0=sim.dt0, dt=sim.dt,
-                             dt_crit=sim.dt_crit, energy_error=energy_error,
-                             message=str(failure) if failure else "")
+            writer.set_attrs(
+                "run", status=status, steps=sim.step - first_step, n_disks=sim.disks.n,
+                n_broken=sim.n_broken, mass_removed=sim.mass_removed, mass_added=sim.mass_added,
+                mass_conserved=bool(sc.breakage and sc.breakage.conserve_mass),
+                wall_seconds=time.perf_counter() - start, kernel_seconds=sim.kernel_seconds,
+                particle_steps=sim.particle_steps, dt0=sim.dt0, dt=sim.dt, dt_crit=sim.dt_crit, energy_error=energy_error,
+                message=str(failure) if failure else "", **(attrs or {}))
         writer.close()
         write_xdmf(path)  # lets ParaView open the snapshots
     figures = tuple(plot_run(path, path.parent)) if plots else ()
     if failure is not None:
         raise failure
-    return RunSummary(path=path, status=status, steps=sim.step, n_disks=sim.disks.n,
-                      wall_seconds=time.perf_counter() - start, kernel_seconds=sim.kernel_seconds,
-                      energy_error=energy_error, figures=figures)
+    return RunSummary(path=path, status=status, steps=sim.step - first_step, n_disks=sim.disks.n,
+                      particle_steps=sim.particle_steps, n_broken=sim.n_broken, wall_seconds=time.perf_counter() - start,
+                      kernel_seconds=sim.kernel_seconds, energy_error=energy_error,
+                      figures=figures)
+
+
+def record_sample(sc: Scenario, path: Path) -> Path:
+    """Build and ``prepare`` the scenario with breakage off; save the state to ``path``."""
+    protocol = PROTOCOLS[sc.run.protocol]
+    unbroken = dataclasses.replace(sc, breakage=None)
+    disks, walls = protocol.build(unbroken)
+    sim = Simulation(unbroken, disks, walls)
+    protocol.prepare(sim)
+    save_state(path, sim.disks, sim.walls, sim.contacts, step=sim.step, t=sim.t, dt0=sim.dt0,
+               scenario_toml=dump(sc))
+    return path
+
+
+def run_twins(sc: Scenario, path: Path, overwrite: bool = False, plots: bool = True,
+              max_steps: int | None = None) -> list[RunSummary]:
+    """The crushable run (``path``) and its unbreakable twin (``<stem>_unbreakable.h5``) from
+    one recorded sample (``<stem>_sample.h5``)."""
+    if sc.breakage is None:
+        raise ValueError("--twins needs a [breakage] table: the scenario is unbreakable already")
+    twin = path.with_name(f"{path.stem}_unbreakable{path.suffix}")
+    for p in (path, twin):
+        if p.exists() and not overwrite:
+            raise FileExistsError(f"{p} already exists; pass --overwrite to replace it")
+    sample = record_sample(sc, path.with_name(f"{path.stem}_sample{path.suffix}"))
+    shared = {"sample": str(sample), "sample_sha256": file_digest(sample)}
+    out = []
+    for variant, scenario, target in (("crushable", sc, path),
+                                      ("unbreakable", dataclasses.replace(sc, breakage=None), twin)):
+        out.append(run_scenario(scenario, target, overwrite=overwrite, plots=plots,
+                                max_steps=max_steps, sample=sample,
+                                attrs={**shared, "twin": variant}))
+    return out

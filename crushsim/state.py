@@ -198,3 +198,23 @@ def grow_wall_pairs(c: Contacts, needed: int) -> None:
         size *= 2
     c.wp_disk, c.wp_wall = _grown(c.wp_disk, size), _grown(c.wp_wall, size)
     c.wp_fs, c.wp_fn = _grown(c.wp_fs, size), _grown(c.wp_fn, size)
+
+
+def disks_from_arrays(n: int, arrays: dict[str, np.ndarray], spare: float = 0.5) -> Disks:
+    """Disks from saved per-disk arrays (the first ``n`` rows), with ``spare`` extra capacity."""
+    cap = max(int(n * (1.0 + spare)), n + 8)
+    return Disks(n=n, **{k: _grown(np.asarray(v)[:n], cap) for k, v in arrays.items()})
+
+
+def walls_from_arrays(arrays: dict[str, np.ndarray], body_names: list[str]) -> Walls:
+    return Walls(**{k: np.array(v) for k, v in arrays.items()}, body_names=list(body_names))
+
+
+def contacts_from_arrays(arrays: dict[str, np.ndarray], disk_capacity: int) -> Contacts:
+    """Contacts from saved arrays; row pointers extended to the disks' capacity."""
+    c = Contacts(**{k: np.array(v) for k, v in arrays.items()})
+    n = c.rowptr.shape[0] - 1
+    rowptr = np.full(disk_capacity + 1, c.rowptr[-1], np.int64)
+    rowptr[: n + 1] = c.rowptr
+    c.rowptr = rowptr
+    return c

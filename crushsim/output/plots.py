@@ -127,6 +127,25 @@ def save_figure(fig: Figure, path: Path) -> Path:
     return path
 
 
+def size_distribution_figure(snaps: list[dict], labels: list[str]) -> Figure:
+    """Grain size distribution by mass (disk area, unit thickness): percent of the mass in
+    disks smaller than d, against the diameter d on a log axis, one curve per snapshot."""
+    fig = Figure(figsize=(6.0, 4.5))
+    ax = fig.add_subplot()
+    for snap, label in zip(snaps, labels):
+        d = np.sort(2.0 * np.asarray(snap["r"]))
+        area = d**2
+        finer = 100.0 * np.cumsum(area) / area.sum()
+        ax.step(d * 1e3, finer, where="post", label=label)
+    ax.set_xscale("log")
+    ax.set_xlabel("diameter d [mm]")
+    ax.set_ylabel("mass finer than d [%]")
+    ax.set_ylim(0.0, 100.0)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    return fig
+
+
 def plot_run(h5_path: Path, out_dir: Path) -> list[Path]:
     """Write ``<stem>_force_void_ratio.png`` (if the history has ``top_force`` and ``void_ratio``)
     and ``<stem>_snapshot.png`` (last snapshot, if any) into ``out_dir``; return their paths."""
@@ -141,4 +160,9 @@ def plot_run(h5_path: Path, out_dir: Path) -> list[Path]:
         name = read_attrs(h5_path, "scenario").get("name", stem)
         title = f"{name}: step {int(snap['step'])}, t = {snap['t']:.4g} s"
         written.append(save_figure(snapshot_figure(snap, title), out_dir / f"{stem}_snapshot.png"))
+        if "n_broken" in history:  # a crushable run: how the grading changed
+            first = read_snapshot(h5_path, 0)
+            labels = [f"step {int(first['step'])}", f"step {int(snap['step'])}"]
+            written.append(save_figure(size_distribution_figure([first, snap], labels),
+                                       out_dir / f"{stem}_size_distribution.png"))
     return written

@@ -1,7 +1,8 @@
 """One small module per test; ``PROTOCOLS`` names them.
 
-Each protocol module has ``build(sc) -> (disks, walls)`` (the initial sample and geometry)
-and ``run(sim)`` (its stages, from settling to the end of loading).
+Each protocol module has ``build(sc) -> (disks, walls)`` (the initial sample and geometry),
+``prepare(sim)`` (its stages up to the recorded sample that twin runs share), ``load(sim)``
+(the stages from that sample to the end of loading), and ``run(sim)`` (both).
 """
 
 from crushsim.protocols import oedometer

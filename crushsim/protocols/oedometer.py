@@ -1,13 +1,16 @@
 """Oedometer (confined uniaxial compression), SPEC section 3, first row.
 
-Stages: 0 settle the random sample under gravity in an open box; place the top platen just
-above the highest disk (``gap_over_radius`` mean radii); 1 move it down at ``wall_speed``
-until the top-wall force reaches ``stop_force`` or the axial strain reaches ``stop_strain``
-(strain = platen travel / sample height at the start of loading).
+``prepare`` (stage 0): settle the random sample under gravity in an open box, cut the side
+walls to the box height. The state after it is the recorded sample twins start from.
+``load`` (stage 1): place the top platen just above the highest disk (``gap_over_radius``
+mean radii) and move it down at ``wall_speed`` until the top-wall force reaches
+``stop_force`` or the axial strain reaches ``stop_strain`` (platen travel over the sample
+height at the start of loading).
 
 History columns added: stage, top_force and bottom_force (N, compressive positive), top_y (m),
 strain, void_ratio of the whole sample and of its upper and lower halves (from the exact disk
-areas inside the region between the bottom wall and the platen, split at mid height).
+areas inside the region between the bottom wall and the platen, split at mid height), and the
+inertial number I = (strain rate) d_mean / sqrt(p / rho) of the loading, p the platen stress.
 """
 
 from dataclasses import dataclass
@@ -23,6 +26,10 @@ from crushsim.scenario import Scenario
 from crushsim.state import make_disks, make_walls
 
 
+class SampleTooTall(RuntimeError):
+    """The settled sample does not fit in the box."""
+
+
 @dataclass
 class Oedometer:
     """What the observer needs to know of the test in progress."""
@@ -30,6 +37,7 @@ class Oedometer:
     width: float
     stage: int = 0
     height0: float = np.nan  # sample height at the start of loading, m
+    strain_rate: float = 0.0  # 1/s
 
 
 def build(sc: Scenario) -> tuple:
@@ -38,7 +46,7 @@ def build(sc: Scenario) -> tuple:
     radii = draw_radii(rng, d.count, d.radius, d.radius_spread)
     top = generation_height(radii, w.width, w.height)
     x, y, r = place_disks(rng, radii, 0.0, w.width, 0.0, top)
-    disks = make_disks(x, y, r, d.density, d.kn, d.ks, d.mu)
+    disks = make_disks(x, y, r, d.density, d.kn, d.ks, d.mu, spare=1.0)
     bodies = open_box(w.width, top + 2.0 * r.max())
     bodies["top"] = platen(0.0, w.width, top + 2.0 * r.max())
     walls = make_walls(bodies, sc.walls.kn, sc.walls.ks, sc.walls.mu)
@@ -48,13 +56,15 @@ def build(sc: Scenario) -> tuple:
 def observe(test: Oedometer, sim: Simulation) -> dict[str, float]:
     d, walls = sim.disks, sim.walls
     top_y = float(walls.seg[walls.body_index("top"), 1])
+    top_force = float(walls.body_force("top")[1])
     row = {
         "stage": float(test.stage),
-        "top_force": float(walls.body_force("top")[1]),
+        "top_force": top_force,
         "bottom_force": float(-walls.body_force("bottom")[1]),
         "top_y": top_y,
         "strain": (test.height0 - top_y) / test.height0 if test.stage == 1 else 0.0,
         "void_ratio": np.nan, "void_ratio_upper": np.nan, "void_ratio_lower": np.nan,
+        "inertial_number": np.nan,
     }
     if test.stage == 1:
         yc, r = d.pos[: d.n, 1], d.radius[: d.n]
@@ -63,20 +73,18 @@ def observe(test: Oedometer, sim: Simulation) -> dict[str, float]:
                               ("void_ratio_upper", (mid, top_y))):
             solid = analyze.disk_area_in_band(yc, r, y0, y1).sum()
             row[key] = float(analyze.void_ratio(solid, test.width * (y1 - y0)))
+        stress = top_force / test.width
+        if stress > 0:
+            density = sim.sc.disks.density
+            row["inertial_number"] = test.strain_rate * 2 * r.mean() / np.sqrt(stress / density)
     return row
 
 
-class SampleTooTall(RuntimeError):
-    """The settled sample does not fit in the box."""
-
-
-def run(sim: Simulation) -> None:
+def prepare(sim: Simulation) -> None:
     sc = sim.sc
-    cfg = sc.oedometer
     test = Oedometer(width=sc.box.width)
     sim.observe = lambda s: observe(test, s)
     settle(sim)
-
     d = sim.disks
     surface = float((d.pos[: d.n, 1] + d.radius[: d.n]).max())
     if surface > sc.box.height:
@@ -86,14 +94,19 @@ def run(sim: Simulation) -> None:
     walls = sim.walls
     for side in ("left", "right"):  # the sides were as tall as the generation region
         walls.seg[walls.body == walls.body_index(side), 3] = sc.box.height
+
+
+def load(sim: Simulation) -> None:
+    sc, cfg, d, walls = sim.sc, sim.sc.oedometer, sim.disks, sim.walls
+    surface = float((d.pos[: d.n, 1] + d.radius[: d.n]).max())
     top = walls.body_index("top")
     place_at = surface + cfg.gap_over_radius * sc.disks.radius
     walls.translate_body("top", 0.0, place_at - walls.seg[walls.body == top][0, 1])
     sim.rebuild()
     speed = cfg.wall_speed.per_second(sim.dt0)
     walls.vel[top] = (0.0, -speed)
-    test.stage = 1
-    test.height0 = place_at
+    test = Oedometer(width=sc.box.width, stage=1, height0=place_at, strain_rate=speed / place_at)
+    sim.observe = lambda s: observe(test, s)
     sim.snapshot()
 
     def done(s: Simulation) -> bool:
@@ -102,4 +115,9 @@ def run(sim: Simulation) -> None:
                 or (cfg.stop_strain is not None and row["strain"] >= cfg.stop_strain))
 
     travel = (cfg.stop_strain or 0.9) * place_at
-    sim.run(int(travel / (speed * sim.dt)) + 1, until=done)
+    sim.run(int(travel / (speed * sim.dt0)) * 50 + 1, until=done)
+
+
+def run(sim: Simulation) -> None:
+    prepare(sim)
+    load(sim)

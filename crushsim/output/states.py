@@ -1,0 +1,55 @@
+"""Saved states (recorded samples) as HDF5, never pickle: opening one runs no code.
+
+``/state`` holds the disk arrays (first n rows), the walls and their bodies, the contact lists
+with their shear history, and attrs n, step, t, dt0 (the timestep of the initial unbroken
+assembly, which converts m/step speeds), name, crushsim_version.
+"""
+
+import hashlib
+from dataclasses import fields
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from crushsim import __version__
+from crushsim.state import (Contacts, Disks, Walls, contacts_from_arrays, disks_from_arrays,
+                            walls_from_arrays)
+
+
+def save_state(path: Path, disks: Disks, walls: Walls, contacts: Contacts, *, step: int,
+               t: float, dt0: float, scenario_toml: str) -> None:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    n = disks.n
+    with h5py.File(path, "w") as f:
+        g = f.create_group("state")
+        g.attrs.update(n=n, step=step, t=t, dt0=dt0, crushsim_version=__version__,
+                       scenario=scenario_toml)
+        for name, a in disks.arrays().items():
+            g.create_dataset(f"disks/{name}", data=a[:n])
+        for fld in fields(Walls):
+            if fld.name != "body_names":
+                g.create_dataset(f"walls/{fld.name}", data=getattr(walls, fld.name))
+        g.attrs["body_names"] = walls.body_names
+        for fld in fields(Contacts):
+            a = getattr(contacts, fld.name)
+            g.create_dataset(f"contacts/{fld.name}", data=a[: n + 1] if fld.name == "rowptr" else a)
+
+
+def load_state(path: Path) -> tuple[Disks, Walls, Contacts, dict]:
+    """(disks, walls, contacts, attrs) of a saved state."""
+    with h5py.File(path, "r") as f:
+        g = f["state"]
+        attrs = {k: (v.item() if isinstance(v, np.generic) else v) for k, v in g.attrs.items()}
+        disks = disks_from_arrays(int(attrs["n"]), {k: v[()] for k, v in g["disks"].items()})
+        walls = walls_from_arrays({k: v[()] for k, v in g["walls"].items()},
+                                  [str(b) for b in attrs["body_names"]])
+        contacts = contacts_from_arrays({k: v[()] for k, v in g["contacts"].items()},
+                                        disks.capacity)
+    return disks, walls, contacts, attrs
+
+
+def file_digest(path: Path) -> str:
+    """SHA-256 of a file, to say in each twin which sample it started from."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
