@@ -81,8 +81,10 @@ class Simulation:
     def __init__(self, sc: Scenario, disks: Disks, walls: Walls, writer=None,
                  observe: Callable[["Simulation"], dict] | None = None,
                  contacts: Contacts | None = None, step: int = 0, t: float = 0.0,
-                 dt0: float | None = None):
-        """A new system, or (``contacts``, ``step``, ``t``, ``dt0`` given) a saved one resumed."""
+                 dt0: float | None = None, energy: np.ndarray | None = None,
+                 e0: float | None = None):
+        """A new system, or (``contacts``, ``step``, ``t``, ``dt0``, ``energy``, ``e0`` given)
+        a saved one resumed, its energy budget carried on."""
         self.sc = sc
         self.disks = disks
         self.walls = walls
@@ -95,14 +97,14 @@ class Simulation:
         self.t = t
         self.kernel_seconds = 0.0
         self.particle_steps = 0  # sum over kernel calls of disks x steps
-        self.energy = np.zeros(L.N_ENERGY)
+        self.energy = np.zeros(L.N_ENERGY) if energy is None else np.array(energy, np.float64)
         self.sample = np.zeros(L.N_SAMPLE)
         self.history_every = Every(sc.output.history_every)
         self.snapshot_every = Every(sc.output.snapshot_every)
         self.dt_crit = critical_timestep(disks, walls)
         self.dt = sc.numerics.dt if sc.numerics.dt is not None else sc.numerics.safety * self.dt_crit
         self.dt0 = dt0 or self.dt  # timestep of the initial assembly: converts m/step speeds
-        self.e0: float | None = None  # set when the first step is taken: see initial_energy()
+        self.e0: float | None = e0  # set when the first step is taken: see initial_energy()
         self.params = np.zeros(L.N_PARAMS)
         self.iparams = np.zeros(L.N_IPARAMS, np.int64)
         self._set_params()

@@ -53,7 +53,7 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
     else:
         disks, walls, contacts, saved = load_state(sample)
         resume = dict(contacts=contacts, step=int(saved["step"]), t=float(saved["t"]),
-                      dt0=float(saved["dt0"]))
+                      dt0=float(saved["dt0"]), energy=saved["energy"], e0=float(saved["e0"]))
     writer = RunWriter(path, dump(sc), {"name": sc.run.name, "protocol": sc.run.protocol,
                                         "seed": sc.run.seed}, overwrite=overwrite)
     status, failure, sim = "completed", None, None
@@ -102,7 +102,7 @@ def record_sample(sc: Scenario, path: Path) -> Path:
     sim = Simulation(unbroken, disks, walls)
     protocol.prepare(sim)
     save_state(path, sim.disks, sim.walls, sim.contacts, step=sim.step, t=sim.t, dt0=sim.dt0,
-               scenario_toml=dump(sc))
+               scenario_toml=dump(sc), energy=sim.energy, e0=sim.e0)
     return path
 
 
