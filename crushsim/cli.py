@@ -65,7 +65,7 @@ def run(
         else:
             summaries = [run_scenario(sc, path, overwrite=overwrite, plots=plots,
                                       max_steps=max_steps, sample=sample)]
-    except (FileExistsError, PackingError, SampleTooTall, NotSettled, ValueError) as exc:
+    except (FileExistsError, PackingError, SampleTooTall, NotSettled, ScenarioError) as exc:
         fail(f"{scenario}: {exc}", 2)
     except UnstableRun as exc:
         fail(f"{scenario}: {exc}; the file {path} holds the run up to that point", 3)

@@ -19,7 +19,7 @@ from crushsim.output.plots import plot_run
 from crushsim.output.states import file_digest, load_state, save_state
 from crushsim.output.xdmf import write_xdmf
 from crushsim.protocols import PROTOCOLS
-from crushsim.scenario import Scenario, dump
+from crushsim.scenario import Scenario, ScenarioError, dump
 
 
 @dataclass(frozen=True)
@@ -111,7 +111,8 @@ def run_twins(sc: Scenario, path: Path, overwrite: bool = False, plots: bool = T
     """The crushable run (``path``) and its unbreakable twin (``<stem>_unbreakable.h5``) from
     one recorded sample (``<stem>_sample.h5``)."""
     if sc.breakage is None:
-        raise ValueError("--twins needs a [breakage] table: the scenario is unbreakable already")
+        raise ScenarioError("--twins needs a [breakage] table: the scenario is unbreakable "
+                            "already; add [breakage] or run without --twins")
     twin = path.with_name(f"{path.stem}_unbreakable{path.suffix}")
     for p in (path, twin):
         if p.exists() and not overwrite:

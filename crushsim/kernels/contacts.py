@@ -67,3 +67,22 @@ def shear_force(fs_old, ks, vt, dt, mu, fn):
 def spring_energy(f, k):
     """Energy stored in a linear spring carrying force f, f^2 / (2 k) (J); 0 for k = 0."""
     return 0.5 * f * f / k if k > 0.0 else 0.0
+
+
+@jit
+def contact_response(overlap, vn, vt, fs_old, k_n, k_s, mu, beta_n, m_eff, dt):
+    """The whole contact law for one step: (fn_el, fn, fs, friction loss, dashpot loss).
+
+    fn_el = kn overlap is the spring (the energy it stores is fn_el^2 / (2 kn)); fn adds the
+    dashpot c vn when beta_n > 0 (it acts while the bodies overlap, so restitution is
+    exp(-pi beta / sqrt(1 - beta^2))); fs is the capped incremental shear force. Losses in J.
+    """
+    fn_el = normal_force(k_n, overlap)
+    fn = fn_el
+    viscous = 0.0
+    if beta_n > 0.0:
+        c_n = dashpot_coefficient(beta_n, m_eff, k_n)
+        fn += c_n * vn
+        viscous = c_n * vn * vn * dt
+    fs, friction = shear_force(fs_old, k_s, vt, dt, mu, fn_el)
+    return fn_el, fn, fs, friction, viscous

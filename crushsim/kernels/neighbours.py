@@ -12,8 +12,6 @@ carries it over to the new list by merging the sorted rows, so a contact that pe
 its shear force however often the list is rebuilt.
 """
 
-import math
-
 import numpy as np
 
 from crushsim.kernels._jit import jit
@@ -182,14 +180,3 @@ def brute_force_pairs(n, pos, radius, skin):
         result[k, 0] = out[k][0]
         result[k, 1] = out[k][1]
     return result
-
-
-@jit
-def max_displacement(n, pos, pos_ref):
-    """Largest |x_i - x_ref_i| over the disks, m."""
-    worst = 0.0
-    for i in range(n):
-        dx = pos[i, 0] - pos_ref[i, 0]
-        dy = pos[i, 1] - pos_ref[i, 1]
-        worst = max(worst, dx * dx + dy * dy)
-    return math.sqrt(worst)

@@ -23,13 +23,7 @@ import numpy as np
 
 from crushsim.kernels import layout as L
 from crushsim.kernels._jit import jit
-from crushsim.kernels.contacts import (
-    dashpot_coefficient,
-    normal_force,
-    series,
-    shear_force,
-    spring_energy,
-)
+from crushsim.kernels.contacts import contact_response, series, spring_energy
 from crushsim.kernels.neighbours import (
     build_pairs,
     build_wall_pairs,
@@ -91,6 +85,15 @@ def _needs_rebuild(n, pos, pos_ref, bdisp, bdisp_ref, skin):
     disk = math.sqrt(disk)
     wall = math.sqrt(wall)
     return 2.0 * disk > skin or disk + wall > skin
+
+
+@jit
+def _sample_contact(sample, fn_el, fn, fs, k_n, k_s):
+    """Add one force-carrying contact to the instantaneous sample."""
+    sample[L.E_STRAIN_N] += spring_energy(fn_el, k_n)
+    sample[L.E_STRAIN_S] += spring_energy(fs, k_s)
+    sample[L.SUM_CONTACT] += math.sqrt(fn * fn + fs * fs)
+    sample[L.N_CONTACTS] += 1.0
 
 
 @jit
@@ -190,15 +193,11 @@ def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn
                 vt = dvx * tx + dvy * ty + spin[i] * arm_i + spin[j] * arm_j
                 k_n = series(kn[i], kn[j])
                 k_s = series(ks[i], ks[j])
-                fn_el = normal_force(k_n, overlap)
-                fn_tot = fn_el
-                if beta_n > 0.0:
-                    m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
-                    c_n = dashpot_coefficient(beta_n, m_eff, k_n)
-                    fn_tot += c_n * vn
-                    energy[L.D_VISCOUS] += c_n * vn * vn * dt
-                fs_new, loss = shear_force(fs[k], k_s, vt, dt, min(mu[i], mu[j]), fn_el)
+                m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
+                fn_el, fn_tot, fs_new, loss, visc = contact_response(
+                    overlap, vn, vt, fs[k], k_n, k_s, min(mu[i], mu[j]), beta_n, m_eff, dt)
                 energy[L.D_FRICTION] += loss
+                energy[L.D_VISCOUS] += visc
                 fs[k] = fs_new
                 fn[k] = fn_el
                 fx = -fn_tot * nx + fs_new * tx
@@ -214,10 +213,7 @@ def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn
                 _keep_largest(i, fn_el, nx, ny, pmax, pdir)
                 _keep_largest(j, fn_el, nx, ny, pmax, pdir)
                 if last:
-                    sample[L.E_STRAIN_N] += spring_energy(fn_el, k_n)
-                    sample[L.E_STRAIN_S] += spring_energy(fs_new, k_s)
-                    sample[L.SUM_CONTACT] += math.sqrt(fn_tot * fn_tot + fs_new * fs_new)
-                    sample[L.N_CONTACTS] += 1.0
+                    _sample_contact(sample, fn_el, fn_tot, fs_new, k_n, k_s)
 
         # --- disk-wall contacts (the wall is body j: no spin, velocity of its rigid body) ------
         w_boundary = 0.0
@@ -248,14 +244,10 @@ def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn
             vt = dvx * tx + dvy * ty + spin[i] * arm_i
             k_n = series(kn[i], wkn[w])
             k_s = series(ks[i], wks[w])
-            fn_el = normal_force(k_n, overlap)
-            fn_tot = fn_el
-            if beta_n > 0.0:
-                c_n = dashpot_coefficient(beta_n, mass[i], k_n)
-                fn_tot += c_n * vn
-                energy[L.D_VISCOUS] += c_n * vn * vn * dt
-            fs_new, loss = shear_force(wp_fs[k], k_s, vt, dt, min(mu[i], wmu[w]), fn_el)
+            fn_el, fn_tot, fs_new, loss, visc = contact_response(
+                overlap, vn, vt, wp_fs[k], k_n, k_s, min(mu[i], wmu[w]), beta_n, mass[i], dt)
             energy[L.D_FRICTION] += loss
+            energy[L.D_VISCOUS] += visc
             wp_fs[k] = fs_new
             wp_fn[k] = fn_el
             fx = -fn_tot * nx + fs_new * tx
@@ -271,10 +263,7 @@ def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn
             wcoord[i] += 1
             _keep_largest(i, fn_el, nx, ny, pmax, pdir)
             if last:
-                sample[L.E_STRAIN_N] += spring_energy(fn_el, k_n)
-                sample[L.E_STRAIN_S] += spring_energy(fs_new, k_s)
-                sample[L.SUM_CONTACT] += math.sqrt(fn_tot * fn_tot + fs_new * fs_new)
-                sample[L.N_CONTACTS] += 1.0
+                _sample_contact(sample, fn_el, fn_tot, fs_new, k_n, k_s)
 
         # friction and dashpot losses of this step belong to the motion up to t, boundary,
         # gravity and damping work to the motion from t to t + dt: the sample sits between them
