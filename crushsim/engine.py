@@ -104,7 +104,7 @@ class Simulation:
         self.dt_crit = critical_timestep(disks, walls)
         self.dt = sc.numerics.dt if sc.numerics.dt is not None else sc.numerics.safety * self.dt_crit
         self.dt0 = dt0 or self.dt  # timestep of the initial assembly: converts m/step speeds
-        self.e0: float | None = e0  # set when the first step is taken: see initial_energy()
+        self.e0: float | None = e0  # set when the first step is taken: see mechanical_energy()
         self.params = np.zeros(L.N_PARAMS)
         self.iparams = np.zeros(L.N_IPARAMS, np.int64)
         self._set_params()
@@ -169,7 +169,7 @@ class Simulation:
         else:
             grow_wall_pairs(self.contacts, needed)
 
-    def initial_energy(self) -> float:
+    def mechanical_energy(self) -> float:
         """Kinetic energy of the current velocities plus the energy in the contact springs, J."""
         d, w, c = self.disks, self.walls, self.contacts
         n = d.n
@@ -183,7 +183,7 @@ class Simulation:
     def _advance(self, n_steps: int) -> None:
         d, w, c = self.disks, self.walls, self.contacts
         if self.e0 is None:
-            self.e0 = self.initial_energy()
+            self.e0 = self.mechanical_energy()
         remaining = n_steps
         while remaining > 0:
             t0 = time.perf_counter()
@@ -212,13 +212,13 @@ class Simulation:
     def _break(self) -> None:
         """Replace the overloaded disks, book energy and mass, rebuild, update dt, log events."""
         cfg = self.sc.breakage
-        before = self.initial_energy()
+        before = self.mechanical_energy()
         floor = self.mass_floor() if cfg.mass_scaling else 0.0
         # the step that found the break is complete: it belongs to the step before self.step
         rows = break_batch(self.disks, self.contacts, cfg, self.sc.run.seed, self.step - 1,
                            self.t - self.dt, floor)
         self.rebuild()
-        self.d_breakage += before - self.initial_energy()
+        self.d_breakage += before - self.mechanical_energy()
         self.mass_removed += float(rows["mass_removed"].sum())
         self.mass_added += float(rows["mass_added"].sum())
         self.n_broken += len(rows["id"])

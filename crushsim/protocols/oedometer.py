@@ -114,6 +114,8 @@ def load(sim: Simulation) -> None:
         return ((cfg.stop_force is not None and row["top_force"] >= cfg.stop_force)
                 or (cfg.stop_strain is not None and row["strain"] >= cfg.stop_strain))
 
+    # at most the steps to travel the stop strain (or 90 % of the height) at dt0, with room
+    # for breakage to shrink dt by 50 times; `done` ends it much sooner
     travel = (cfg.stop_strain or 0.9) * place_at
     sim.run(int(travel / (speed * sim.dt0)) * 50 + 1, until=done)
 
