@@ -51,19 +51,24 @@ class Every:
         return step % self.interval == 0
 
 
-def critical_timestep(disks: Disks, walls: Walls) -> float:
-    """min over disks of sqrt(m/k) and sqrt(I/(k_s r^2)), s.
-
-    k is the disk's stiffness in series with the stiffest body it can touch (any disk or wall),
-    for the normal spring (translation) and the shear spring (rotation, arm r).
-    """
+def effective_stiffness(disks: Disks, walls: Walls) -> tuple[np.ndarray, np.ndarray]:
+    """Each disk's normal and shear stiffness in series with the stiffest body it can touch
+    (any disk or wall), N/m: two arrays (n,)."""
     n = disks.n
     kn_max = max(disks.kn[:n].max(), walls.kn.max(initial=0.0))
     ks_max = max(disks.ks[:n].max(), walls.ks.max(initial=0.0))
     kn = disks.kn[:n] * kn_max / (disks.kn[:n] + kn_max)
-    dt = np.sqrt(disks.mass[:n] / kn).min()
     ks_sum = disks.ks[:n] + ks_max
     ks = np.divide(disks.ks[:n] * ks_max, ks_sum, out=np.zeros(n), where=ks_sum > 0)
+    return kn, ks
+
+
+def critical_timestep(disks: Disks, walls: Walls) -> float:
+    """min over disks of sqrt(m / k_n) (translation) and sqrt(I / (k_s r^2)) (rotation), s,
+    with the stiffnesses of ``effective_stiffness``."""
+    n = disks.n
+    kn, ks = effective_stiffness(disks, walls)
+    dt = np.sqrt(disks.mass[:n] / kn).min()
     rot = ks > 0
     if rot.any():
         r = disks.radius[:n][rot]
@@ -146,11 +151,11 @@ class Simulation:
         self.params[L.DT] = self.dt
 
     def mass_floor(self) -> float:
-        """Smallest fragment mass that keeps dt_crit * safety at dt0 under mass scaling, kg."""
-        d, w = self.disks, self.walls
-        k_max = max(d.kn[: d.n].max(), w.kn.max(initial=0.0), 2 * d.ks[: d.n].max(),
-                    2 * w.ks.max(initial=0.0))
-        return k_max * (self.dt0 / self.sc.numerics.safety) ** 2
+        """Mass scaling: the smallest mass of a uniform disk (I = m r^2 / 2) whose critical
+        timestep is still the initial one, dt0 / safety, kg. From critical_timestep:
+        m >= k_n dt^2 and m >= 2 k_s dt^2."""
+        kn, ks = effective_stiffness(self.disks, self.walls)
+        return float(max(kn.max(), 2.0 * ks.max()) * (self.dt0 / self.sc.numerics.safety) ** 2)
 
     def rebuild(self) -> None:
         """Rebuild the neighbour lists now (after a wall or disk was placed by hand)."""

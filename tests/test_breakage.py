@@ -136,3 +136,15 @@ def test_weibull_strengths_have_the_asked_modulus():
     assert shape == pytest.approx(4.0, rel=0.05)
     assert scale == pytest.approx(1e6, rel=0.02)  # sigma_ref (r / r_ref)^-1 at r = 3 mm
     np.testing.assert_array_equal(s[:5], strengths(sc.breakage, 7, np.full(5, 0.003), ids[:5]))
+
+
+def test_mass_scaling_holds_the_timestep_and_books_the_added_mass():
+    sim = disk_between_platens(0.003, sides=True,
+                               extra="[damping]\n\n[breakage]\nmass_scaling = true")
+    crush(sim)
+    assert sim.dt == pytest.approx(sim.dt0, rel=1e-12)  # the R/6 fragments are heavier
+    assert sim.mass_added > 0
+    m0 = 2500.0 * math.pi * 0.003**2
+    total = sim.disks.mass[: sim.disks.n].sum()
+    assert total == pytest.approx(m0 - sim.mass_removed + sim.mass_added, rel=1e-12)
+    assert sim.last_events["mass_added"][0] == pytest.approx(sim.mass_added)
