@@ -20,6 +20,7 @@ import time
 from dataclasses import dataclass
 from typing import Callable
 
+import numba
 import numpy as np
 
 from crushsim.breakage import break_batch, strengths
@@ -27,7 +28,12 @@ from crushsim.kernels import layout as L
 from crushsim.kernels.energy import strain_energy
 from crushsim.kernels.step import advance, rebuild
 from crushsim.scenario import Scenario
-from crushsim.state import Contacts, Disks, Walls, grow_pairs, grow_wall_pairs, make_contacts
+from crushsim.kernels.neighbours import relabel_pairs
+from crushsim.state import (Contacts, Disks, Walls, grow_pairs, grow_wall_pairs, make_contacts,
+                            permute_disks)
+
+
+PARALLEL_MIN_DISKS = 2000  # measured with `crushsim bench`: below it one thread is faster
 
 
 class UnstableRun(RuntimeError):
@@ -142,6 +148,14 @@ class Simulation:
             ip[L.COUNT_WALLS] = int(b.count_walls)
             ip[L.CHECK_EVERY] = b.check_every
             ip[L.FRAGMENT_DELAY] = b.fragment_delay
+        self.set_threads()
+
+    def set_threads(self) -> None:
+        """Serial below PARALLEL_MIN_DISKS disks, where thread start-up costs more than it
+        saves; otherwise [numerics] threads, 0 meaning all of numba's threads."""
+        wanted = self.sc.numerics.threads or numba.get_num_threads()
+        auto = self.sc.numerics.threads == 0
+        self.iparams[L.THREADS] = 1 if auto and self.disks.n < PARALLEL_MIN_DISKS else wanted
 
     def update_timestep(self) -> None:
         """Recompute dt_crit (after breakage made smaller disks) and, unless fixed, dt."""
@@ -165,8 +179,28 @@ class Simulation:
                                    c.rowptr, c.col, c.fs, c.fn, c.wp_count, c.wp_disk, c.wp_wall,
                                    c.wp_fs, c.wp_fn, self.params[L.SKIN])
             if code == L.DONE:
+                self.iparams[L.REBUILDS] += 1
                 return
             self._grow(code, needed)
+
+    def sort_spatially(self) -> None:
+        """Renumber the disks row by row of a grid of cells 4 mean radii wide, so that
+        neighbours sit near each other in memory (the contact pass reads both disks of a pair).
+        Deterministic: it depends on the positions alone."""
+        d = self.disks
+        n = d.n
+        cell = 4.0 * float(d.radius[:n].mean())
+        x, y = d.pos[:n, 0], d.pos[:n, 1]
+        cx = np.floor((x - x.min()) / cell).astype(np.int64)
+        cy = np.floor((y - y.min()) / cell).astype(np.int64)
+        order = np.lexsort((x, cx, cy))
+        permute_disks(d, self.contacts, order, relabel_pairs)
+        self.rebuild()
+
+    @property
+    def rebuild_count(self) -> int:
+        """Neighbour-list builds so far, in the kernel or asked for."""
+        return int(self.iparams[L.REBUILDS])
 
     def _grow(self, code: int, needed: int) -> None:
         if code == L.GROW_PAIRS:
@@ -229,6 +263,7 @@ class Simulation:
         self.n_broken += len(rows["id"])
         self.last_events = rows
         self.update_timestep()
+        self.set_threads()
         if self.writer is not None:
             self.writer.write_table("events/breakage", rows)
 

@@ -218,3 +218,24 @@ def contacts_from_arrays(arrays: dict[str, np.ndarray], disk_capacity: int) -> C
     rowptr[: n + 1] = c.rowptr
     c.rowptr = rowptr
     return c
+
+
+def permute_disks(d: Disks, c: Contacts, order: np.ndarray, relabel) -> None:
+    """Reorder the live disks: new row k holds old disk ``order[k]``. The pair lists are renamed
+    with ``relabel`` (kernels.neighbours.relabel_pairs), shear history kept."""
+    n = d.n
+    for a in d.arrays().values():
+        a[:n] = a[:n][order]
+    new_of = np.empty(n, np.int64)
+    new_of[order] = np.arange(n)
+    rowptr = np.zeros_like(c.rowptr)
+    col, fs, fn = np.zeros_like(c.col), np.zeros_like(c.fs), np.zeros_like(c.fn)
+    relabel(n, new_of, c.rowptr, c.col, c.fs, c.fn, rowptr, col, fs, fn)
+    rowptr[n + 1:] = rowptr[n]
+    c.rowptr, c.col, c.fs, c.fn = rowptr, col, fs, fn
+    n_wp = int(c.wp_count[0])
+    disk = new_of[c.wp_disk[:n_wp]]
+    by = np.lexsort((c.wp_wall[:n_wp], disk))
+    c.wp_disk[:n_wp] = disk[by]
+    for a in (c.wp_wall, c.wp_fs, c.wp_fn):
+        a[:n_wp] = a[:n_wp][by]

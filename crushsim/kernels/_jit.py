@@ -13,3 +13,8 @@ OPTIONS = dict(cache=True, nogil=True, fastmath=False, boundscheck=False, error_
 def jit(fn):
     """Compile ``fn`` in nopython mode with the project-wide options."""
     return numba.njit(**OPTIONS)(fn)
+
+
+def jit_parallel(fn):
+    """The same options with ``parallel=True``, for the few kernels that use ``prange``."""
+    return numba.njit(parallel=True, **OPTIONS)(fn)

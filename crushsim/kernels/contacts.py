@@ -56,7 +56,10 @@ def shear_force(fs_old, ks, vt, dt, mu, fn):
     zero while the contact sticks, positive when it slips or when a falling fn lowers the cap.
     """
     du = vt * dt
-    fs = coulomb_cap(fs_old - ks * du, mu, fn)
+    trial = fs_old - ks * du
+    fs = coulomb_cap(trial, mu, fn)
+    if fs == trial:  # the contact sticks: all the work went into the spring
+        return fs, 0.0
     loss = -0.5 * (fs_old + fs) * du
     if ks > 0.0:
         loss -= (fs * fs - fs_old * fs_old) / (2.0 * ks)

@@ -27,7 +27,9 @@ COUNT_WALLS = 2  # 1: wall contacts count in that coordination number
 CHECK_EVERY = 3  # steps between breakage checks
 FRAGMENT_DELAY = 4  # steps a fragment must exist before it may break
 STEP0 = 5  # global step number of the first step of this call
-N_IPARAMS = 6
+REBUILDS = 6  # neighbour-list builds so far (the kernel counts its own)
+THREADS = 7  # 1: serial; k > 1: contact and update passes in k chunks on numba's threads
+N_IPARAMS = 8
 
 # energy accumulators
 W_BOUNDARY = 0  # work done on the disks by moving walls

@@ -180,3 +180,44 @@ def brute_force_pairs(n, pos, radius, skin):
         result[k, 0] = out[k][0]
         result[k, 1] = out[k][1]
     return result
+
+
+@jit
+def relabel_pairs(n, new_of, rowptr, col, fs, fn, rowptr_out, col_out, fs_out, fn_out):
+    """The CSR pair list with disk i renamed ``new_of[i]``: pairs (a, b) stored in row min(a, b),
+    rows sorted, shear history kept. The scalar ``fs`` needs no sign change when a pair's order
+    flips: it is the shear force on the pair's first disk along that disk's tangent."""
+    n_pairs = rowptr[n]
+    count = np.zeros(n + 1, np.int64)
+    for i in range(n):
+        for k in range(rowptr[i], rowptr[i + 1]):
+            a = min(new_of[i], new_of[col[k]])
+            count[a + 1] += 1
+    for i in range(n):
+        count[i + 1] += count[i]
+    rowptr_out[: n + 1] = count
+    fill = count[:n].copy()
+    for i in range(n):
+        for k in range(rowptr[i], rowptr[i + 1]):
+            a = new_of[i]
+            b = new_of[col[k]]
+            if a > b:
+                a, b = b, a
+            m = fill[a]
+            col_out[m] = b
+            fs_out[m] = fs[k]
+            fn_out[m] = fn[k]
+            fill[a] += 1
+    for a in range(n):  # sort each row by column, carrying the history along
+        for m in range(rowptr_out[a] + 1, rowptr_out[a + 1]):
+            c, f, g = col_out[m], fs_out[m], fn_out[m]
+            q = m - 1
+            while q >= rowptr_out[a] and col_out[q] > c:
+                col_out[q + 1] = col_out[q]
+                fs_out[q + 1] = fs_out[q]
+                fn_out[q + 1] = fn_out[q]
+                q -= 1
+            col_out[q + 1] = c
+            fs_out[q + 1] = f
+            fn_out[q + 1] = g
+    return n_pairs

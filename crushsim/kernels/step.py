@@ -22,7 +22,9 @@ import math
 import numpy as np
 
 from crushsim.kernels import layout as L
-from crushsim.kernels._jit import jit
+from numba import prange
+
+from crushsim.kernels._jit import jit, jit_parallel
 from crushsim.kernels.contacts import contact_response, series, spring_energy
 from crushsim.kernels.neighbours import (
     build_pairs,
@@ -126,6 +128,302 @@ def breakage_check(n, radius, coord, wcoord, pmax, strength, born, util, step, i
 
 
 @jit
+def pair_forces(lo, hi, split, pos, vel, spin, radius, mass, kn, ks, mu, rowptr, col, fs, fn,
+                force, torque, coord, pmax, pdir, hforce, htorque, hcoord, hpmax, hpdir, acc,
+                sample, dt, beta_n, max_overlap, last):
+    """Disk-disk contacts of CSR rows lo..hi-1. Adds forces, torques, contact counts and the
+    largest normal force into ``force, torque, coord, pmax, pdir`` for disks below ``split``,
+    and into the halo arrays ``h*`` at index j - split for the partners j >= split (a thread's
+    share of a parallel pass writes only its own rows directly), slip and dashpot losses into
+    ``acc``, and, at the last step of a call, the contacts' share of ``sample``. Returns -1, or
+    the disk whose overlap is too large. Losses are summed locally and added to ``acc`` once:
+    threads must not share a cache line.
+    """
+    friction = 0.0
+    viscous = 0.0
+    bad = -1
+    for i in range(lo, hi):
+        if bad >= 0:
+            break
+        for k in range(rowptr[i], rowptr[i + 1]):
+            j = col[k]
+            dx = pos[j, 0] - pos[i, 0]
+            dy = pos[j, 1] - pos[i, 1]
+            dist = math.sqrt(dx * dx + dy * dy)
+            overlap = radius[i] + radius[j] - dist
+            if overlap <= 0.0 or dist == 0.0:
+                # the contact opened: the energy left in its shear spring is lost
+                if fs[k] != 0.0:
+                    friction += spring_energy(fs[k], series(ks[i], ks[j]))
+                    fs[k] = 0.0
+                fn[k] = 0.0
+                continue
+            if overlap > max_overlap * min(radius[i], radius[j]):
+                bad = i
+                break
+            inv = 1.0 / dist
+            nx = dx * inv
+            ny = dy * inv
+            tx = -ny
+            ty = nx
+            arm_i = radius[i] - 0.5 * overlap
+            arm_j = radius[j] - 0.5 * overlap
+            dvx = vel[i, 0] - vel[j, 0]
+            dvy = vel[i, 1] - vel[j, 1]
+            vn = dvx * nx + dvy * ny
+            vt = dvx * tx + dvy * ty + spin[i] * arm_i + spin[j] * arm_j
+            k_n = series(kn[i], kn[j])
+            k_s = series(ks[i], ks[j])
+            m_eff = mass[i] * mass[j] / (mass[i] + mass[j]) if beta_n > 0.0 else 0.0
+            fn_el, fn_tot, fs_new, loss, visc = contact_response(
+                overlap, vn, vt, fs[k], k_n, k_s, min(mu[i], mu[j]), beta_n, m_eff, dt)
+            friction += loss
+            viscous += visc
+            fs[k] = fs_new
+            fn[k] = fn_el
+            fx = -fn_tot * nx + fs_new * tx
+            fy = -fn_tot * ny + fs_new * ty
+            force[i, 0] += fx
+            force[i, 1] += fy
+            torque[i] += arm_i * fs_new
+            coord[i] += 1
+            _keep_largest(i, fn_el, nx, ny, pmax, pdir)
+            if j < split:
+                force[j, 0] -= fx
+                force[j, 1] -= fy
+                torque[j] += arm_j * fs_new
+                coord[j] += 1
+                _keep_largest(j, fn_el, nx, ny, pmax, pdir)
+            else:
+                h = j - split
+                hforce[h, 0] -= fx
+                hforce[h, 1] -= fy
+                htorque[h] += arm_j * fs_new
+                hcoord[h] += 1
+                _keep_largest(h, fn_el, nx, ny, hpmax, hpdir)
+            if last:
+                _sample_contact(sample, fn_el, fn_tot, fs_new, k_n, k_s)
+    acc[L.D_FRICTION] += friction
+    acc[L.D_VISCOUS] += viscous
+    return bad
+
+
+@jit
+def wall_forces(wp_count, wp_disk, wp_wall, wp_fs, wp_fn, seg, wkn, wks, wmu, wbody, bvel, wforce,
+                pos, vel, spin, radius, mass, kn, ks, mu, force, torque, coord, wcoord, pmax,
+                pdir, acc, sample, dt, beta_n, max_overlap, last):
+    """Disk-wall contacts; the wall is body j: no spin, the velocity of its rigid body.
+    Returns (-1 or the disk whose overlap is too large, the work the walls do on the disks as
+    they move by bvel dt, from t to t + dt)."""
+    w_boundary = 0.0
+    for k in range(wp_count[0]):
+        i = wp_disk[k]
+        w = wp_wall[k]
+        qx, qy = segment_closest_point(pos[i, 0], pos[i, 1], seg[w, 0], seg[w, 1], seg[w, 2], seg[w, 3])
+        dx = qx - pos[i, 0]
+        dy = qy - pos[i, 1]
+        dist = math.sqrt(dx * dx + dy * dy)
+        overlap = radius[i] - dist
+        if overlap <= 0.0 or dist == 0.0:
+            acc[L.D_FRICTION] += spring_energy(wp_fs[k], series(ks[i], wks[w]))
+            wp_fs[k] = 0.0
+            wp_fn[k] = 0.0
+            continue
+        if overlap > max_overlap * radius[i]:
+            return i, w_boundary
+        nx = dx / dist
+        ny = dy / dist
+        tx = -ny
+        ty = nx
+        arm_i = radius[i] - 0.5 * overlap
+        b = wbody[w]
+        dvx = vel[i, 0] - bvel[b, 0]
+        dvy = vel[i, 1] - bvel[b, 1]
+        vn = dvx * nx + dvy * ny
+        vt = dvx * tx + dvy * ty + spin[i] * arm_i
+        k_n = series(kn[i], wkn[w])
+        k_s = series(ks[i], wks[w])
+        fn_el, fn_tot, fs_new, loss, visc = contact_response(
+            overlap, vn, vt, wp_fs[k], k_n, k_s, min(mu[i], wmu[w]), beta_n, mass[i], dt)
+        acc[L.D_FRICTION] += loss
+        acc[L.D_VISCOUS] += visc
+        wp_fs[k] = fs_new
+        wp_fn[k] = fn_el
+        fx = -fn_tot * nx + fs_new * tx
+        fy = -fn_tot * ny + fs_new * ty
+        force[i, 0] += fx
+        force[i, 1] += fy
+        torque[i] += arm_i * fs_new
+        wforce[w, 0] -= fx
+        wforce[w, 1] -= fy
+        w_boundary += (fx * bvel[b, 0] + fy * bvel[b, 1]) * dt
+        coord[i] += 1
+        wcoord[i] += 1
+        _keep_largest(i, fn_el, nx, ny, pmax, pdir)
+        if last:
+            _sample_contact(sample, fn_el, fn_tot, fs_new, k_n, k_s)
+    return -1, w_boundary
+
+
+@jit
+def integrate(lo, hi, pos, vel, spin, force, torque, mass, inertia, gx, gy, alpha, dt, acc,
+              sample, last):
+    """Local damping and the leapfrog update of disks lo..hi-1; damping and gravity work into
+    ``acc``, kinetic energy and unbalanced force into ``sample`` at the last step.
+    Returns -1, or the disk whose velocity became NaN or infinite (left un-updated)."""
+    damping = 0.0
+    gravity = 0.0
+    bad = -1
+    for i in range(lo, hi):
+        fx = force[i, 0] + mass[i] * gx
+        fy = force[i, 1] + mass[i] * gy
+        tq = torque[i]
+        if last:
+            sample[L.SUM_UNBALANCED] += math.sqrt(fx * fx + fy * fy)
+        dfx = 0.0
+        dfy = 0.0
+        dtq = 0.0
+        if alpha > 0.0:
+            dfx = -alpha * abs(fx) * np.sign(vel[i, 0])
+            dfy = -alpha * abs(fy) * np.sign(vel[i, 1])
+            dtq = -alpha * abs(tq) * np.sign(spin[i])
+            fx += dfx
+            fy += dfy
+            tq += dtq
+        ax = fx / mass[i]
+        ay = fy / mass[i]
+        aw = tq / inertia[i]
+        if last:
+            ux = vel[i, 0] + 0.5 * ax * dt
+            uy = vel[i, 1] + 0.5 * ay * dt
+            uw = spin[i] + 0.5 * aw * dt
+            sample[L.E_KIN_TRANS] += 0.5 * mass[i] * (ux * ux + uy * uy)
+            sample[L.E_KIN_ROT] += 0.5 * inertia[i] * uw * uw
+        vx = vel[i, 0] + ax * dt
+        vy = vel[i, 1] + ay * dt
+        w = spin[i] + aw * dt
+        if not (math.isfinite(vx) and math.isfinite(vy) and math.isfinite(w)):
+            bad = i
+            break
+        if alpha > 0.0:
+            # work of the damping force over the step, with the mid-step velocity
+            # (v(t - dt/2) + v(t + dt/2)) / 2 that the leapfrog kinetic energy change uses
+            damping -= 0.5 * (dfx * (vx + vel[i, 0]) + dfy * (vy + vel[i, 1])
+                              + dtq * (w + spin[i])) * dt
+        gravity += mass[i] * (gx * vx + gy * vy) * dt
+        vel[i, 0] = vx
+        vel[i, 1] = vy
+        spin[i] = w
+        pos[i, 0] += vx * dt
+        pos[i, 1] += vy * dt
+    acc[L.D_DAMPING] += damping
+    acc[L.W_GRAVITY] += gravity
+    return bad
+
+
+@jit
+def move_walls(n_walls, seg, wbody, bvel, bdisp, dt):
+    """Walls move rigidly with the velocity of their body."""
+    for w in range(n_walls):
+        b = wbody[w]
+        seg[w, 0] += bvel[b, 0] * dt
+        seg[w, 1] += bvel[b, 1] * dt
+        seg[w, 2] += bvel[b, 0] * dt
+        seg[w, 3] += bvel[b, 1] * dt
+    for b in range(bvel.shape[0]):
+        bdisp[b, 0] += bvel[b, 0] * dt
+        bdisp[b, 1] += bvel[b, 1] * dt
+
+
+@jit
+def serial_contact_forces(n, pos, vel, spin, force, torque, radius, mass, kn, ks, mu, coord,
+                           wcoord, pmax, pdir, rowptr, col, fs, fn, energy, sample, dt, beta_n,
+                           max_overlap, last):
+    force[:n] = 0.0
+    torque[:n] = 0.0
+    coord[:n] = 0
+    wcoord[:n] = 0
+    pmax[:n] = 0.0
+    return pair_forces(0, n, n, pos, vel, spin, radius, mass, kn, ks, mu, rowptr, col, fs, fn,
+                       force, torque, coord, pmax, pdir, force, torque, coord, pmax, pdir, energy,
+                       sample, dt, beta_n, max_overlap, last)
+
+
+@jit_parallel
+def parallel_contact_forces(n, chunks, pos, vel, spin, force, torque, radius, mass, kn, ks, mu,
+                            coord, wcoord, pmax, pdir, rowptr, col, fs, fn, energy, sample, dt,
+                            beta_n, max_overlap, last, fbuf, tbuf, cbuf, pbuf, dbuf, abuf, sbuf):
+    """``pair_forces`` on ``chunks`` threads without races. Chunk c takes the contiguous block
+    of CSR rows [lo, hi) holding about 1/chunks of the pairs; it alone writes the global arrays
+    of disks lo..hi-1 (it zeroes them first), and its partners j >= hi go to its own halo
+    buffers (``fbuf`` etc., first axis the chunk), added in afterwards. As rows hold j > i, no
+    chunk ever writes below its own block. With the disks sorted spatially the halos span a few
+    hundred disks. Same results as the serial pass within round-off (sums grouped by chunk)."""
+    n_pairs = rowptr[n]
+    bad = np.full(chunks, -1, np.int64)
+    bounds = np.empty(chunks + 1, np.int64)
+    for c in range(chunks + 1):
+        bounds[c] = np.searchsorted(rowptr[: n + 1], c * n_pairs // chunks)
+    bounds[0] = 0
+    bounds[chunks] = n
+    width = np.zeros(chunks, np.int64)
+    for c in prange(chunks):
+        lo = bounds[c]
+        hi = bounds[c + 1]
+        force[lo:hi] = 0.0
+        torque[lo:hi] = 0.0
+        coord[lo:hi] = 0
+        wcoord[lo:hi] = 0
+        pmax[lo:hi] = 0.0
+        top = hi
+        for k in range(rowptr[lo], rowptr[hi]):
+            top = max(top, col[k] + 1)
+        width[c] = top - hi
+        fbuf[c, : width[c]] = 0.0
+        tbuf[c, : width[c]] = 0.0
+        cbuf[c, : width[c]] = 0
+        pbuf[c, : width[c]] = 0.0
+        abuf[c] = 0.0
+        sbuf[c] = 0.0
+        bad[c] = pair_forces(lo, hi, hi, pos, vel, spin, radius, mass, kn, ks, mu, rowptr, col,
+                             fs, fn, force, torque, coord, pmax, pdir, fbuf[c], tbuf[c], cbuf[c],
+                             pbuf[c], dbuf[c], abuf[c], sbuf[c], dt, beta_n, max_overlap, last)
+    for c in range(chunks):
+        hi = bounds[c + 1]
+        for h in range(width[c]):
+            j = hi + h
+            force[j, 0] += fbuf[c, h, 0]
+            force[j, 1] += fbuf[c, h, 1]
+            torque[j] += tbuf[c, h]
+            coord[j] += cbuf[c, h]
+            if pbuf[c, h] > pmax[j]:
+                pmax[j] = pbuf[c, h]
+                pdir[j, 0] = dbuf[c, h, 0]
+                pdir[j, 1] = dbuf[c, h, 1]
+        energy += abuf[c]
+        sample[: L.N_SAMPLE_OWN] += sbuf[c, : L.N_SAMPLE_OWN]
+    return bad.max()
+
+
+@jit_parallel
+def parallel_integrate(n, chunks, pos, vel, spin, force, torque, mass, inertia, params, energy,
+                       sample, last, abuf, sbuf):
+    """``integrate`` on ``chunks`` threads, each over a block of disks with its own energy and
+    sample accumulators, summed afterwards."""
+    bad = np.full(chunks, -1, np.int64)
+    for c in prange(chunks):
+        abuf[c] = 0.0
+        sbuf[c] = 0.0
+        bad[c] = integrate(c * n // chunks, (c + 1) * n // chunks, pos, vel, spin, force, torque,
+                           mass, inertia, params[L.GX], params[L.GY], params[L.ALPHA],
+                           params[L.DT], abuf[c], sbuf[c], last)
+    for c in range(chunks):
+        energy += abuf[c]
+        sample[: L.N_SAMPLE_OWN] += sbuf[c, : L.N_SAMPLE_OWN]
+    return bad.max()
+
+
+@jit
 def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn, ks, mu, coord,
             wcoord, pmax, pdir, strength, born, util,
             pos_ref, n_walls, seg, wkn, wks, wmu, wbody, wforce, bvel, bdisp, bdisp_ref,
@@ -140,14 +438,18 @@ def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn
     finds a break is completed, so no contact is ever updated twice.
     """
     dt = params[L.DT]
-    gx = params[L.GX]
-    gy = params[L.GY]
-    alpha = params[L.ALPHA]
-    beta_n = params[L.BETA_N]
     skin = params[L.SKIN]
     max_overlap = params[L.MAX_OVERLAP]
-    n_bodies = bvel.shape[0]
-
+    beta_n = params[L.BETA_N]
+    chunks = iparams[L.THREADS]
+    size = n if chunks > 1 else 1  # the per-thread buffers, allocated once a call
+    fbuf = np.zeros((chunks, size, 2))
+    tbuf = np.zeros((chunks, size))
+    cbuf = np.zeros((chunks, size), np.int64)
+    pbuf = np.zeros((chunks, size))
+    dbuf = np.zeros((chunks, size, 2))
+    abuf = np.zeros((chunks, L.N_ENERGY))
+    sbuf = np.zeros((chunks, L.N_SAMPLE))
     for step in range(n_steps):
         last = step == n_steps - 1
         if _needs_rebuild(n, pos, pos_ref, bdisp, bdisp_ref, skin):
@@ -155,173 +457,41 @@ def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn
                                    col, fs, fn, wp_count, wp_disk, wp_wall, wp_fs, wp_fn, skin)
             if code != L.DONE:
                 return step, code, needed
-
-        force[:n] = 0.0
-        torque[:n] = 0.0
-        coord[:n] = 0
-        wcoord[:n] = 0
-        pmax[:n] = 0.0
+            iparams[L.REBUILDS] += 1
         wforce[:n_walls] = 0.0
         if last:
             sample[:] = 0.0
-
-        # --- disk-disk contacts -------------------------------------------------------------
-        for i in range(n):
-            for k in range(rowptr[i], rowptr[i + 1]):
-                j = col[k]
-                dx = pos[j, 0] - pos[i, 0]
-                dy = pos[j, 1] - pos[i, 1]
-                dist = math.sqrt(dx * dx + dy * dy)
-                overlap = radius[i] + radius[j] - dist
-                if overlap <= 0.0 or dist == 0.0:
-                    # the contact opened: the energy left in its shear spring is lost
-                    energy[L.D_FRICTION] += spring_energy(fs[k], series(ks[i], ks[j]))
-                    fs[k] = 0.0
-                    fn[k] = 0.0
-                    continue
-                if overlap > max_overlap * min(radius[i], radius[j]):
-                    return step, L.UNSTABLE_OVERLAP, i
-                nx = dx / dist
-                ny = dy / dist
-                tx = -ny
-                ty = nx
-                arm_i = radius[i] - 0.5 * overlap
-                arm_j = radius[j] - 0.5 * overlap
-                dvx = vel[i, 0] - vel[j, 0]
-                dvy = vel[i, 1] - vel[j, 1]
-                vn = dvx * nx + dvy * ny
-                vt = dvx * tx + dvy * ty + spin[i] * arm_i + spin[j] * arm_j
-                k_n = series(kn[i], kn[j])
-                k_s = series(ks[i], ks[j])
-                m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
-                fn_el, fn_tot, fs_new, loss, visc = contact_response(
-                    overlap, vn, vt, fs[k], k_n, k_s, min(mu[i], mu[j]), beta_n, m_eff, dt)
-                energy[L.D_FRICTION] += loss
-                energy[L.D_VISCOUS] += visc
-                fs[k] = fs_new
-                fn[k] = fn_el
-                fx = -fn_tot * nx + fs_new * tx
-                fy = -fn_tot * ny + fs_new * ty
-                force[i, 0] += fx
-                force[i, 1] += fy
-                force[j, 0] -= fx
-                force[j, 1] -= fy
-                torque[i] += arm_i * fs_new
-                torque[j] += arm_j * fs_new
-                coord[i] += 1
-                coord[j] += 1
-                _keep_largest(i, fn_el, nx, ny, pmax, pdir)
-                _keep_largest(j, fn_el, nx, ny, pmax, pdir)
-                if last:
-                    _sample_contact(sample, fn_el, fn_tot, fs_new, k_n, k_s)
-
-        # --- disk-wall contacts (the wall is body j: no spin, velocity of its rigid body) ------
-        w_boundary = 0.0
-        for k in range(wp_count[0]):
-            i = wp_disk[k]
-            w = wp_wall[k]
-            qx, qy = segment_closest_point(pos[i, 0], pos[i, 1], seg[w, 0], seg[w, 1], seg[w, 2], seg[w, 3])
-            dx = qx - pos[i, 0]
-            dy = qy - pos[i, 1]
-            dist = math.sqrt(dx * dx + dy * dy)
-            overlap = radius[i] - dist
-            if overlap <= 0.0 or dist == 0.0:
-                energy[L.D_FRICTION] += spring_energy(wp_fs[k], series(ks[i], wks[w]))
-                wp_fs[k] = 0.0
-                wp_fn[k] = 0.0
-                continue
-            if overlap > max_overlap * radius[i]:
-                return step, L.UNSTABLE_OVERLAP, i
-            nx = dx / dist
-            ny = dy / dist
-            tx = -ny
-            ty = nx
-            arm_i = radius[i] - 0.5 * overlap
-            b = wbody[w]
-            dvx = vel[i, 0] - bvel[b, 0]
-            dvy = vel[i, 1] - bvel[b, 1]
-            vn = dvx * nx + dvy * ny
-            vt = dvx * tx + dvy * ty + spin[i] * arm_i
-            k_n = series(kn[i], wkn[w])
-            k_s = series(ks[i], wks[w])
-            fn_el, fn_tot, fs_new, loss, visc = contact_response(
-                overlap, vn, vt, wp_fs[k], k_n, k_s, min(mu[i], wmu[w]), beta_n, mass[i], dt)
-            energy[L.D_FRICTION] += loss
-            energy[L.D_VISCOUS] += visc
-            wp_fs[k] = fs_new
-            wp_fn[k] = fn_el
-            fx = -fn_tot * nx + fs_new * tx
-            fy = -fn_tot * ny + fs_new * ty
-            force[i, 0] += fx
-            force[i, 1] += fy
-            torque[i] += arm_i * fs_new
-            wforce[w, 0] -= fx
-            wforce[w, 1] -= fy
-            # work done on the disk by the wall as it moves by bvel dt, from t to t + dt
-            w_boundary += (fx * bvel[b, 0] + fy * bvel[b, 1]) * dt
-            coord[i] += 1
-            wcoord[i] += 1
-            _keep_largest(i, fn_el, nx, ny, pmax, pdir)
-            if last:
-                _sample_contact(sample, fn_el, fn_tot, fs_new, k_n, k_s)
-
+        if chunks > 1:
+            bad = parallel_contact_forces(n, chunks, pos, vel, spin, force, torque, radius, mass,
+                                          kn, ks, mu, coord, wcoord, pmax, pdir, rowptr, col, fs,
+                                          fn, energy, sample, dt, beta_n, max_overlap, last, fbuf,
+                                          tbuf, cbuf, pbuf, dbuf, abuf, sbuf)
+        else:
+            bad = serial_contact_forces(n, pos, vel, spin, force, torque, radius, mass, kn, ks,
+                                        mu, coord, wcoord, pmax, pdir, rowptr, col, fs, fn,
+                                        energy, sample, dt, beta_n, max_overlap, last)
+        if bad >= 0:
+            return step, L.UNSTABLE_OVERLAP, bad
+        bad, w_boundary = wall_forces(wp_count, wp_disk, wp_wall, wp_fs, wp_fn, seg, wkn, wks,
+                                      wmu, wbody, bvel, wforce, pos, vel, spin, radius, mass, kn,
+                                      ks, mu, force, torque, coord, wcoord, pmax, pdir, energy,
+                                      sample, dt, beta_n, max_overlap, last)
+        if bad >= 0:
+            return step, L.UNSTABLE_OVERLAP, bad
         # friction and dashpot losses of this step belong to the motion up to t, boundary,
         # gravity and damping work to the motion from t to t + dt: the sample sits between them
         if last:
             sample[L.N_SAMPLE_OWN :] = energy
         energy[L.W_BOUNDARY] += w_boundary
-
-        # --- damping and leapfrog update -----------------------------------------------------
-        for i in range(n):
-            fx = force[i, 0] + mass[i] * gx
-            fy = force[i, 1] + mass[i] * gy
-            tq = torque[i]
-            if last:
-                sample[L.SUM_UNBALANCED] += math.sqrt(fx * fx + fy * fy)
-            if alpha > 0.0:
-                dfx = -alpha * abs(fx) * np.sign(vel[i, 0])
-                dfy = -alpha * abs(fy) * np.sign(vel[i, 1])
-                dtq = -alpha * abs(tq) * np.sign(spin[i])
-                fx += dfx
-                fy += dfy
-                tq += dtq
-            ax = fx / mass[i]
-            ay = fy / mass[i]
-            aw = tq / inertia[i]
-            if last:
-                ux = vel[i, 0] + 0.5 * ax * dt
-                uy = vel[i, 1] + 0.5 * ay * dt
-                uw = spin[i] + 0.5 * aw * dt
-                sample[L.E_KIN_TRANS] += 0.5 * mass[i] * (ux * ux + uy * uy)
-                sample[L.E_KIN_ROT] += 0.5 * inertia[i] * uw * uw
-            vx = vel[i, 0] + ax * dt
-            vy = vel[i, 1] + ay * dt
-            w = spin[i] + aw * dt
-            if not (math.isfinite(vx) and math.isfinite(vy) and math.isfinite(w)):
-                return step, L.UNSTABLE_NAN, i
-            if alpha > 0.0:
-                # work of the damping force over the step, with the mid-step velocity
-                # (v(t - dt/2) + v(t + dt/2)) / 2 that the leapfrog kinetic energy change uses
-                energy[L.D_DAMPING] -= 0.5 * (dfx * (vx + vel[i, 0]) + dfy * (vy + vel[i, 1])
-                                              + dtq * (w + spin[i])) * dt
-            energy[L.W_GRAVITY] += mass[i] * (gx * vx + gy * vy) * dt
-            vel[i, 0] = vx
-            vel[i, 1] = vy
-            spin[i] = w
-            pos[i, 0] += vx * dt
-            pos[i, 1] += vy * dt
-
-        # --- walls move with their rigid bodies ----------------------------------------------
-        for w in range(n_walls):
-            b = wbody[w]
-            seg[w, 0] += bvel[b, 0] * dt
-            seg[w, 1] += bvel[b, 1] * dt
-            seg[w, 2] += bvel[b, 0] * dt
-            seg[w, 3] += bvel[b, 1] * dt
-        for b in range(n_bodies):
-            bdisp[b, 0] += bvel[b, 0] * dt
-            bdisp[b, 1] += bvel[b, 1] * dt
-
+        if chunks > 1:
+            bad = parallel_integrate(n, chunks, pos, vel, spin, force, torque, mass, inertia,
+                                     params, energy, sample, last, abuf, sbuf)
+        else:
+            bad = integrate(0, n, pos, vel, spin, force, torque, mass, inertia, params[L.GX],
+                            params[L.GY], params[L.ALPHA], dt, energy, sample, last)
+        if bad >= 0:
+            return step, L.UNSTABLE_NAN, bad
+        move_walls(n_walls, seg, wbody, bvel, bdisp, dt)
         # --- breakage: flag the disks the forces of this step overload -------------------------
         now = iparams[L.STEP0] + step
         if iparams[L.BREAK_ON] == 1 and now % iparams[L.CHECK_EVERY] == 0:
@@ -329,5 +499,4 @@ def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn
                                   iparams, params[L.MIN_BREAK_RADIUS])
             if over > 0:
                 return step + 1, L.BREAK, over
-
     return n_steps, L.DONE, 0
