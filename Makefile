@@ -26,3 +26,12 @@ validate: $(STAMP)  ## the long physics checks
 clean:
 	rm -rf results .numba_cache .pytest_cache .hypothesis *.egg-info
 	find . -name __pycache__ -type d -prune -exec rm -rf {} +
+
+.PHONY: bench bench-lammps
+bench: $(STAMP)  ## time the core: B1-B4 (the first run settles and caches the bed)
+	$(VENV)/bin/crushsim bench --json results/bench/bench.json
+
+bench-lammps: $(STAMP)  ## the same cases side by side with LAMMPS (installed from Debian)
+	command -v lmp >/dev/null && command -v mpirun >/dev/null || \
+	  (apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y lammps openmpi-bin)
+	$(VENV)/bin/crushsim bench --lammps --json results/bench/bench-lammps.json

@@ -1,28 +1,43 @@
-"""`crushsim bench`: standard cases that time the compiled core.
+"""`crushsim bench`: standard cases that time the compiled core, optionally beside LAMMPS.
 
-B1 dense bed: 15,000 disks of r = 3 mm +-10 %, kn = ks = 1e8 N/m, mu = 0.7, on a hexagonal
-   lattice in a walled box 0.6 m wide, settled under gravity with local damping, then timed.
-B2 crushed bed: the same box with 12,000 originals of which 400 are broken into the 8-fragment
-   template and 30 of their R/6 fragments broken again: about 15,000 disks, radius ratio 1:36.
-B3 small systems: 48 and 230 disks in a box, wall-clock time per step.
-Each case reports particle-steps per second (disks x steps / kernel seconds), contacts per disk,
-neighbour-list rebuilds per 1000 steps, the cost of one rebuild per disk, and the energy closure
-error of its timed run, so that a fast but wrong core cannot pass.
+B1 dense bed: 15,000 disks of r = 3 mm +-10 %, kn = ks = 1e8 N/m, mu = 0.7, walls 1e9 N/m, in a
+   box 0.6 m wide, placed at random and settled under gravity (made once, about two minutes,
+   and kept in the cache folder as a saved state), then timed for a fixed number of steps.
+B2 crushed bed: B1's bed less its 3,000 highest disks, with 400 disks broken into the
+   8-fragment template and 30 of their R/6 fragments broken again: 15,010 disks, radius ratio
+   1:36 (and a timestep 36 times smaller, so the same steps cover less time).
+B3 small systems: 48 and 230 disks settled in a box, wall-clock time per step.
+B4 scaling: B1 and B2 on 1 and 2 threads.
+
+Each case reports particle-steps per second (disks x steps / seconds of the timed run), the
+coordination number, neighbour-list rebuilds per 1000 steps, the cost of one rebuild per disk,
+and the energy drift of the timed run (the change of the budget's closure over it, divided by
+the mechanical energy at its start plus the work done during it), so that a fast but wrong
+core cannot pass unseen.
 """
 
+import dataclasses
 import json
 import resource
+import subprocess
+import sys
 import time
 from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import numpy as np
 
+from crushsim import lammps
 from crushsim.breakage import break_batch
+from crushsim.build.packing import draw_radii, place_disks
 from crushsim.engine import Simulation
 from crushsim.kernels import layout as L
-from crushsim.scenario import loads
-from crushsim.state import make_disks, make_walls
+from crushsim.output.states import load_state, save_state
+from crushsim.scenario import Breakage, loads
+from crushsim.state import disks_from_arrays, make_disks, make_walls
 
+WIDTH = 0.6  # m
+SKIN = 0.0015  # m: the default skin, half the mean radius
 SCENARIO = """
 [run]
 name = "bench"
@@ -37,159 +52,248 @@ radius = 0.003
 [damping]
 [oedometer]
 stop_strain = 0.1
+[numerics]
+threads = {threads}
 [output]
 history_every = {every}
-snapshot_every = 100000000
+snapshot_every = 1000000000
 """
 
 
 @dataclass
 class Result:
     case: str
+    code: str
+    threads: int
     disks: int
     steps: int
     seconds: float
     particle_steps_per_second: float
     us_per_step: float
-    contacts_per_disk: float
+    coordination: float
     rebuilds_per_1000_steps: float
     rebuild_ns_per_disk: float
-    energy_error: float
+    energy_drift: float
 
 
-def lattice_bed(n: int, width: float, radius: float, spread: float, seed: int):
-    """``n`` disks of radii r (1 +- spread), stacked in the rows of a hexagonal lattice of
-    spacing 2 r_max across a box of ``width``: each disk keeps its lattice x and sits at the
-    height where it touches the higher of its two supports below (the floor for the first row),
-    so the bed is dense and in contact from the start. Returns (x, y, r)."""
+def scenario(threads: int, every: int = 1000):
+    return loads(SCENARIO.format(threads=threads, every=every))
+
+
+def box_walls(top: float, width: float = WIDTH):
+    return make_walls({"bottom": [(0.0, 0.0, width, 0.0)], "left": [(0.0, 0.0, 0.0, top)],
+                       "right": [(width, 0.0, width, top)]}, 1e9, 1e9, 0.7)
+
+
+def settle_bed(n: int, width: float, seed: int = 1, steps: int = 130_000,
+               progress=None) -> Simulation:
+    """``n`` disks placed at random (area fraction 0.5) and settled: 120,000 steps of free fall
+    under a viscous normal dashpot (beta_n = 0.3, no local damping, which would slow the fall
+    to 0.3 g), then local damping alone."""
     rng = np.random.default_rng(seed)
-    r_max = radius * (1 + spread)
-    a = 2.0 * r_max * 1.001
-    per_row = int((width - a) / a)
-    rows = -(-n // per_row)
-    r = radius * (1.0 + spread * rng.uniform(-1.0, 1.0, rows * per_row))
-    x = np.empty(rows * per_row)
-    y = np.empty(rows * per_row)
-    col = np.arange(per_row)
-    for k in range(rows):
-        row = slice(k * per_row, (k + 1) * per_row)
-        x[row] = r_max + a * (col + 0.5 * (k % 2))
-        if k == 0:
-            y[row] = r[row]
-            continue
-        below = slice((k - 1) * per_row, k * per_row)
-        height = np.zeros(per_row)
-        for shift in (-0.5, 0.5):  # the two supports, a/2 to either side
-            c = col + 0.5 * (k % 2) - 0.5 * ((k - 1) % 2) + shift
-            ok = (c >= 0) & (c < per_row) & (c == np.round(c))
-            s_idx = np.round(c[ok]).astype(int)
-            xs, ys, rs = x[below][s_idx], y[below][s_idx], r[below][s_idx]
-            reach = rs + r[row][ok]
-            h = ys + np.sqrt(reach**2 - (x[row][ok] - xs) ** 2)
-            height[ok] = np.maximum(height[ok], h)
-        y[row] = height
-    return x[:n], y[:n], r[:n]
+    radii = draw_radii(rng, n, 0.003, 0.1)
+    height = float(np.pi * (radii**2).sum() / (0.5 * width))
+    x, y, r = place_disks(rng, radii, 0.0, width, 0.0, height)
+    sim = Simulation(scenario(0), make_disks(x, y, r, 2500.0, 1e8, 1e8, 0.7, spare=0.2),
+                     box_walls(height * 1.2, width))
+    sim.params[L.ALPHA], sim.params[L.BETA_N] = 0.0, 0.3
+    for k in range(0, steps - 10_000, 10_000):
+        sim.run(10_000)
+        if progress:
+            progress(f"settling {n} disks: step {sim.step} of {steps}")
+    sim.params[L.ALPHA], sim.params[L.BETA_N] = 0.7, 0.0
+    sim.run(steps - sim.step)
+    return sim
 
 
-def bed_simulation(x, y, r, width, every=1000):
-    sc = loads(SCENARIO.format(every=every))
-    d = make_disks(x, y, r, 2500.0, 1e8, 1e8, 0.7, spare=0.2)
-    top = float((y + r).max()) * 1.5 + 0.01
-    walls = make_walls({"bottom": [(0.0, 0.0, width, 0.0)], "left": [(0.0, 0.0, 0.0, top)],
-                        "right": [(width, 0.0, width, top)]}, 1e9, 1e9, 0.7)
-    return Simulation(sc, d, walls)
+def bed(cache: Path, progress=None) -> Path:
+    """The settled B1 bed, made once and kept as a saved state in ``cache``."""
+    path = Path(cache) / "bed_15000.h5"
+    if not path.exists():
+        sim = settle_bed(15_000, WIDTH, progress=progress)
+        save_state(path, sim.disks, sim.walls, sim.contacts, step=sim.step, t=sim.t, dt0=sim.dt0,
+                   scenario_toml="", energy=sim.energy, e0=sim.e0)
+    return path
+
+
+def from_state(path: Path, threads: int, keep: int | None = None) -> Simulation:
+    """A simulation resumed from a saved bed; ``keep`` the number of lowest disks kept."""
+    d, w, c, saved = load_state(path)
+    if keep is not None:
+        order = np.argsort(d.pos[: d.n, 1])[:keep]
+        d = disks_from_arrays(keep, {k: v[: d.n][np.sort(order)] for k, v in d.arrays().items()})
+        c = None  # the lists are rebuilt (a fresh shear history: the bed is at rest)
+    return Simulation(scenario(threads), d, w, contacts=c, step=int(saved["step"]),
+                      t=float(saved["t"]), dt0=float(saved["dt0"]))
 
 
 def crush_some(sim: Simulation, count: int, radius: float, seed: int) -> None:
-    """Break ``count`` disks of the given radius into the template (random load directions)."""
+    """Break ``count`` disks of about ``radius`` into the template, load directions at random."""
     d = sim.disks
     rng = np.random.default_rng(seed)
     pick = rng.choice(np.flatnonzero(np.isclose(d.radius[: d.n], radius, rtol=0.11)), count,
                       replace=False)
     d.util[: d.n] = 0.0
     d.util[pick] = 2.0
-    angle = rng.uniform(0, np.pi, d.n)
+    angle = rng.uniform(0.0, np.pi, d.n)
     d.pdir[: d.n, 0], d.pdir[: d.n, 1] = np.cos(angle), np.sin(angle)
-    from crushsim.scenario import Breakage
-
     break_batch(d, sim.contacts, Breakage(), 0, sim.step, sim.t)
     d.util[: d.n] = 0.0
     sim.rebuild()
     sim.update_timestep()
+    sim.set_threads()
+    sim.sort_spatially()
 
 
-def settle_bed(sim: Simulation, steps: int) -> None:
-    """Close the lattice's gaps: ten times gravity for 3/4 of ``steps``, then normal gravity."""
-    g = sim.params[L.GY]
-    sim.params[L.GY] = 10.0 * g
-    sim.run(3 * steps // 4)
-    sim.params[L.GY] = g
-    sim.run(steps - 3 * steps // 4)
+def b2_simulation(bed_path: Path, threads: int) -> Simulation:
+    sim = from_state(bed_path, threads, keep=12_000)
+    crush_some(sim, 400, 0.003, seed=2)
+    crush_some(sim, 30, 0.0005, seed=3)
+    return sim
 
 
-def timed(case: str, sim: Simulation, steps: int) -> Result:
-    """Time ``steps`` steps of a prepared simulation."""
-    rebuilds0 = _rebuild_count(sim)
-    k0, ps0 = sim.kernel_seconds, sim.particle_steps
+def small_simulation(n: int) -> Simulation:
+    width = 0.006 * np.sqrt(n) * 1.2
+    rng = np.random.default_rng(1)
+    radii = draw_radii(rng, n, 0.003, 0.1)
+    x, y, r = place_disks(rng, radii, 0.0, width, 0.0, 0.006 * np.sqrt(n) * 2.5)
+    sim = Simulation(scenario(1, every=10**6), make_disks(x, y, r, 2500.0, 1e8, 1e8, 0.7),
+                     box_walls(0.006 * np.sqrt(n) * 3, width))
+    sim.run(100_000)
+    return sim
+
+
+def _drift(sim: Simulation, start: dict) -> float:
+    end = sim.budget()
+
+    def closure(b):
+        held = (b["e_kin"] + b["e_strain"] + b["d_friction"] + b["d_damping"] + b["d_viscous"]
+                + b["d_breakage"])
+        return held - b["w_boundary"] - b["w_gravity"]
+
+    work = abs(end["w_boundary"] - start["w_boundary"]) + abs(end["w_gravity"] - start["w_gravity"])
+    scale = start["e_kin"] + start["e_strain"] + work
+    return (closure(end) - closure(start)) / scale if scale > 0 else 0.0
+
+
+def timed(case: str, code: str, sim: Simulation, steps: int, warm: int = 200) -> Result:
+    """Time ``steps`` steps of a prepared simulation (after ``warm`` untimed ones)."""
+    sim.run(warm)
+    start, rebuilds0 = sim.budget(), sim.rebuild_count
     t0 = time.perf_counter()
     sim.run(steps)
     wall = time.perf_counter() - t0
-    kernel = sim.kernel_seconds - k0
     n = sim.disks.n
-    rebuilds = _rebuild_count(sim) - rebuilds0
+    rebuilds = sim.rebuild_count - rebuilds0
     t1 = time.perf_counter()
-    for _ in range(5):
+    for _ in range(3):
         sim.rebuild()
-    rebuild_ns = (time.perf_counter() - t1) / 5 / n * 1e9
-    return Result(case=case, disks=n, steps=steps, seconds=wall,
-                  particle_steps_per_second=(sim.particle_steps - ps0) / kernel,
-                  us_per_step=wall / steps * 1e6, contacts_per_disk=sim.coordination(),
+    rebuild_ns = (time.perf_counter() - t1) / 3 / n * 1e9
+    return Result(case=case, code=code, threads=int(sim.iparams[L.THREADS]), disks=n, steps=steps,
+                  seconds=wall, particle_steps_per_second=n * steps / wall,
+                  us_per_step=wall / steps * 1e6, coordination=sim.coordination(),
                   rebuilds_per_1000_steps=1000.0 * rebuilds / steps,
-                  rebuild_ns_per_disk=rebuild_ns, energy_error=sim.budget()["energy_error"])
+                  rebuild_ns_per_disk=rebuild_ns, energy_drift=_drift(sim, start))
 
 
-def _rebuild_count(sim: Simulation) -> int:
-    return int(sim.rebuild_count)
+def lammps_case(case: str, sim: Simulation, steps: int, ranks: int, workdir: Path) -> Result:
+    """The same system and steps in LAMMPS on ``ranks`` MPI ranks."""
+    d = sim.disks
+    n = d.n
+    workdir.mkdir(parents=True, exist_ok=True)
+    data = workdir / "bed.data"
+    lammps.write_data(data, d.pos[:n, 0], d.pos[:n, 1], d.radius[:n], d.vel[:n, 0], d.vel[:n, 1],
+                      d.spin[:n], WIDTH, 2500.0)
+    deck = lammps.deck(data, steps=steps, dt=sim.dt, skin=float(sim.params[L.SKIN]), width=WIDTH,
+                       radii=d.radius[:n])
+    out = lammps.run(workdir, deck, ranks)
+    return Result(case=case, code="LAMMPS", threads=ranks, disks=out["atoms"], steps=steps,
+                  seconds=out["loop_seconds"],
+                  particle_steps_per_second=out["particle_steps_per_second"],
+                  us_per_step=out["loop_seconds"] / steps * 1e6, coordination=float("nan"),
+                  rebuilds_per_1000_steps=float("nan"), rebuild_ns_per_disk=float("nan"),
+                  energy_drift=float("nan"))
 
 
-def b1(steps: int = 2000, settle: int = 10000) -> Result:
-    x, y, r = lattice_bed(15000, 0.6, 0.003, 0.1, seed=1)
-    sim = bed_simulation(x, y, r, 0.6)
-    settle_bed(sim, settle)
-    return timed("B1 dense bed", sim, steps)
+def compile_times() -> dict[str, float]:
+    """Seconds from a fresh process to its first step: with the cache as it is (cached) and
+    with an empty cache folder (cold)."""
+    import os
+    import tempfile
+
+    probe = ("import time; t = time.perf_counter(); from crushsim import bench; "
+             "from crushsim.engine import Simulation; from crushsim.state import make_disks; "
+             "sim = Simulation(bench.scenario(1), make_disks([0.01], [0.01], [0.003], 2500.0, "
+             "1e8, 1e8, 0.7), bench.box_walls(0.1)); sim.run(1); "
+             "print(time.perf_counter() - t)")
+    out = {}
+    for label in ("cached", "cold"):
+        env = dict(os.environ)
+        if label == "cold":
+            env["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="crushsim-cold-")
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-c", probe], env=env, check=True, capture_output=True)
+        out[f"{label}_start_seconds"] = time.perf_counter() - t0
+    return out
 
 
-def b2(steps: int = 2000, settle: int = 10000) -> Result:
-    x, y, r = lattice_bed(12000, 0.6, 0.003, 0.1, seed=1)
-    sim = bed_simulation(x, y, r, 0.6)
-    crush_some(sim, 400, 0.003, seed=2)
-    crush_some(sim, 30, 0.0005, seed=3)
-    settle_bed(sim, settle)
-    return timed("B2 crushed bed", sim, steps)
+def run_all(cache: Path, with_lammps: bool = False, repeats: int = 3, steps: int = 2000,
+            progress=print) -> tuple[list[Result], dict]:
+    """Every case; crushsim and LAMMPS alternate ``repeats`` times and the medians are kept."""
+    bed_path = bed(cache, progress)
+    results: list[Result] = []
+    for n in (48, 230):
+        progress(f"B3: {n} disks")
+        results.append(timed(f"B3 {n} disks", "crushsim", small_simulation(n), 20_000))
+    builders = {"B1 dense bed": lambda th: from_state(bed_path, th),
+                "B2 crushed bed": lambda th: b2_simulation(bed_path, th)}
+    for case, make in builders.items():
+        for threads in (1, 2):
+            runs, lmp = [], []
+            for _ in range(repeats):
+                progress(f"{case}: crushsim, {threads} thread(s)")
+                sim = make(threads)
+                runs.append(timed(case, "crushsim", sim, steps))
+                if with_lammps:
+                    progress(f"{case}: LAMMPS, {threads} rank(s)")
+                    lmp.append(lammps_case(case, make(1), steps, threads, cache / "lammps" / case[:2]))
+            results.append(_median(runs))
+            if lmp:
+                results.append(_median(lmp))
+    extra = {"peak_memory_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
+    extra.update(compile_times())
+    return results, extra
 
 
-def b3(n: int, steps: int = 20000) -> Result:
-    width = 0.006 * np.sqrt(n) * 1.5
-    x, y, r = lattice_bed(n, width, 0.003, 0.1, seed=1)
-    sim = bed_simulation(x, y, r, width, every=steps)
-    settle_bed(sim, 10000)
-    return timed(f"B3 {n} disks", sim, steps)
-
-
-def peak_memory_mb() -> float:
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+def _median(runs: list[Result]) -> Result:
+    mid = sorted(runs, key=lambda r: r.particle_steps_per_second)[len(runs) // 2]
+    return dataclasses.replace(mid)
 
 
 def table(results: list[Result]) -> str:
-    head = (f"{'case':<16}{'disks':>7}{'steps':>7}{'Mpart-steps/s':>15}{'us/step':>10}"
-            f"{'contacts/disk':>15}{'rebuilds/1k':>13}{'ns/disk/rebuild':>17}{'energy err':>12}")
+    head = (f"{'case':<16}{'code':>9}{'thr':>4}{'disks':>7}{'steps':>7}{'Mpart-steps/s':>14}"
+            f"{'us/step':>10}{'coord':>7}{'rebuilds/1k':>12}{'ns/disk/rebuild':>16}"
+            f"{'drift':>10}")
     lines = [head]
     for r in results:
-        lines.append(f"{r.case:<16}{r.disks:>7}{r.steps:>7}{r.particle_steps_per_second / 1e6:>15.2f}"
-                     f"{r.us_per_step:>10.2f}{r.contacts_per_disk:>15.2f}"
-                     f"{r.rebuilds_per_1000_steps:>13.2f}{r.rebuild_ns_per_disk:>17.0f}"
-                     f"{r.energy_error:>12.2e}")
+        lines.append(f"{r.case:<16}{r.code:>9}{r.threads:>4}{r.disks:>7}{r.steps:>7}"
+                     f"{r.particle_steps_per_second / 1e6:>14.2f}{r.us_per_step:>10.2f}"
+                     f"{r.coordination:>7.2f}{r.rebuilds_per_1000_steps:>12.2f}"
+                     f"{r.rebuild_ns_per_disk:>16.0f}{r.energy_drift:>10.1e}")
     return "\n".join(lines)
+
+
+def ratios(results: list[Result]) -> list[str]:
+    """crushsim over LAMMPS, per case and thread/rank count."""
+    out = []
+    for r in results:
+        if r.code != "crushsim":
+            continue
+        for o in results:
+            if o.code == "LAMMPS" and o.case == r.case and o.threads == r.threads:
+                out.append(f"{r.case}, {r.threads} thread(s)/rank(s): crushsim / LAMMPS = "
+                           f"{r.particle_steps_per_second / o.particle_steps_per_second:.2f}")
+    return out
 
 
 def to_json(results: list[Result], extra: dict) -> str:

@@ -81,3 +81,34 @@ def run(
 def version() -> None:
     """Print the crushsim version."""
     typer.echo(__version__)
+
+
+@app.command()
+def bench(
+    lammps: Annotated[bool, typer.Option("--lammps", help="run the same cases in LAMMPS")] = False,
+    json_out: Annotated[Path | None, typer.Option("--json", help="also write the results as JSON")] = None,
+    repeats: Annotated[int, typer.Option(min=1, help="runs of each case; medians are shown")] = 3,
+    steps: Annotated[int, typer.Option(min=100, help="timed steps of B1 and B2")] = 2000,
+    cache: Annotated[Path, typer.Option(help="where the settled bed and LAMMPS files live")] = Path(
+        "results/bench"),
+) -> None:
+    """Time the core on the standard cases (B1 dense bed, B2 crushed bed, B3 small systems, B4
+    one and two threads), optionally side by side with LAMMPS."""
+    from crushsim import bench as cases
+    from crushsim import lammps as lmp
+
+    if lammps and not lmp.available():
+        fail("LAMMPS is not installed (lmp and mpirun): run `make bench-lammps`, which installs "
+             "it from Debian", 2)
+    results, extra = cases.run_all(cache, with_lammps=lammps, repeats=repeats, steps=steps,
+                                   progress=lambda m: typer.echo(m, err=True))
+    typer.echo(cases.table(results))
+    for line in cases.ratios(results):
+        typer.echo(line)
+    typer.echo(f"peak memory {extra['peak_memory_mb']:.0f} MB; first step of a fresh process: "
+               f"{extra['cached_start_seconds']:.2f} s with the compile cache, "
+               f"{extra['cold_start_seconds']:.1f} s without")
+    if json_out is not None:
+        json_out.parent.mkdir(parents=True, exist_ok=True)
+        json_out.write_text(cases.to_json(results, extra))
+        typer.echo(f"wrote {json_out}")

@@ -34,6 +34,7 @@ from crushsim.state import (Contacts, Disks, Walls, grow_pairs, grow_wall_pairs,
 
 
 PARALLEL_MIN_DISKS = 2000  # measured with `crushsim bench`: below it one thread is faster
+SORT_EVERY = 20_000  # steps between spatial sorts of the disk arrays (systems of that size)
 
 
 class UnstableRun(RuntimeError):
@@ -130,6 +131,9 @@ class Simulation:
             disks.strength[:n] = strengths(sc.breakage, sc.run.seed, disks.radius[:n],
                                            disks.ids[:n])
         self.rebuild()
+        self.sorted_at = self.step
+        if disks.n >= PARALLEL_MIN_DISKS:
+            self.sort_spatially()
 
     # --- set-up -------------------------------------------------------------------------------
     def _set_params(self) -> None:
@@ -196,6 +200,7 @@ class Simulation:
         order = np.lexsort((x, cx, cy))
         permute_disks(d, self.contacts, order, relabel_pairs)
         self.rebuild()
+        self.sorted_at = self.step
 
     @property
     def rebuild_count(self) -> int:
@@ -245,8 +250,12 @@ class Simulation:
                 self.rebuild()
             elif code == L.BREAK:
                 self._break()
+                if d.n >= PARALLEL_MIN_DISKS:  # fragments were appended far from their place
+                    self.sort_spatially()
             elif code != L.DONE:
                 raise UnstableRun(self._instability_message(code, info))
+            if d.n >= PARALLEL_MIN_DISKS and self.step - self.sorted_at >= SORT_EVERY:
+                self.sort_spatially()
 
     def _break(self) -> None:
         """Replace the overloaded disks, book energy and mass, rebuild, update dt, log events."""

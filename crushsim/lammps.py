@@ -13,6 +13,7 @@ Mapping of the model, written out because the two codes define it differently:
 - Same timestep, same skin (``neighbor SKIN bin``, or ``multi`` with one collection per size
   class for the crushed bed), lists checked every step as crushsim does
   (``neigh_modify delay 0 every 1 check yes``).
+- MPI ranks split the box along x (``processors * 1 1``): the bed fills the bottom of a tall box.
 - Time: the log's "Loop time" (set-up and the first neighbour build excluded), so
   particle-steps/s = N x steps / loop time.
 """
@@ -26,6 +27,7 @@ import numpy as np
 
 DECK = """units si
 dimension 2
+processors * 1 1
 atom_style sphere
 boundary f f p
 comm_modify vel yes
