@@ -179,9 +179,10 @@ class Simulation:
         """Rebuild the neighbour lists now (after a wall or disk was placed by hand)."""
         d, w, c = self.disks, self.walls, self.contacts
         while True:
-            code, needed = rebuild(d.n, d.pos, d.radius, d.pos_ref, w.n, w.seg, w.disp, w.disp_ref,
-                                   c.rowptr, c.col, c.fs, c.fn, c.wp_count, c.wp_disk, c.wp_wall,
-                                   c.wp_fs, c.wp_fn, self.params[L.SKIN])
+            code, needed = rebuild(d.n, d.pos, d.radius, d.kn, d.ks, d.mu, d.pos_ref, w.n, w.seg,
+                                   w.disp, w.disp_ref, c.rowptr, c.col, c.fs, c.fn, c.kn_p,
+                                   c.ks_p, c.mu_p, c.wp_count, c.wp_disk, c.wp_wall, c.wp_fs,
+                                   c.wp_fn, self.params[L.SKIN])
             if code == L.DONE:
                 self.iparams[L.REBUILDS] += 1
                 return
@@ -236,9 +237,9 @@ class Simulation:
                 remaining, d.n, d.pos, d.vel, d.spin, d.force, d.torque, d.radius, d.mass,
                 d.inertia, d.kn, d.ks, d.mu, d.coord, d.wcoord, d.pmax, d.pdir, d.strength,
                 d.born, d.util, d.pos_ref, w.n, w.seg, w.kn, w.ks, w.mu,
-                w.body, w.force, w.vel, w.disp, w.disp_ref, c.rowptr, c.col, c.fs, c.fn,
-                c.wp_count, c.wp_disk, c.wp_wall, c.wp_fs, c.wp_fn, self.params, self.iparams,
-                self.energy, self.sample,
+                w.body, w.force, w.vel, w.disp, w.disp_ref, c.rowptr, c.col, c.fs, c.fn, c.kn_p,
+                c.ks_p, c.mu_p, c.wp_count, c.wp_disk, c.wp_wall, c.wp_fs, c.wp_fn, self.params,
+                self.iparams, self.energy, self.sample,
             )
             self.kernel_seconds += time.perf_counter() - t0
             self.particle_steps += done * d.n

@@ -144,6 +144,9 @@ class Contacts:
     col: np.ndarray
     fs: np.ndarray
     fn: np.ndarray
+    kn_p: np.ndarray
+    ks_p: np.ndarray
+    mu_p: np.ndarray
     wp_count: np.ndarray
     wp_disk: np.ndarray
     wp_wall: np.ndarray
@@ -157,7 +160,8 @@ def make_contacts(disk_capacity: int, pairs_per_disk: int = 8, wall_pairs: int =
     p = max(pairs_per_disk * disk_capacity, 16)
     return Contacts(
         rowptr=np.zeros(disk_capacity + 1, np.int64), col=np.zeros(p, np.int64),
-        fs=np.zeros(p), fn=np.zeros(p), wp_count=np.zeros(1, np.int64),
+        fs=np.zeros(p), fn=np.zeros(p), kn_p=np.zeros(p), ks_p=np.zeros(p), mu_p=np.zeros(p),
+        wp_count=np.zeros(1, np.int64),
         wp_disk=np.zeros(wall_pairs, np.int64), wp_wall=np.zeros(wall_pairs, np.int64),
         wp_fs=np.zeros(wall_pairs), wp_fn=np.zeros(wall_pairs),
     )
@@ -189,6 +193,7 @@ def grow_pairs(c: Contacts, needed: int) -> None:
     while size < needed:
         size *= 2
     c.col, c.fs, c.fn = _grown(c.col, size), _grown(c.fs, size), _grown(c.fn, size)
+    c.kn_p, c.ks_p, c.mu_p = _grown(c.kn_p, size), _grown(c.ks_p, size), _grown(c.mu_p, size)
 
 
 def grow_wall_pairs(c: Contacts, needed: int) -> None:
@@ -212,6 +217,9 @@ def walls_from_arrays(arrays: dict[str, np.ndarray], body_names: list[str]) -> W
 
 def contacts_from_arrays(arrays: dict[str, np.ndarray], disk_capacity: int) -> Contacts:
     """Contacts from saved arrays; row pointers extended to the disks' capacity."""
+    arrays = dict(arrays)
+    for name in ("kn_p", "ks_p", "mu_p"):  # derived: the next rebuild fills them
+        arrays.setdefault(name, np.zeros_like(arrays["fs"]))
     c = Contacts(**{k: np.array(v) for k, v in arrays.items()})
     n = c.rowptr.shape[0] - 1
     rowptr = np.full(disk_capacity + 1, c.rowptr[-1], np.int64)

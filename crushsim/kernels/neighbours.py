@@ -135,6 +135,19 @@ def build_wall_pairs(n, pos, radius, n_walls, seg, skin, wp_disk, wp_wall):
 
 
 @jit
+def pair_materials(n, rowptr, col, kn, ks, mu, kn_p, ks_p, mu_p):
+    """Each pair's contact stiffnesses (the two disks' springs in series, N/m) and friction
+    coefficient (the smaller), stored with the list so the step loop reads them in order."""
+    for i in range(n):
+        for k in range(rowptr[i], rowptr[i + 1]):
+            j = col[k]
+            kn_p[k] = kn[i] * kn[j] / (kn[i] + kn[j])
+            s = ks[i] + ks[j]
+            ks_p[k] = ks[i] * ks[j] / s if s > 0.0 else 0.0
+            mu_p[k] = min(mu[i], mu[j])
+
+
+@jit
 def carry_pair_history(n, rowptr_old, col_old, fs_old, rowptr, col, fs):
     """Shear history of the new CSR list from the old one: a pair in both keeps its ``fs``,
     a new pair starts at 0. Rows of both lists are sorted, so each row is one merge."""

@@ -31,14 +31,15 @@ from crushsim.kernels.neighbours import (
     build_wall_pairs,
     carry_pair_history,
     carry_wall_history,
+    pair_materials,
     segment_closest_point,
 )
 
 
 @jit
-def rebuild(n, pos, radius, pos_ref, n_walls, seg, bdisp, bdisp_ref, rowptr, col, fs, fn,
-            wp_count, wp_disk, wp_wall, wp_fs, wp_fn, skin):
-    """Rebuild both neighbour lists and carry the shear history over.
+def rebuild(n, pos, radius, kn, ks, mu, pos_ref, n_walls, seg, bdisp, bdisp_ref, rowptr, col, fs,
+            fn, kn_p, ks_p, mu_p, wp_count, wp_disk, wp_wall, wp_fs, wp_fn, skin):
+    """Rebuild both neighbour lists, carry the shear history over, store the pair materials.
 
     Returns (code, needed): code DONE, or GROW_PAIRS / GROW_WALL_PAIRS with the capacity needed;
     on a GROW code the old lists are left as they were.
@@ -54,6 +55,7 @@ def rebuild(n, pos, radius, pos_ref, n_walls, seg, bdisp, bdisp_ref, rowptr, col
         return L.GROW_PAIRS, -got
     carry_pair_history(n, rowptr_old, col_old, fs_old, rowptr, col, fs)
     fn[:got] = 0.0
+    pair_materials(n, rowptr, col, kn, ks, mu, kn_p, ks_p, mu_p)
 
     n_wp = wp_count[0]
     disk_old = wp_disk[:n_wp].copy()
@@ -73,18 +75,25 @@ def rebuild(n, pos, radius, pos_ref, n_walls, seg, bdisp, bdisp_ref, rowptr, col
 
 
 @jit
-def _needs_rebuild(n, pos, pos_ref, bdisp, bdisp_ref, skin):
+def _largest_move2(lo, hi, pos, pos_ref):
+    """Largest squared displacement since the last build over disks lo..hi-1, m^2."""
     disk = 0.0
-    for i in range(n):
+    for i in range(lo, hi):
         dx = pos[i, 0] - pos_ref[i, 0]
         dy = pos[i, 1] - pos_ref[i, 1]
         disk = max(disk, dx * dx + dy * dy)
+    return disk
+
+
+@jit
+def _needs_rebuild(disk_move2, bdisp, bdisp_ref, skin):
+    """A disk moved more than half the skin, or a disk and a wall together more than it."""
     wall = 0.0
     for b in range(bdisp.shape[0]):
         dx = bdisp[b, 0] - bdisp_ref[b, 0]
         dy = bdisp[b, 1] - bdisp_ref[b, 1]
         wall = max(wall, dx * dx + dy * dy)
-    disk = math.sqrt(disk)
+    disk = math.sqrt(disk_move2)
     wall = math.sqrt(wall)
     return 2.0 * disk > skin or disk + wall > skin
 
@@ -128,8 +137,8 @@ def breakage_check(n, radius, coord, wcoord, pmax, strength, born, util, step, i
 
 
 @jit
-def pair_forces(lo, hi, split, pos, vel, spin, radius, mass, kn, ks, mu, rowptr, col, fs, fn,
-                force, torque, coord, pmax, pdir, hforce, htorque, hcoord, hpmax, hpdir, acc,
+def pair_forces(lo, hi, split, pos, vel, spin, radius, mass, kn_p, ks_p, mu_p, rowptr, col, fs,
+                fn, force, torque, coord, pmax, pdir, hforce, htorque, hcoord, hpmax, hpdir, acc,
                 sample, dt, beta_n, max_overlap, last):
     """Disk-disk contacts of CSR rows lo..hi-1. Adds forces, torques, contact counts and the
     largest normal force into ``force, torque, coord, pmax, pdir`` for disks below ``split``,
@@ -154,7 +163,7 @@ def pair_forces(lo, hi, split, pos, vel, spin, radius, mass, kn, ks, mu, rowptr,
             if overlap <= 0.0 or dist == 0.0:
                 # the contact opened: the energy left in its shear spring is lost
                 if fs[k] != 0.0:
-                    friction += spring_energy(fs[k], series(ks[i], ks[j]))
+                    friction += spring_energy(fs[k], ks_p[k])
                     fs[k] = 0.0
                 fn[k] = 0.0
                 continue
@@ -172,11 +181,11 @@ def pair_forces(lo, hi, split, pos, vel, spin, radius, mass, kn, ks, mu, rowptr,
             dvy = vel[i, 1] - vel[j, 1]
             vn = dvx * nx + dvy * ny
             vt = dvx * tx + dvy * ty + spin[i] * arm_i + spin[j] * arm_j
-            k_n = series(kn[i], kn[j])
-            k_s = series(ks[i], ks[j])
+            k_n = kn_p[k]
+            k_s = ks_p[k]
             m_eff = mass[i] * mass[j] / (mass[i] + mass[j]) if beta_n > 0.0 else 0.0
             fn_el, fn_tot, fs_new, loss, visc = contact_response(
-                overlap, vn, vt, fs[k], k_n, k_s, min(mu[i], mu[j]), beta_n, m_eff, dt)
+                overlap, vn, vt, fs[k], k_n, k_s, mu_p[k], beta_n, m_eff, dt)
             friction += loss
             viscous += visc
             fs[k] = fs_new
@@ -266,13 +275,15 @@ def wall_forces(wp_count, wp_disk, wp_wall, wp_fs, wp_fn, seg, wkn, wks, wmu, wb
 
 
 @jit
-def integrate(lo, hi, pos, vel, spin, force, torque, mass, inertia, gx, gy, alpha, dt, acc,
-              sample, last):
+def integrate(lo, hi, pos, vel, spin, force, torque, mass, inertia, pos_ref, gx, gy, alpha, dt,
+              acc, sample, last):
     """Local damping and the leapfrog update of disks lo..hi-1; damping and gravity work into
     ``acc``, kinetic energy and unbalanced force into ``sample`` at the last step.
-    Returns -1, or the disk whose velocity became NaN or infinite (left un-updated)."""
+    Returns (-1, or the disk whose velocity became NaN or infinite, left un-updated; the largest
+    squared displacement since the last neighbour-list build, m^2)."""
     damping = 0.0
     gravity = 0.0
+    moved2 = 0.0
     bad = -1
     for i in range(lo, hi):
         fx = force[i, 0] + mass[i] * gx
@@ -316,9 +327,12 @@ def integrate(lo, hi, pos, vel, spin, force, torque, mass, inertia, gx, gy, alph
         spin[i] = w
         pos[i, 0] += vx * dt
         pos[i, 1] += vy * dt
+        ex = pos[i, 0] - pos_ref[i, 0]
+        ey = pos[i, 1] - pos_ref[i, 1]
+        moved2 = max(moved2, ex * ex + ey * ey)
     acc[L.D_DAMPING] += damping
     acc[L.W_GRAVITY] += gravity
-    return bad
+    return bad, moved2
 
 
 @jit
@@ -336,7 +350,7 @@ def move_walls(n_walls, seg, wbody, bvel, bdisp, dt):
 
 
 @jit
-def serial_contact_forces(n, pos, vel, spin, force, torque, radius, mass, kn, ks, mu, coord,
+def serial_contact_forces(n, pos, vel, spin, force, torque, radius, mass, kn_p, ks_p, mu_p, coord,
                            wcoord, pmax, pdir, rowptr, col, fs, fn, energy, sample, dt, beta_n,
                            max_overlap, last):
     force[:n] = 0.0
@@ -344,13 +358,13 @@ def serial_contact_forces(n, pos, vel, spin, force, torque, radius, mass, kn, ks
     coord[:n] = 0
     wcoord[:n] = 0
     pmax[:n] = 0.0
-    return pair_forces(0, n, n, pos, vel, spin, radius, mass, kn, ks, mu, rowptr, col, fs, fn,
+    return pair_forces(0, n, n, pos, vel, spin, radius, mass, kn_p, ks_p, mu_p, rowptr, col, fs, fn,
                        force, torque, coord, pmax, pdir, force, torque, coord, pmax, pdir, energy,
                        sample, dt, beta_n, max_overlap, last)
 
 
 @jit_parallel
-def parallel_contact_forces(n, chunks, pos, vel, spin, force, torque, radius, mass, kn, ks, mu,
+def parallel_contact_forces(n, chunks, pos, vel, spin, force, torque, radius, mass, kn_p, ks_p, mu_p,
                             coord, wcoord, pmax, pdir, rowptr, col, fs, fn, energy, sample, dt,
                             beta_n, max_overlap, last, fbuf, tbuf, cbuf, pbuf, dbuf, abuf, sbuf):
     """``pair_forces`` on ``chunks`` threads without races. Chunk c takes the contiguous block
@@ -385,7 +399,7 @@ def parallel_contact_forces(n, chunks, pos, vel, spin, force, torque, radius, ma
         pbuf[c, : width[c]] = 0.0
         abuf[c] = 0.0
         sbuf[c] = 0.0
-        bad[c] = pair_forces(lo, hi, hi, pos, vel, spin, radius, mass, kn, ks, mu, rowptr, col,
+        bad[c] = pair_forces(lo, hi, hi, pos, vel, spin, radius, mass, kn_p, ks_p, mu_p, rowptr, col,
                              fs, fn, force, torque, coord, pmax, pdir, fbuf[c], tbuf[c], cbuf[c],
                              pbuf[c], dbuf[c], abuf[c], sbuf[c], dt, beta_n, max_overlap, last)
     for c in range(chunks):
@@ -406,28 +420,30 @@ def parallel_contact_forces(n, chunks, pos, vel, spin, force, torque, radius, ma
 
 
 @jit_parallel
-def parallel_integrate(n, chunks, pos, vel, spin, force, torque, mass, inertia, params, energy,
-                       sample, last, abuf, sbuf):
+def parallel_integrate(n, chunks, pos, vel, spin, force, torque, mass, inertia, pos_ref, params,
+                       energy, sample, last, abuf, sbuf):
     """``integrate`` on ``chunks`` threads, each over a block of disks with its own energy and
     sample accumulators, summed afterwards."""
     bad = np.full(chunks, -1, np.int64)
+    moved2 = np.zeros(chunks)
     for c in prange(chunks):
         abuf[c] = 0.0
         sbuf[c] = 0.0
-        bad[c] = integrate(c * n // chunks, (c + 1) * n // chunks, pos, vel, spin, force, torque,
-                           mass, inertia, params[L.GX], params[L.GY], params[L.ALPHA],
-                           params[L.DT], abuf[c], sbuf[c], last)
+        bad[c], moved2[c] = integrate(c * n // chunks, (c + 1) * n // chunks, pos, vel, spin,
+                                      force, torque, mass, inertia, pos_ref, params[L.GX],
+                                      params[L.GY], params[L.ALPHA], params[L.DT], abuf[c],
+                                      sbuf[c], last)
     for c in range(chunks):
         energy += abuf[c]
         sample[: L.N_SAMPLE_OWN] += sbuf[c, : L.N_SAMPLE_OWN]
-    return bad.max()
+    return bad.max(), moved2.max()
 
 
 @jit
 def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn, ks, mu, coord,
             wcoord, pmax, pdir, strength, born, util,
             pos_ref, n_walls, seg, wkn, wks, wmu, wbody, wforce, bvel, bdisp, bdisp_ref,
-            rowptr, col, fs, fn, wp_count, wp_disk, wp_wall, wp_fs, wp_fn,
+            rowptr, col, fs, fn, kn_p, ks_p, mu_p, wp_count, wp_disk, wp_wall, wp_fs, wp_fn,
             params, iparams, energy, sample):
     """Advance up to ``n_steps`` steps. Returns (steps_done, code, info).
 
@@ -450,25 +466,28 @@ def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn
     dbuf = np.zeros((chunks, size, 2))
     abuf = np.zeros((chunks, L.N_ENERGY))
     sbuf = np.zeros((chunks, L.N_SAMPLE))
+    moved2 = _largest_move2(0, n, pos, pos_ref)  # then kept up to date by the update pass
     for step in range(n_steps):
         last = step == n_steps - 1
-        if _needs_rebuild(n, pos, pos_ref, bdisp, bdisp_ref, skin):
-            code, needed = rebuild(n, pos, radius, pos_ref, n_walls, seg, bdisp, bdisp_ref, rowptr,
-                                   col, fs, fn, wp_count, wp_disk, wp_wall, wp_fs, wp_fn, skin)
+        if _needs_rebuild(moved2, bdisp, bdisp_ref, skin):
+            code, needed = rebuild(n, pos, radius, kn, ks, mu, pos_ref, n_walls, seg, bdisp,
+                                   bdisp_ref, rowptr, col, fs, fn, kn_p, ks_p, mu_p, wp_count,
+                                   wp_disk, wp_wall, wp_fs, wp_fn, skin)
             if code != L.DONE:
                 return step, code, needed
             iparams[L.REBUILDS] += 1
+            moved2 = 0.0
         wforce[:n_walls] = 0.0
         if last:
             sample[:] = 0.0
         if chunks > 1:
             bad = parallel_contact_forces(n, chunks, pos, vel, spin, force, torque, radius, mass,
-                                          kn, ks, mu, coord, wcoord, pmax, pdir, rowptr, col, fs,
+                                          kn_p, ks_p, mu_p, coord, wcoord, pmax, pdir, rowptr, col, fs,
                                           fn, energy, sample, dt, beta_n, max_overlap, last, fbuf,
                                           tbuf, cbuf, pbuf, dbuf, abuf, sbuf)
         else:
-            bad = serial_contact_forces(n, pos, vel, spin, force, torque, radius, mass, kn, ks,
-                                        mu, coord, wcoord, pmax, pdir, rowptr, col, fs, fn,
+            bad = serial_contact_forces(n, pos, vel, spin, force, torque, radius, mass, kn_p,
+                                        ks_p, mu_p, coord, wcoord, pmax, pdir, rowptr, col, fs, fn,
                                         energy, sample, dt, beta_n, max_overlap, last)
         if bad >= 0:
             return step, L.UNSTABLE_OVERLAP, bad
@@ -484,11 +503,13 @@ def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn
             sample[L.N_SAMPLE_OWN :] = energy
         energy[L.W_BOUNDARY] += w_boundary
         if chunks > 1:
-            bad = parallel_integrate(n, chunks, pos, vel, spin, force, torque, mass, inertia,
-                                     params, energy, sample, last, abuf, sbuf)
+            bad, moved2 = parallel_integrate(n, chunks, pos, vel, spin, force, torque, mass,
+                                             inertia, pos_ref, params, energy, sample, last,
+                                             abuf, sbuf)
         else:
-            bad = integrate(0, n, pos, vel, spin, force, torque, mass, inertia, params[L.GX],
-                            params[L.GY], params[L.ALPHA], dt, energy, sample, last)
+            bad, moved2 = integrate(0, n, pos, vel, spin, force, torque, mass, inertia, pos_ref,
+                                    params[L.GX], params[L.GY], params[L.ALPHA], dt, energy,
+                                    sample, last)
         if bad >= 0:
             return step, L.UNSTABLE_NAN, bad
         move_walls(n_walls, seg, wbody, bvel, bdisp, dt)
