@@ -363,8 +363,29 @@ def serial_contact_forces(n, pos, vel, spin, force, torque, radius, mass, kn_p, 
                        sample, dt, beta_n, max_overlap, last)
 
 
+@jit
+def balance(n, chunks, rowptr, coord, bounds):
+    """Row blocks of about equal cost for the parallel contact pass: a row costs its pairs plus
+    three more for each force-carrying contact of its disk at the last step (a pair in contact
+    costs several times one that is not)."""
+    total = 0.0
+    for i in range(n):
+        total += (rowptr[i + 1] - rowptr[i]) + 3.0 * coord[i]
+    bounds[0] = 0
+    c = 1
+    acc = 0.0
+    for i in range(n):
+        acc += (rowptr[i + 1] - rowptr[i]) + 3.0 * coord[i]
+        while c < chunks and acc >= c * total / chunks:
+            bounds[c] = i + 1
+            c += 1
+    while c <= chunks:
+        bounds[c] = n
+        c += 1
+
+
 @jit_parallel
-def parallel_contact_forces(n, chunks, pos, vel, spin, force, torque, radius, mass, kn_p, ks_p, mu_p,
+def parallel_contact_forces(n, chunks, bounds, pos, vel, spin, force, torque, radius, mass, kn_p, ks_p, mu_p,
                             coord, wcoord, pmax, pdir, rowptr, col, fs, fn, energy, sample, dt,
                             beta_n, max_overlap, last, fbuf, tbuf, cbuf, pbuf, dbuf, abuf, sbuf):
     """``pair_forces`` on ``chunks`` threads without races. Chunk c takes the contiguous block
@@ -373,13 +394,7 @@ def parallel_contact_forces(n, chunks, pos, vel, spin, force, torque, radius, ma
     buffers (``fbuf`` etc., first axis the chunk), added in afterwards. As rows hold j > i, no
     chunk ever writes below its own block. With the disks sorted spatially the halos span a few
     hundred disks. Same results as the serial pass within round-off (sums grouped by chunk)."""
-    n_pairs = rowptr[n]
     bad = np.full(chunks, -1, np.int64)
-    bounds = np.empty(chunks + 1, np.int64)
-    for c in range(chunks + 1):
-        bounds[c] = np.searchsorted(rowptr[: n + 1], c * n_pairs // chunks)
-    bounds[0] = 0
-    bounds[chunks] = n
     width = np.zeros(chunks, np.int64)
     for c in prange(chunks):
         lo = bounds[c]
@@ -466,6 +481,7 @@ def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn
     dbuf = np.zeros((chunks, size, 2))
     abuf = np.zeros((chunks, L.N_ENERGY))
     sbuf = np.zeros((chunks, L.N_SAMPLE))
+    bounds = np.zeros(chunks + 1, np.int64)
     moved2 = _largest_move2(0, n, pos, pos_ref)  # then kept up to date by the update pass
     for step in range(n_steps):
         last = step == n_steps - 1
@@ -477,11 +493,15 @@ def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn
                 return step, code, needed
             iparams[L.REBUILDS] += 1
             moved2 = 0.0
+            if chunks > 1:
+                balance(n, chunks, rowptr, coord, bounds)
         wforce[:n_walls] = 0.0
         if last:
             sample[:] = 0.0
         if chunks > 1:
-            bad = parallel_contact_forces(n, chunks, pos, vel, spin, force, torque, radius, mass,
+            if step % 100 == 0:  # and after each rebuild
+                balance(n, chunks, rowptr, coord, bounds)
+            bad = parallel_contact_forces(n, chunks, bounds, pos, vel, spin, force, torque, radius, mass,
                                           kn_p, ks_p, mu_p, coord, wcoord, pmax, pdir, rowptr, col, fs,
                                           fn, energy, sample, dt, beta_n, max_overlap, last, fbuf,
                                           tbuf, cbuf, pbuf, dbuf, abuf, sbuf)
