@@ -33,7 +33,7 @@ from crushsim.state import (Contacts, Disks, Walls, grow_pairs, grow_wall_pairs,
                             permute_disks)
 
 
-PARALLEL_MIN_DISKS = 2000  # measured with `crushsim bench`: below it one thread is faster
+PARALLEL_MIN_DISKS = 2000  # measured on the B1 bed: 1 thread wins below ~1800 disks (README)
 SORT_EVERY = 20_000  # steps between spatial sorts of the disk arrays (systems of that size)
 
 

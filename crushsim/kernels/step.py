@@ -10,6 +10,11 @@ Per step, in order (leapfrog / central differences, Cundall & Strack 1979):
    same for the spin;
 4. walls move rigidly with the velocity of their body.
 
+With ``iparams[THREADS] = k > 1`` the contact pass and the update pass run on k of numba's
+threads: contiguous blocks of disks (balanced by cost for the contacts), each thread writing
+only its own block and a halo buffer for partners beyond it (``parallel_contact_forces``), so
+there is no race and no shared force array; walls, rebuilds and breakage checks stay serial.
+
 Energy integrals are kept as the step goes (layout.W_*, layout.D_*); the sample at the last step
 of a call gives kinetic and strain energy at integer time so that their sum with the integrals is
 the run's energy budget. Shapes: ``pos, vel, force`` (capacity, 2); disk arrays (capacity,);
