@@ -154,6 +154,33 @@ class Simulation:
             ip[L.FRAGMENT_DELAY] = b.fragment_delay
         self.set_threads()
 
+    def set_servo(self, body: str, axis: tuple[float, float], force: float, max_speed: float,
+                  gain: float) -> None:
+        """Drive ``body`` along the unit ``axis`` (pointing into the sample) so that the disks
+        push back with ``force`` (N), at most ``max_speed`` (m/s); see kernels.step.servo."""
+        b = self.walls.body_index(body)
+        a = np.asarray(axis, np.float64)
+        self.walls.servo_axis[b] = a / np.hypot(*a)
+        self.walls.servo_force[b] = force
+        self.walls.servo_vmax[b] = max_speed
+        self.params[L.SERVO_GAIN] = gain
+        self.iparams[L.SERVO_ON] = 1
+
+    def release_servo(self, body: str) -> None:
+        """Stop servo control of ``body``; it keeps its velocity across the axis, none along."""
+        w = self.walls
+        b = w.body_index(body)
+        a = w.servo_axis[b]
+        w.vel[b] -= (w.vel[b] @ a) * a
+        w.servo_axis[b] = 0.0
+        if not w.servo_axis.any():
+            self.iparams[L.SERVO_ON] = 0
+
+    def servo_force(self, body: str) -> float:
+        """The force the disks exert on ``body`` along its servo axis, N (compressive > 0)."""
+        b = self.walls.body_index(body)
+        return float(-(self.walls.body_force(body) @ self.walls.servo_axis[b]))
+
     def set_threads(self) -> None:
         """Serial below PARALLEL_MIN_DISKS disks, where thread start-up costs more than it
         saves; otherwise [numerics] threads, 0 meaning all of numba's threads."""
@@ -237,7 +264,8 @@ class Simulation:
                 remaining, d.n, d.pos, d.vel, d.spin, d.force, d.torque, d.radius, d.mass,
                 d.inertia, d.kn, d.ks, d.mu, d.coord, d.wcoord, d.pmax, d.pdir, d.strength,
                 d.born, d.util, d.pos_ref, w.n, w.seg, w.kn, w.ks, w.mu,
-                w.body, w.force, w.vel, w.disp, w.disp_ref, c.rowptr, c.col, c.fs, c.fn, c.kn_p,
+                w.body, w.force, w.vel, w.disp, w.disp_ref, w.servo_axis, w.servo_force,
+                w.servo_vmax, c.rowptr, c.col, c.fs, c.fn, c.kn_p,
                 c.ks_p, c.mu_p, c.wp_count, c.wp_disk, c.wp_wall, c.wp_fs, c.wp_fn, self.params,
                 self.iparams, self.energy, self.sample,
             )

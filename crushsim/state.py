@@ -104,6 +104,9 @@ class Walls:
     vel: np.ndarray
     disp: np.ndarray
     disp_ref: np.ndarray
+    servo_axis: np.ndarray  # (B, 2) unit vector into the sample; zero: no servo
+    servo_force: np.ndarray  # (B,) target force along the axis, N
+    servo_vmax: np.ndarray  # (B,) speed cap, m/s
     body_names: list[str] = field(default_factory=list)
 
     @property
@@ -134,7 +137,8 @@ def make_walls(bodies: dict[str, list[tuple[float, float, float, float]]], kn, k
         seg=np.array(segs, np.float64).reshape(w, 4), kn=np.full(w, float(kn)),
         ks=np.full(w, float(ks)), mu=np.full(w, float(mu)), body=np.array(owner, np.int64),
         force=np.zeros((w, 2)), vel=np.zeros((nb, 2)), disp=np.zeros((nb, 2)),
-        disp_ref=np.zeros((nb, 2)), body_names=list(bodies),
+        disp_ref=np.zeros((nb, 2)), servo_axis=np.zeros((nb, 2)), servo_force=np.zeros(nb),
+        servo_vmax=np.zeros(nb), body_names=list(bodies),
     )
 
 
@@ -212,6 +216,11 @@ def disks_from_arrays(n: int, arrays: dict[str, np.ndarray], spare: float = 0.5)
 
 
 def walls_from_arrays(arrays: dict[str, np.ndarray], body_names: list[str]) -> Walls:
+    arrays = dict(arrays)
+    nb = len(body_names)
+    arrays.setdefault("servo_axis", np.zeros((nb, 2)))
+    arrays.setdefault("servo_force", np.zeros(nb))
+    arrays.setdefault("servo_vmax", np.zeros(nb))
     return Walls(**{k: np.array(v) for k, v in arrays.items()}, body_names=list(body_names))
 
 

@@ -18,7 +18,8 @@ BETA_N = 4  # viscous normal damping, fraction of critical (0 = off)
 SKIN = 5  # neighbour-list skin, m
 MAX_OVERLAP = 6  # overlap / smaller radius that stops the run as unstable
 MIN_BREAK_RADIUS = 7  # comminution limit: smaller disks do not break, m
-N_PARAMS = 8
+SERVO_GAIN = 8  # servo gain (PFC style, about 0.8)
+N_PARAMS = 9
 
 # ``iparams`` (int64, length N_IPARAMS): breakage switches and the global step count
 BREAK_ON = 0  # 1 when the scenario has a [breakage] table
@@ -29,7 +30,8 @@ FRAGMENT_DELAY = 4  # steps a fragment must exist before it may break
 STEP0 = 5  # global step number of the first step of this call
 REBUILDS = 6  # neighbour-list builds so far (the kernel counts its own)
 THREADS = 7  # 1: serial; k > 1: contact and update passes in k chunks on numba's threads
-N_IPARAMS = 8
+SERVO_ON = 8  # 1 when some wall body is servo-controlled
+N_IPARAMS = 9
 
 # energy accumulators
 W_BOUNDARY = 0  # work done on the disks by moving walls

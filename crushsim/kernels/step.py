@@ -224,12 +224,11 @@ def pair_forces(lo, hi, split, pos, vel, spin, radius, mass, kn_p, ks_p, mu_p, r
 
 @jit
 def wall_forces(wp_count, wp_disk, wp_wall, wp_fs, wp_fn, seg, wkn, wks, wmu, wbody, bvel, wforce,
-                pos, vel, spin, radius, mass, kn, ks, mu, force, torque, coord, wcoord, pmax,
-                pdir, acc, sample, dt, beta_n, max_overlap, last):
-    """Disk-wall contacts; the wall is body j: no spin, the velocity of its rigid body.
-    Returns (-1 or the disk whose overlap is too large, the work the walls do on the disks as
-    they move by bvel dt, from t to t + dt)."""
-    w_boundary = 0.0
+                kbody, pos, vel, spin, radius, mass, kn, ks, mu, force, torque, coord, wcoord,
+                pmax, pdir, acc, sample, dt, beta_n, max_overlap, last):
+    """Disk-wall contacts; the wall is body j: no spin, the velocity of its rigid body. Adds
+    each contact's normal stiffness to ``kbody`` of its wall's body (for the servo). Returns -1
+    or the disk whose overlap is too large."""
     for k in range(wp_count[0]):
         i = wp_disk[k]
         w = wp_wall[k]
@@ -244,7 +243,7 @@ def wall_forces(wp_count, wp_disk, wp_wall, wp_fs, wp_fn, seg, wkn, wks, wmu, wb
             wp_fn[k] = 0.0
             continue
         if overlap > max_overlap * radius[i]:
-            return i, w_boundary
+            return i
         nx = dx / dist
         ny = dy / dist
         tx = -ny
@@ -270,13 +269,51 @@ def wall_forces(wp_count, wp_disk, wp_wall, wp_fs, wp_fn, seg, wkn, wks, wmu, wb
         torque[i] += arm_i * fs_new
         wforce[w, 0] -= fx
         wforce[w, 1] -= fy
-        w_boundary += (fx * bvel[b, 0] + fy * bvel[b, 1]) * dt
+        kbody[b] += k_n
         coord[i] += 1
         wcoord[i] += 1
         _keep_largest(i, fn_el, nx, ny, pmax, pdir)
         if last:
             _sample_contact(sample, fn_el, fn_tot, fs_new, k_n, k_s)
-    return -1, w_boundary
+    return -1
+
+
+@jit
+def servo(n_walls, wbody, wforce, kbody, bvel, servo_axis, servo_force, servo_vmax, gain, dt):
+    """PFC-style servo: a body with a servo axis a (unit, pointing into the sample) moves along
+    a at v = G (F_target - F), F = -(force of the disks on the body) . a, G = gain / (k dt) with
+    k the sum of its contacts' normal stiffnesses, |v| capped at its maximum speed; with no
+    contact it closes in at the cap. The velocity across the axis is left as prescribed."""
+    n_bodies = bvel.shape[0]
+    fx = np.zeros(n_bodies)
+    fy = np.zeros(n_bodies)
+    for w in range(n_walls):
+        fx[wbody[w]] += wforce[w, 0]
+        fy[wbody[w]] += wforce[w, 1]
+    for b in range(n_bodies):
+        ax = servo_axis[b, 0]
+        ay = servo_axis[b, 1]
+        if ax == 0.0 and ay == 0.0:
+            continue
+        measured = -(fx[b] * ax + fy[b] * ay)
+        vmax = servo_vmax[b]
+        v = vmax
+        if kbody[b] > 0.0:
+            v = gain * (servo_force[b] - measured) / (kbody[b] * dt)
+            v = min(vmax, max(-vmax, v))
+        along = bvel[b, 0] * ax + bvel[b, 1] * ay
+        bvel[b, 0] += (v - along) * ax
+        bvel[b, 1] += (v - along) * ay
+
+
+@jit
+def boundary_work(n_walls, wbody, wforce, bvel, dt):
+    """Work the walls do on the disks as they move by bvel dt, from t to t + dt, J."""
+    work = 0.0
+    for w in range(n_walls):
+        b = wbody[w]
+        work -= (wforce[w, 0] * bvel[b, 0] + wforce[w, 1] * bvel[b, 1]) * dt
+    return work
 
 
 @jit
@@ -463,6 +500,7 @@ def parallel_integrate(n, chunks, pos, vel, spin, force, torque, mass, inertia, 
 def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn, ks, mu, coord,
             wcoord, pmax, pdir, strength, born, util,
             pos_ref, n_walls, seg, wkn, wks, wmu, wbody, wforce, bvel, bdisp, bdisp_ref,
+            servo_axis, servo_force, servo_vmax,
             rowptr, col, fs, fn, kn_p, ks_p, mu_p, wp_count, wp_disk, wp_wall, wp_fs, wp_fn,
             params, iparams, energy, sample):
     """Advance up to ``n_steps`` steps. Returns (steps_done, code, info).
@@ -516,12 +554,17 @@ def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn
                                         energy, sample, dt, beta_n, max_overlap, last)
         if bad >= 0:
             return step, L.UNSTABLE_OVERLAP, bad
-        bad, w_boundary = wall_forces(wp_count, wp_disk, wp_wall, wp_fs, wp_fn, seg, wkn, wks,
-                                      wmu, wbody, bvel, wforce, pos, vel, spin, radius, mass, kn,
-                                      ks, mu, force, torque, coord, wcoord, pmax, pdir, energy,
-                                      sample, dt, beta_n, max_overlap, last)
+        kbody = np.zeros(bvel.shape[0])
+        bad = wall_forces(wp_count, wp_disk, wp_wall, wp_fs, wp_fn, seg, wkn, wks, wmu, wbody,
+                          bvel, wforce, kbody, pos, vel, spin, radius, mass, kn, ks, mu, force,
+                          torque, coord, wcoord, pmax, pdir, energy, sample, dt, beta_n,
+                          max_overlap, last)
         if bad >= 0:
             return step, L.UNSTABLE_OVERLAP, bad
+        if iparams[L.SERVO_ON] == 1:
+            servo(n_walls, wbody, wforce, kbody, bvel, servo_axis, servo_force, servo_vmax,
+                  params[L.SERVO_GAIN], dt)
+        w_boundary = boundary_work(n_walls, wbody, wforce, bvel, dt)
         # friction and dashpot losses of this step belong to the motion up to t, boundary,
         # gravity and damping work to the motion from t to t + dt: the sample sits between them
         if last:
