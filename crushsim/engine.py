@@ -153,6 +153,7 @@ class Simulation:
             ip[L.CHECK_EVERY] = b.check_every
             ip[L.FRAGMENT_DELAY] = b.fragment_delay
         self.set_threads()
+        self.iparams[L.SERVO_ON] = int(self.walls.servo_axis.any())  # a resumed state's servos
 
     def set_servo(self, body: str, axis: tuple[float, float], force: float, max_speed: float,
                   gain: float) -> None:

@@ -27,6 +27,10 @@ the defaults; a protocol table ([oedometer]) is required exactly when run.protoc
     [output]    history_every = 200, snapshot_every = 20000 [steps]
     [oedometer] wall_speed = "1e-7 m/step"; stop_force > 0 [N] and/or stop_strain in (0, 1)
                 (axial strain); gap_over_radius = 0.5 [mean radii above the highest disk]
+    [direct_shear] normal_force [N] (required); shear_speed = "5e-8 m/step";
+                shear_distance = 0.005 [m]; split_over_height = 0.5; flange_over_radius = 2;
+                servo_gain = 0.8; servo_max_speed = "1e-6 m/step"; tolerance = 0.01;
+                gap_over_radius = 0.5
 
 A speed is a string with a unit, "1e-7 m/step" or "0.025 m/s"; m/step is converted once with
 the timestep of the initial unbroken assembly (Speed.per_second). Each field's metadata holds
@@ -46,7 +50,7 @@ from typing import Any, get_args
 
 import tomli_w
 
-PROTOCOL_NAMES = ("oedometer",)
+PROTOCOL_NAMES = ("oedometer", "direct_shear")
 SPEED_UNITS = ("m/step", "m/s")
 DENSEST_PACKING = math.pi / (2.0 * math.sqrt(3.0))  # 0.9069: hexagonal packing of equal disks
 NAME_PATTERN = r"[A-Za-z0-9_.-]+"
@@ -220,6 +224,25 @@ class Breakage:
         False)
 
 
+@dataclass(frozen=True)
+class DirectShear:
+    """[direct_shear]: a split box; the top platen servoed to a normal force, then the upper half
+    (and the platen with it) moved sideways at constant speed."""
+    normal_force: float = _key("normal force held on the top platen by its servo, N", gt=0.0)
+    shear_speed: Speed = _key("speed of the upper half, m/step or m/s", Speed(5e-8, "m/step"))
+    shear_distance: float = _key("shear displacement at the end, m", 0.005, gt=0.0)
+    split_over_height: float = _key("height of the split over [box] height", 0.5, gt=0.0, lt=1.0)
+    flange_over_radius: float = _key(
+        "length of the lips that close the gap between the halves, in mean radii", 2.0, ge=0.0)
+    servo_gain: float = _key("servo gain (PFC style)", 0.8, gt=0.0, le=1.0)
+    servo_max_speed: Speed = _key("top platen speed cap, m/step or m/s", Speed(1e-6, "m/step"))
+    tolerance: float = _key(
+        "consolidated when the normal force is within this fraction of its target", 0.01,
+        gt=0.0, lt=1.0)
+    gap_over_radius: float = _key(
+        "initial clearance of the top platen above the highest disk, mean radii", 0.5, ge=0.0)
+
+
 def _table(kind: str, doc: str, cls: type | None = None) -> Any:
     """A Scenario field: kind is required, settings (default cls()), mode or protocol (None)."""
     md = {"kind": kind, "doc": doc}
@@ -246,6 +269,7 @@ class Scenario:
     output: Output = _table("settings", "history and snapshot intervals", Output)
     oedometer: Oedometer | None = _table(
         "protocol", "wall_speed, and stop_force and/or stop_strain")
+    direct_shear: DirectShear | None = _table("protocol", "normal_force (N) and the shear")
 
 
 _BOUNDS = {"ge": (operator.ge, ">="), "gt": (operator.gt, ">"),

@@ -116,6 +116,10 @@ class Walls:
     def body_index(self, name: str) -> int:
         return self.body_names.index(name)
 
+    def segments(self, name: str) -> np.ndarray:
+        """The segments (k, 4) of body ``name`` (a copy)."""
+        return self.seg[self.body == self.body_index(name)]
+
     def body_force(self, name: str) -> np.ndarray:
         """Total force (2,) the disks exert on the segments of body ``name``, N."""
         return self.force[self.body == self.body_index(name)].sum(axis=0)

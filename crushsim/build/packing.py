@@ -68,3 +68,15 @@ def lowest_gap(x: np.ndarray, y: np.ndarray, r: np.ndarray) -> float:
     d = np.hypot(x[:, None] - x[None, :], y[:, None] - y[None, :]) - r[:, None] - r[None, :]
     np.fill_diagonal(d, math.inf)
     return float(d.min())
+
+
+def random_sample(sc) -> tuple:
+    """The scenario's initial sample: (x, y, r, top) for ``[disks]`` placed at random from
+    ``[run] seed`` across ``[box] width``, in a region ``top`` tall (the box height, or taller
+    when the box is too full for random placement)."""
+    rng = np.random.default_rng(sc.run.seed)
+    d, w = sc.disks, sc.box
+    radii = draw_radii(rng, d.count, d.radius, d.radius_spread)
+    top = generation_height(radii, w.width, w.height)
+    x, y, r = place_disks(rng, radii, 0.0, w.width, 0.0, top)
+    return x, y, r, top

@@ -127,6 +127,24 @@ def save_figure(fig: Figure, path: Path) -> Path:
     return path
 
 
+def shear_figure(history: dict) -> Figure:
+    """Direct shear: tau / sigma and the top platen's rise against the shear displacement."""
+    load = np.asarray(history["stage"]) == 1
+    u = 1e3 * (np.asarray(history["shear_displacement"])[load]
+               - np.asarray(history["shear_displacement"])[load][:1])
+    fig = Figure(figsize=(6.0, 6.0))
+    top, bottom = fig.subplots(2, 1, sharex=True)
+    top.plot(u, np.asarray(history["tau_over_sigma"])[load])
+    top.set_ylabel("tau / sigma [-]")
+    top.grid(True, alpha=0.3)
+    rise = np.asarray(history["top_y"])[load]
+    bottom.plot(u, 1e3 * (rise - rise[:1]))
+    bottom.set_ylabel("top platen rise [mm]")
+    bottom.set_xlabel("shear displacement [mm]")
+    bottom.grid(True, alpha=0.3)
+    return fig
+
+
 def size_distribution_figure(snaps: list[dict], labels: list[str]) -> Figure:
     """Grain size distribution by mass (disk area, unit thickness): percent of the mass in
     disks smaller than d, against the diameter d on a log axis, one curve per snapshot."""
@@ -155,6 +173,8 @@ def plot_run(h5_path: Path, out_dir: Path) -> list[Path]:
     history = read_history(h5_path)
     if "top_force" in history and "void_ratio" in history:
         written.append(save_figure(force_void_ratio_figure(history), out_dir / f"{stem}_force_void_ratio.png"))
+    if "tau_over_sigma" in history:
+        written.append(save_figure(shear_figure(history), out_dir / f"{stem}_shear.png"))
     if snapshot_count(h5_path) > 0:
         snap = read_snapshot(h5_path, -1)
         name = read_attrs(h5_path, "scenario").get("name", stem)

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from crushsim import analyze
-from crushsim.build.packing import draw_radii, generation_height, place_disks
+from crushsim.build.packing import random_sample
 from crushsim.build.walls import open_box, platen
 from crushsim.engine import Simulation
 from crushsim.protocols.settle import settle
@@ -41,11 +41,8 @@ class Oedometer:
 
 
 def build(sc: Scenario) -> tuple:
-    rng = np.random.default_rng(sc.run.seed)
     d, w = sc.disks, sc.box
-    radii = draw_radii(rng, d.count, d.radius, d.radius_spread)
-    top = generation_height(radii, w.width, w.height)
-    x, y, r = place_disks(rng, radii, 0.0, w.width, 0.0, top)
+    x, y, r, top = random_sample(sc)
     disks = make_disks(x, y, r, d.density, d.kn, d.ks, d.mu, spare=1.0)
     bodies = open_box(w.width, top + 2.0 * r.max())
     bodies["top"] = platen(0.0, w.width, top + 2.0 * r.max())
@@ -55,7 +52,7 @@ def build(sc: Scenario) -> tuple:
 
 def observe(test: Oedometer, sim: Simulation) -> dict[str, float]:
     d, walls = sim.disks, sim.walls
-    top_y = float(walls.seg[walls.body_index("top"), 1])
+    top_y = float(walls.segments("top")[0, 1])
     top_force = float(walls.body_force("top")[1])
     row = {
         "stage": float(test.stage),
@@ -101,7 +98,7 @@ def load(sim: Simulation) -> None:
     surface = float((d.pos[: d.n, 1] + d.radius[: d.n]).max())
     top = walls.body_index("top")
     place_at = surface + cfg.gap_over_radius * sc.disks.radius
-    walls.translate_body("top", 0.0, place_at - walls.seg[walls.body == top][0, 1])
+    walls.translate_body("top", 0.0, place_at - walls.segments("top")[0, 1])
     sim.rebuild()
     speed = cfg.wall_speed.per_second(sim.dt0)
     walls.vel[top] = (0.0, -speed)

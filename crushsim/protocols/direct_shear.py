@@ -1,0 +1,146 @@
+"""Direct shear, SPEC section 3, second row: a split box, a constant normal force, a sideways
+displacement of the upper half.
+
+Geometry: the lower half (body ``lower``: bottom, the lower parts of the side walls) is fixed;
+the upper half (body ``upper``: the upper parts of the side walls) and the top platen (body
+``top``) move sideways together. Two lips close the gap the shear opens between the halves: one
+on the upper half's left wall, pointing left, one on the lower half's right wall, pointing right,
+each ``flange_over_radius`` mean radii long at the split height. Walls do not touch each other,
+so the lips may overlap the other half's walls.
+
+``prepare``: settle under gravity in the open box, cut the upper walls to the box height (or
+just above the settled sample, when that stands higher before consolidation), place
+the top platen half a radius above the highest disk and servo it to ``normal_force`` until the
+force stays within ``tolerance`` of it (consolidation): the recorded sample.
+``load``: keep the servo; move the upper half and the platen at ``shear_speed`` until the shear
+displacement reaches ``shear_distance``.
+
+History columns: stage, shear_displacement (m), shear_force (the force the disks put on the
+upper half against its motion, N), normal_force (on the platen, N), tau and sigma (over the box
+length x L, Pa), tau_over_sigma, top_y (m, its rise is the dilation), porosity_left and
+porosity_right (the halves of the sample, each the lower quarter box and the upper quarter box
+above it, shifted with the upper half: exact disk areas), n_outside (disks that left the box:
+must stay 0).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from crushsim import analyze
+from crushsim.build.packing import random_sample
+from crushsim.engine import Simulation
+from crushsim.protocols.settle import settle
+from crushsim.scenario import Scenario
+from crushsim.state import make_disks, make_walls
+
+
+class NotConsolidated(RuntimeError):
+    """The servo could not bring the normal force to its target."""
+
+
+@dataclass
+class Box:
+    width: float
+    split: float
+    stage: int = 0
+
+
+def build(sc: Scenario) -> tuple:
+    d, cfg = sc.disks, sc.direct_shear
+    width, split = sc.box.width, sc.direct_shear.split_over_height * sc.box.height
+    x, y, r, top = random_sample(sc)
+    disks = make_disks(x, y, r, d.density, d.kn, d.ks, d.mu, spare=1.0)
+    tall = top + 2.0 * r.max()
+    lip = cfg.flange_over_radius * d.radius
+    bodies = {
+        "lower": [(0.0, 0.0, width, 0.0), (0.0, 0.0, 0.0, split), (width, 0.0, width, split),
+                  (width, split, width + lip, split)],
+        "upper": [(0.0, split, 0.0, tall), (width, split, width, tall), (-lip, split, 0.0, split)],
+        "top": [(0.0, tall, width, tall)],
+    }
+    return disks, make_walls(bodies, sc.walls.kn, sc.walls.ks, sc.walls.mu)
+
+
+def observe(box: Box, sim: Simulation) -> dict[str, float]:
+    d, walls = sim.disks, sim.walls
+    n = d.n
+    area = box.width * 1.0
+    shift = float(walls.disp[walls.body_index("upper"), 0])
+    top_y = float(walls.segments("top")[0, 1])
+    normal = float(walls.body_force("top")[1])
+    shear = float(-walls.body_force("upper")[0] - walls.body_force("top")[0])
+    x, y, r = d.pos[:n, 0], d.pos[:n, 1], d.radius[:n]
+    half = 0.5 * box.width
+    row = {"stage": float(box.stage), "shear_displacement": shift, "shear_force": shear,
+           "normal_force": normal, "tau": shear / area, "sigma": normal / area,
+           "tau_over_sigma": shear / normal if normal > 0 else np.nan, "top_y": top_y}
+    for side, x0 in (("left", 0.0), ("right", half)):
+        solid = (analyze.disk_area_in_rect(x, y, r, x0, x0 + half, 0.0, box.split).sum()
+                 + analyze.disk_area_in_rect(x, y, r, x0 + shift, x0 + shift + half, box.split,
+                                             top_y).sum())
+        room = half * box.split + half * (top_y - box.split)
+        row[f"porosity_{side}"] = float(analyze.porosity(solid, room))
+    inside_lower = (y < box.split) & (x > -r) & (x < box.width + r)
+    inside_upper = (y >= box.split) & (x > shift - r) & (x < box.width + shift + r)
+    row["n_outside"] = float(n - np.count_nonzero(inside_lower | inside_upper))
+    return row
+
+
+def prepare(sim: Simulation) -> None:
+    sc, cfg = sim.sc, sim.sc.direct_shear
+    box = Box(width=sc.box.width, split=cfg.split_over_height * sc.box.height)
+    sim.observe = lambda s: observe(box, s)
+    settle(sim)
+    d, walls = sim.disks, sim.walls
+    surface = float((d.pos[: d.n, 1] + d.radius[: d.n]).max())
+    # a loose settled sample may stand above the box until the platen consolidates it
+    upper = walls.body == walls.body_index("upper")
+    walls.seg[upper & (walls.seg[:, 3] > box.split), 3] = max(sc.box.height,
+                                                              surface + 2 * sc.disks.radius)
+    top = walls.body_index("top")
+    walls.translate_body("top", 0.0, surface + cfg.gap_over_radius * sc.disks.radius
+                         - walls.segments("top")[0, 1])
+    sim.rebuild()
+    sim.set_servo("top", (0.0, -1.0), cfg.normal_force, cfg.servo_max_speed.per_second(sim.dt0),
+                  cfg.servo_gain)
+    consolidate(sim, "top", cfg.normal_force, cfg.tolerance)
+
+
+def consolidate(sim: Simulation, body: str, force: float, tolerance: float,
+                checks: int = 10, max_steps: int = 2_000_000) -> None:
+    """Run until the servo force on ``body`` stays within ``tolerance`` of ``force`` for
+    ``checks`` successive history samples."""
+    held = [0]
+
+    def steady(s: Simulation) -> bool:
+        ok = abs(s.servo_force(body) / force - 1.0) < tolerance
+        held[0] = held[0] + 1 if ok else 0
+        return held[0] >= checks
+
+    if not sim.run(max_steps, until=steady):
+        raise NotConsolidated(
+            f"the servo did not hold {force:g} N within {tolerance:g} in {max_steps} steps "
+            f"(it reached {sim.servo_force(body):.4g} N); raise the servo_max_speed or lower the "
+            "target")
+
+
+def load(sim: Simulation) -> None:
+    sc, cfg, walls = sim.sc, sim.sc.direct_shear, sim.walls
+    box = Box(width=sc.box.width, split=cfg.split_over_height * sc.box.height, stage=1)
+    sim.observe = lambda s: observe(box, s)
+    sim.set_servo("top", (0.0, -1.0), cfg.normal_force, cfg.servo_max_speed.per_second(sim.dt0),
+                  cfg.servo_gain)
+    speed = cfg.shear_speed.per_second(sim.dt0)
+    for body in ("upper", "top"):
+        walls.vel[walls.body_index(body), 0] = speed
+    start = float(walls.disp[walls.body_index("upper"), 0])
+    sim.snapshot()
+    upper = walls.body_index("upper")
+    steps = int(cfg.shear_distance / (speed * sim.dt0)) * 50 + 1  # room for dt to shrink
+    sim.run(steps, until=lambda s: s.walls.disp[upper, 0] - start >= cfg.shear_distance)
+
+
+def run(sim: Simulation) -> None:
+    prepare(sim)
+    load(sim)
