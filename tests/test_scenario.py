@@ -31,6 +31,7 @@ stop_strain = 0.2
 
 # file in tests/data/bad_scenarios -> substrings its one-line message must contain
 BAD_EXPECTED = {
+    "two_protocol_tables.toml": ["[direct_shear] given but run.protocol = 'oedometer'"],
     "typo_key.toml": ["unknown key 'raduis' in [disks]; did you mean 'radius'?"],
     "typo_table.toml": ["unknown table [gravty]; did you mean [gravity]?"],
     "unknown_table_far.toml": ["unknown table [xyzzy]", "valid tables", "[gravity]"],
@@ -110,10 +111,9 @@ def test_all_fields_documented():
 
 
 def test_protocol_names():
-    assert scenario.PROTOCOL_NAMES == ("oedometer",)
     protocol_tables = [f.name for f in dataclasses.fields(scenario.Scenario)
                        if f.metadata["kind"] == "protocol"]
-    assert set(protocol_tables) <= set(scenario.PROTOCOL_NAMES)
+    assert set(protocol_tables) == set(scenario.PROTOCOL_NAMES)  # one table per protocol
 
 
 def test_round_trip_full():
