@@ -31,6 +31,9 @@ the defaults; a protocol table ([oedometer]) is required exactly when run.protoc
                 shear_distance = 0.005 [m]; split_over_height = 0.5; flange_over_radius = 2;
                 servo_gain = 0.8; servo_max_speed = "1e-6 m/step"; tolerance = 0.01;
                 gap_over_radius = 0.5
+    [biaxial]   confining_stress [Pa] (required); axial_speed = "1e-7 m/step"; axial_strain =
+                0.4 (0: isotropic compression only); platen_length = 0.07 [m]; servo_gain = 0.8;
+                servo_max_speed = "1e-6 m/step"; tolerance = 0.01
 
 A speed is a string with a unit, "1e-7 m/step" or "0.025 m/s"; m/step is converted once with
 the timestep of the initial unbroken assembly (Speed.per_second). Each field's metadata holds
@@ -50,7 +53,7 @@ from typing import Any, get_args
 
 import tomli_w
 
-PROTOCOL_NAMES = ("oedometer", "direct_shear")
+PROTOCOL_NAMES = ("oedometer", "direct_shear", "biaxial")
 SPEED_UNITS = ("m/step", "m/s")
 DENSEST_PACKING = math.pi / (2.0 * math.sqrt(3.0))  # 0.9069: hexagonal packing of equal disks
 NAME_PATTERN = r"[A-Za-z0-9_.-]+"
@@ -243,6 +246,24 @@ class DirectShear:
         "initial clearance of the top platen above the highest disk, mean radii", 0.5, ge=0.0)
 
 
+@dataclass(frozen=True)
+class Biaxial:
+    """[biaxial]: isotropic compression by servos on the side walls and the top wall through the
+    stress levels up to the confining stress, then the top wall down at constant speed while the
+    side walls hold the confining stress."""
+    confining_stress: float = _key("sigma3 of the test, Pa", gt=0.0)
+    axial_speed: Speed = _key("top wall speed in the shear stage, m/step or m/s",
+                              Speed(1e-7, "m/step"))
+    axial_strain: float = _key("axial strain at the end (0: isotropic compression only)", 0.4,
+                               ge=0.0, lt=1.0)
+    platen_length: float = _key("length of the top and bottom walls, m", 0.07, gt=0.0)
+    servo_gain: float = _key("servo gain (PFC style)", 0.8, gt=0.0, le=1.0)
+    servo_max_speed: Speed = _key("side and top wall speed cap, m/step or m/s",
+                                  Speed(1e-6, "m/step"))
+    tolerance: float = _key("a stress is reached when every servo holds it within this fraction",
+                            0.01, gt=0.0, lt=1.0)
+
+
 def _table(kind: str, doc: str, cls: type | None = None) -> Any:
     """A Scenario field: kind is required, settings (default cls()), mode or protocol (None)."""
     md = {"kind": kind, "doc": doc}
@@ -269,6 +290,7 @@ class Scenario:
     output: Output = _table("settings", "history and snapshot intervals", Output)
     oedometer: Oedometer | None = _table(
         "protocol", "wall_speed, and stop_force and/or stop_strain")
+    biaxial: Biaxial | None = _table("protocol", "confining_stress (Pa) and the shear")
     direct_shear: DirectShear | None = _table("protocol", "normal_force (N) and the shear")
 
 

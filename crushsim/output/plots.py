@@ -145,6 +145,34 @@ def shear_figure(history: dict) -> Figure:
     return fig
 
 
+def biaxial_figure(history: dict) -> Figure:
+    """Biaxial: void ratio against the isotropic stress (stage 1), then the deviator stress and
+    the volumetric strain against the axial strain (stage 2)."""
+    stage = np.asarray(history["stage"])
+    fig = Figure(figsize=(11.0, 4.5))
+    iso, dev, vol = fig.subplots(1, 3)
+    m = stage == 1
+    sigma = 0.5 * (np.asarray(history["sigma_xx"]) + np.asarray(history["sigma_yy"]))
+    for key, label in (("void_ratio", "whole"), ("void_ratio_upper", "upper half"),
+                       ("void_ratio_lower", "lower half")):
+        iso.plot(sigma[m] / 1e3, np.asarray(history[key])[m], label=label)
+    iso.set_xlabel("isotropic stress [kPa]")
+    iso.set_ylabel("void ratio [-]")
+    iso.legend()
+    m = stage == 2
+    ea = 100 * np.asarray(history["axial_strain"])[m]
+    dev.plot(ea, np.asarray(history["deviator"])[m] / 1e3)
+    dev.set_xlabel("axial strain [%]")
+    dev.set_ylabel("deviator stress sigma1 - sigma3 [kPa]")
+    vol.plot(ea, 100 * np.asarray(history["volumetric_strain"])[m])
+    vol.set_xlabel("axial strain [%]")
+    vol.set_ylabel("volumetric strain [%] (compression > 0)")
+    for ax in (iso, dev, vol):
+        ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
 def size_distribution_figure(snaps: list[dict], labels: list[str]) -> Figure:
     """Grain size distribution by mass (disk area, unit thickness): percent of the mass in
     disks smaller than d, against the diameter d on a log axis, one curve per snapshot."""
@@ -173,6 +201,8 @@ def plot_run(h5_path: Path, out_dir: Path) -> list[Path]:
     history = read_history(h5_path)
     if "top_force" in history and "void_ratio" in history:
         written.append(save_figure(force_void_ratio_figure(history), out_dir / f"{stem}_force_void_ratio.png"))
+    if "deviator" in history:
+        written.append(save_figure(biaxial_figure(history), out_dir / f"{stem}_biaxial.png"))
     if "tau_over_sigma" in history:
         written.append(save_figure(shear_figure(history), out_dir / f"{stem}_shear.png"))
     if snapshot_count(h5_path) > 0:

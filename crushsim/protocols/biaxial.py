@@ -1,0 +1,168 @@
+"""Biaxial test, SPEC section 3, fourth row.
+
+Geometry: a box ``[box] width`` x ``height`` (5 cm x 13 cm) of frictionless walls; the bottom
+(fixed) and top walls are ``platen_length`` (7 cm) long, centred, so the box can widen; the side
+walls reach from below the bottom wall to above the sample. Walls do not touch each other.
+
+``prepare``: settle under gravity; place the top wall just above the sample; then isotropic
+compression by servos on the left, right and top walls: each of ``STRESS_LEVELS`` below
+``confining_stress`` is held in turn, then ``confining_stress`` itself, a level being reached when
+every servo holds it within ``tolerance`` for ten history samples. The servo targets follow the
+loaded lengths: sigma times the sample height for a side wall, times the sample width for the top
+wall (unit thickness). The state at sigma3 is the recorded sample of the twins.
+
+The SPEC's one isotropic compression to 18e5 Pa with copies saved at 1e5, 5e5 and 10e5 Pa is run
+as one file per sigma3 (``biaxial_100kPa.toml`` ...): each passes the same levels from the same
+seed, so it reaches exactly the state the copy would hold; ``biaxial_isotropic.toml`` (sigma3 =
+18e5 Pa, ``axial_strain = 0``) records the whole isotropic curve.
+
+``load``: the top wall moves down at ``axial_speed`` while the side walls hold sigma3, to
+``axial_strain``.
+
+History columns: stage, sigma_target, sigma_xx (mean of the side walls), sigma_yy (top wall),
+deviator = sigma_yy - sigma_xx, sin_phi = deviator / (sigma_yy + sigma_xx) (the mobilised
+friction angle phi = asin of it), width, top_y, axial_strain, volumetric_strain (area change
+over the area at the start of the shear, compression positive), void_ratio of the sample and
+of its upper and lower halves (exact disk areas in the box).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from crushsim import analyze
+from crushsim.build.packing import random_sample
+from crushsim.engine import Simulation
+from crushsim.protocols.direct_shear import NotConsolidated
+from crushsim.protocols.settle import settle
+from crushsim.scenario import Scenario
+from crushsim.state import make_disks, make_walls
+
+STRESS_LEVELS = (1e5, 5e5, 1e6, 1.8e6)  # Pa, the isotropic stresses held on the way to sigma3
+SERVOS = {"left": (1.0, 0.0), "right": (-1.0, 0.0), "top": (0.0, -1.0)}
+
+
+@dataclass
+class Test:
+    stage: int = 0
+    sigma: float = 0.0  # the isotropic target, Pa
+    height0: float = np.nan  # at the start of the shear, m
+    area0: float = np.nan
+
+
+def build(sc: Scenario) -> tuple:
+    d, cfg = sc.disks, sc.biaxial
+    width = sc.box.width
+    x, y, r, top = random_sample(sc)
+    disks = make_disks(x, y, r, d.density, d.kn, d.ks, d.mu, spare=1.0)
+    tall = top + 2.0 * r.max()
+    x0 = 0.5 * (width - cfg.platen_length)
+    x1 = x0 + cfg.platen_length
+    below = -d.radius
+    bodies = {"bottom": [(x0, 0.0, x1, 0.0)], "left": [(0.0, below, 0.0, tall)],
+              "right": [(width, below, width, tall)], "top": [(x0, tall, x1, tall)]}
+    return disks, make_walls(bodies, sc.walls.kn, sc.walls.ks, sc.walls.mu)
+
+
+def geometry(sim: Simulation) -> tuple[float, float, float]:
+    """(left x, right x, top y) of the sample's box, m."""
+    w = sim.walls
+    return (float(w.segments("left")[0, 0]), float(w.segments("right")[0, 0]),
+            float(w.segments("top")[0, 1]))
+
+
+def hold(sim: Simulation, sigma: float, bodies=tuple(SERVOS)) -> None:
+    """Servo targets for the stress ``sigma`` on the current loaded lengths."""
+    left, right, top = geometry(sim)
+    for body in bodies:
+        length = top if body in ("left", "right") else right - left
+        b = sim.walls.body_index(body)
+        sim.walls.servo_force[b] = sigma * length
+
+
+def observe(test: Test, sim: Simulation) -> dict[str, float]:
+    left, right, top = geometry(sim)
+    width, height = right - left, top
+    sxx = 0.5 * (sim.servo_force("left") + sim.servo_force("right")) / height
+    syy = float(sim.walls.body_force("top")[1]) / width
+    row = {"stage": float(test.stage), "sigma_target": test.sigma, "sigma_xx": sxx,
+           "sigma_yy": syy, "deviator": syy - sxx,
+           "sin_phi": (syy - sxx) / (syy + sxx) if syy + sxx > 0 else np.nan,
+           "width": width, "top_y": top, "axial_strain": 0.0, "volumetric_strain": 0.0}
+    if test.stage == 2:
+        row["axial_strain"] = (test.height0 - height) / test.height0
+        row["volumetric_strain"] = (test.area0 - width * height) / test.area0
+    d = sim.disks
+    x, y, r = d.pos[: d.n, 0], d.pos[: d.n, 1], d.radius[: d.n]
+    for key, (y0, y1) in (("void_ratio", (0.0, top)), ("void_ratio_lower", (0.0, 0.5 * top)),
+                          ("void_ratio_upper", (0.5 * top, top))):
+        solid = analyze.disk_area_in_rect(x, y, r, left, right, y0, y1).sum()
+        row[key] = float(analyze.void_ratio(solid, width * (y1 - y0)))
+    return row
+
+
+def reach(sim: Simulation, test: Test, sigma: float, tolerance: float, checks: int = 10,
+          max_steps: int = 3_000_000) -> None:
+    """Hold the isotropic stress ``sigma`` until every servo is within ``tolerance``."""
+    test.sigma = sigma
+    held = [0]
+
+    def steady(s: Simulation) -> bool:
+        hold(s, sigma)
+        ok = all(abs(s.servo_force(b) / s.walls.servo_force[s.walls.body_index(b)] - 1.0)
+                 < tolerance for b in SERVOS)
+        held[0] = held[0] + 1 if ok else 0
+        return held[0] >= checks
+
+    hold(sim, sigma)
+    if not sim.run(max_steps, until=steady):
+        raise NotConsolidated(f"the servos did not reach {sigma:g} Pa within {tolerance:g} in "
+                              f"{max_steps} steps; raise [biaxial] servo_max_speed")
+
+
+def prepare(sim: Simulation) -> None:
+    sc, cfg = sim.sc, sim.sc.biaxial
+    test = Test()
+    sim.observe = lambda s: observe(test, s)
+    settle(sim)
+    d = sim.disks
+    surface = float((d.pos[: d.n, 1] + d.radius[: d.n]).max())
+    sim.walls.translate_body("top", 0.0, surface + 0.5 * sc.disks.radius
+                             - sim.walls.segments("top")[0, 1])
+    sim.rebuild()
+    vmax = cfg.servo_max_speed.per_second(sim.dt0)
+    for body, axis in SERVOS.items():
+        sim.set_servo(body, axis, 0.0, vmax, cfg.servo_gain)
+    test.stage = 1
+    for sigma in [s for s in STRESS_LEVELS if s < cfg.confining_stress] + [cfg.confining_stress]:
+        reach(sim, test, sigma, cfg.tolerance)
+
+
+def load(sim: Simulation) -> None:
+    sc, cfg = sim.sc, sim.sc.biaxial
+    sigma3 = cfg.confining_stress
+    left, right, top = geometry(sim)
+    test = Test(stage=2, sigma=sigma3, height0=top, area0=(right - left) * top)
+    sim.observe = lambda s: observe(test, s)
+    vmax = cfg.servo_max_speed.per_second(sim.dt0)
+    for body, axis in SERVOS.items():  # a resumed sample: the servos as prepare left them
+        sim.set_servo(body, axis, 0.0, vmax, cfg.servo_gain)
+    hold(sim, sigma3)
+    if cfg.axial_strain == 0.0:
+        return
+    sim.release_servo("top")
+    speed = cfg.axial_speed.per_second(sim.dt0)
+    sim.walls.vel[sim.walls.body_index("top")] = (0.0, -speed)
+    sim.snapshot()
+
+    def done(s: Simulation) -> bool:
+        hold(s, sigma3, ("left", "right"))
+        return (top - geometry(s)[2]) / top >= cfg.axial_strain
+
+    steps = int(cfg.axial_strain * top / (speed * sim.dt0)) * 50 + 1  # room for dt to shrink
+    sim.run(steps, until=done)
+
+
+def run(sim: Simulation) -> None:
+    prepare(sim)
+    load(sim)
