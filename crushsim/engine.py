@@ -144,6 +144,7 @@ class Simulation:
         p[L.BETA_N] = sc.viscous.beta_n if sc.viscous is not None else 0.0
         p[L.SKIN] = sc.numerics.skin_over_radius * float(self.disks.radius[: self.disks.n].mean())
         p[L.MAX_OVERLAP] = sc.numerics.max_overlap_over_radius
+        p[L.PERIOD] = sc.box.width if sc.periodic is not None else 0.0
         b, ip = sc.breakage, self.iparams
         if b is not None:
             p[L.MIN_BREAK_RADIUS] = b.min_radius_over_radius * sc.disks.radius
@@ -210,7 +211,7 @@ class Simulation:
             code, needed = rebuild(d.n, d.pos, d.radius, d.kn, d.ks, d.mu, d.pos_ref, w.n, w.seg,
                                    w.disp, w.disp_ref, c.rowptr, c.col, c.fs, c.fn, c.kn_p,
                                    c.ks_p, c.mu_p, c.wp_count, c.wp_disk, c.wp_wall, c.wp_fs,
-                                   c.wp_fn, self.params[L.SKIN])
+                                   c.wp_fn, self.params[L.SKIN], self.params[L.PERIOD])
             if code == L.DONE:
                 self.iparams[L.REBUILDS] += 1
                 return
@@ -250,7 +251,7 @@ class Simulation:
                               + (d.inertia[:n] * d.spin[:n] ** 2).sum())
         return kinetic + strain_energy(n, d.pos, d.radius, d.kn, d.ks, c.rowptr, c.col, c.fs,
                                        int(c.wp_count[0]), c.wp_disk, c.wp_wall, c.wp_fs, w.seg,
-                                       w.kn, w.ks)
+                                       w.kn, w.ks, self.params[L.PERIOD])
 
     # --- the loop -------------------------------------------------------------------------------
     def _advance(self, n_steps: int) -> None:
@@ -412,7 +413,7 @@ class Simulation:
             "x": d.pos[:n, 0].copy(), "y": d.pos[:n, 1].copy(), "r": d.radius[:n].copy(),
             "vx": d.vel[:n, 0].copy(), "vy": d.vel[:n, 1].copy(), "spin": d.spin[:n].copy(),
             "id": d.ids[:n].copy(), "generation": d.generation[:n].copy(),
-            "parent": d.parent[:n].copy(),
+            "parent": d.parent[:n].copy(), "marked": d.marked[:n].copy(),
             "pair_i": pair_i[live], "pair_j": c.col[:n_pairs][live].copy(),
             "fn": c.fn[:n_pairs][live].copy(), "fs": c.fs[:n_pairs][live].copy(),
             "wall_i": c.wp_disk[:nw][wlive].copy(), "wall_w": c.wp_wall[:nw][wlive].copy(),

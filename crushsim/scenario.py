@@ -18,6 +18,7 @@ the defaults; a protocol table ([oedometer]) is required exactly when run.protoc
     [breakage]  sigma_ref = 3e6 [Pa], r_ref = 1e-3 [m], size_exponent = 1, weibull_modulus (optional),
                 max_coordination = 3, count_walls = true, check_every = 1, fragment_delay = 100
                 [steps], min_radius_over_radius = 0.4, conserve_mass = false, mass_scaling = false
+    [periodic]  (no keys) the x axis is periodic with period [box] width
     [numerics]  safety in (0, 1] = 0.2 (dt = safety*dt_crit); dt [s] (fixed; default automatic);
                 skin_over_radius = 0.5 [mean radii]; max_overlap_over_radius in (0, 1] = 0.5
                 (of the smaller radius); max_energy_error = 0.05 (relative budget closure error);
@@ -34,6 +35,10 @@ the defaults; a protocol table ([oedometer]) is required exactly when run.protoc
     [biaxial]   confining_stress [Pa] (required); axial_speed = "1e-7 m/step"; axial_strain =
                 0.4 (0: isotropic compression only); platen_length = 0.07 [m]; servo_gain = 0.8;
                 servo_max_speed = "1e-6 m/step"; tolerance = 0.01
+    [ring_shear] normal_force [N] (required); raise_to [N] (optional); shear_speed =
+                "5e-7 m/step"; shear_distance = 0.15 [m]; wave_length = 0.025, wave_height =
+                0.005, wall_gap = 0.06 [m]; segments_per_wave = 16; strip_over_radius = 4;
+                servo_gain = 0.8; servo_max_speed = "1e-6 m/step"; tolerance = 0.01
 
 A speed is a string with a unit, "1e-7 m/step" or "0.025 m/s"; m/step is converted once with
 the timestep of the initial unbroken assembly (Speed.per_second). Each field's metadata holds
@@ -53,7 +58,7 @@ from typing import Any, get_args
 
 import tomli_w
 
-PROTOCOL_NAMES = ("oedometer", "direct_shear", "biaxial")
+PROTOCOL_NAMES = ("oedometer", "direct_shear", "biaxial", "ring_shear")
 SPEED_UNITS = ("m/step", "m/s")
 DENSEST_PACKING = math.pi / (2.0 * math.sqrt(3.0))  # 0.9069: hexagonal packing of equal disks
 NAME_PATTERN = r"[A-Za-z0-9_.-]+"
@@ -164,6 +169,11 @@ class Viscous:
 
 
 @dataclass(frozen=True)
+class Periodic:
+    """[periodic]: the x axis is periodic with period [box] width; left out: not periodic."""
+
+
+@dataclass(frozen=True)
 class Numerics:
     """[numerics]: timestep, neighbour list and stability limits."""
     safety: float = _key("timestep = safety * critical timestep", 0.2, gt=0.0, le=1.0)
@@ -264,6 +274,30 @@ class Biaxial:
                             0.01, gt=0.0, lt=1.0)
 
 
+@dataclass(frozen=True)
+class RingShear:
+    """[ring_shear]: a strip periodic in x between wavy walls; the top wall servoed to a vertical
+    force, then moved sideways at constant speed."""
+    normal_force: float = _key("vertical force held on the top wall, N", gt=0.0)
+    raise_to: float | None = _key(
+        "raise the vertical force to this before shearing, N (left out: keep normal_force)",
+        None, gt=0.0)
+    shear_speed: Speed = _key("speed of the top wall, m/step or m/s", Speed(5e-7, "m/step"))
+    shear_distance: float = _key("shear displacement at the end, m", 0.15, gt=0.0)
+    wave_length: float = _key("wave length of the rough walls, m", 0.025, gt=0.0)
+    wave_height: float = _key("peak-to-peak height of the waves, m", 0.005, ge=0.0)
+    wall_gap: float = _key("distance between the walls' mid-lines before generation, m", 0.06,
+                           gt=0.0)
+    segments_per_wave: int = _key("segments a wave length is made of", 16, ge=2)
+    strip_over_radius: float = _key("width of the marked vertical strip, in mean radii", 4.0,
+                                    gt=0.0)
+    servo_gain: float = _key("servo gain (PFC style)", 0.8, gt=0.0, le=1.0)
+    servo_max_speed: Speed = _key("top wall speed cap, m/step or m/s", Speed(1e-6, "m/step"))
+    tolerance: float = _key(
+        "consolidated when the vertical force is within this fraction of its target", 0.01,
+        gt=0.0, lt=1.0)
+
+
 def _table(kind: str, doc: str, cls: type | None = None) -> Any:
     """A Scenario field: kind is required, settings (default cls()), mode or protocol (None)."""
     md = {"kind": kind, "doc": doc}
@@ -285,12 +319,14 @@ class Scenario:
     damping: Damping | None = _table("mode", "local damping; left out means none")
     viscous: Viscous | None = _table("mode", "viscous contact damping; left out means none")
     breakage: Breakage | None = _table("mode", "disk breakage; left out means unbreakable")
+    periodic: Periodic | None = _table("mode", "periodic x axis; left out means walls only")
     numerics: Numerics = _table("settings", "timestep and stability limits", Numerics)
     settle: Settle = _table("settings", "settling to quiescence", Settle)
     output: Output = _table("settings", "history and snapshot intervals", Output)
     oedometer: Oedometer | None = _table(
         "protocol", "wall_speed, and stop_force and/or stop_strain")
     biaxial: Biaxial | None = _table("protocol", "confining_stress (Pa) and the shear")
+    ring_shear: RingShear | None = _table("protocol", "normal_force (N) and the shear")
     direct_shear: DirectShear | None = _table("protocol", "normal_force (N) and the shear")
 
 

@@ -10,7 +10,9 @@ carrying force, ``wcoord`` those of them with walls; ``ids, generation, parent``
 -1 for an original disk); ``pos_ref`` positions at the last neighbour-list build. Breakage:
 ``pmax`` the largest normal contact force of the last step (N) and ``pdir`` (C, 2) its
 direction, ``strength`` the tensile strength sigma_max (Pa), ``born`` the step the disk was
-made, ``util`` sigma_t / sigma_max at the last check (0 where the disk may not break).
+made, ``util`` sigma_t / sigma_max at the last check (0 where the disk may not break);
+``marked`` 1 for disks of a marked strip or grid (plots show the deformation), inherited by
+fragments.
 
 Walls (``Walls``, W segments grouped into B rigid bodies): ``seg`` (W, 4) x0, y0, x1, y1 in m;
 ``kn, ks, mu`` (W,); ``body`` (W,) index of the rigid body; ``force`` (W, 2) force exerted on the
@@ -54,6 +56,7 @@ class Disks:
     strength: np.ndarray
     born: np.ndarray
     util: np.ndarray
+    marked: np.ndarray
 
     @property
     def capacity(self) -> int:
@@ -78,7 +81,7 @@ def make_disks(x, y, r, density, kn, ks, mu, spare=0.0) -> Disks:
         coord=zeros(dtype=np.int64), ids=zeros(dtype=np.int64),
         generation=zeros(dtype=np.int64), parent=np.full(cap, -1, np.int64), pos_ref=zeros(2),
         wcoord=zeros(dtype=np.int64), pmax=zeros(), pdir=zeros(2), strength=np.full(cap, np.inf),
-        born=zeros(dtype=np.int64), util=zeros(),
+        born=zeros(dtype=np.int64), util=zeros(), marked=zeros(dtype=np.int64),
     )
     d.pos[:n, 0] = x
     d.pos[:n, 1] = y
@@ -216,6 +219,8 @@ def grow_wall_pairs(c: Contacts, needed: int) -> None:
 def disks_from_arrays(n: int, arrays: dict[str, np.ndarray], spare: float = 0.5) -> Disks:
     """Disks from saved per-disk arrays (the first ``n`` rows), with ``spare`` extra capacity."""
     cap = max(int(n * (1.0 + spare)), n + 8)
+    arrays = dict(arrays)
+    arrays.setdefault("marked", np.zeros(n, np.int64))  # states saved before marking existed
     return Disks(n=n, **{k: _grown(np.asarray(v)[:n], cap) for k, v in arrays.items()})
 
 

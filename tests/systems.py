@@ -23,9 +23,9 @@ stop_strain = 0.1
 """
 
 
-def scenario(extra: str = ""):
-    """The base scenario plus TOML text ``extra`` (tables it adds or replaces keys of)."""
-    text = BASE
+def scenario(extra: str = "", width: float = 1.0, height: float = 1.0):
+    """The base scenario, its box ``width`` x ``height``, plus the tables in TOML text ``extra``."""
+    text = BASE.replace("width = 1.0\nheight = 1.0", f"width = {width}\nheight = {height}")
     for block in extra.strip().split("\n\n"):
         if block.strip():
             text += "\n" + block.strip() + "\n"

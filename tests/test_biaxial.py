@@ -1,5 +1,6 @@
 """Biaxial: the servos reach and hold sigma3; the deviator and friction angle come out."""
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -16,9 +17,9 @@ def test_isotropic_compression_then_shear_holding_sigma3(tmp_path):
     text = text.replace("count = 165", "count = 60").replace("height = 0.13", "height = 0.06")
     text = text.replace("axial_strain = 0.4", "axial_strain = 0.03")
     text = text.replace('axial_speed = "1e-7 m/step"', 'axial_speed = "5e-7 m/step"')
-    text = text.replace("[breakage]\nmin_radius_over_radius = 0.4\n", "")  # the mechanics alone
     out = tmp_path / "biax.h5"
-    run_scenario(loads(text + "\n[settle]\nratio = 1e-2\n"), out, plots=True)
+    sc = dataclasses.replace(loads(text + "\n[settle]\nratio = 1e-2\n"), breakage=None)
+    run_scenario(sc, out, plots=True)  # the mechanics alone: the unbreakable twin
     h = read_history(out)
     iso, shear = h["stage"] == 1, h["stage"] == 2
     assert h["sigma_target"][iso].max() == 5e5  # passed 1e5 on the way

@@ -9,17 +9,17 @@ import math
 
 from crushsim.kernels._jit import jit
 from crushsim.kernels.contacts import series, spring_energy
-from crushsim.kernels.neighbours import segment_closest_point
+from crushsim.kernels.neighbours import min_image, segment_closest_point
 
 
 @jit
 def strain_energy(n, pos, radius, kn, ks, rowptr, col, fs, n_wp, wp_disk, wp_wall, wp_fs, seg,
-                  wkn, wks):
+                  wkn, wks, period):
     total = 0.0
     for i in range(n):
         for k in range(rowptr[i], rowptr[i + 1]):
             j = col[k]
-            dist = math.hypot(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1])
+            dist = math.hypot(min_image(pos[j, 0] - pos[i, 0], period), pos[j, 1] - pos[i, 1])
             overlap = radius[i] + radius[j] - dist
             if overlap > 0.0:
                 total += 0.5 * series(kn[i], kn[j]) * overlap * overlap

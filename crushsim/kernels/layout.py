@@ -19,7 +19,8 @@ SKIN = 5  # neighbour-list skin, m
 MAX_OVERLAP = 6  # overlap / smaller radius that stops the run as unstable
 MIN_BREAK_RADIUS = 7  # comminution limit: smaller disks do not break, m
 SERVO_GAIN = 8  # servo gain (PFC style, about 0.8)
-N_PARAMS = 9
+PERIOD = 9  # period of the x axis, m (0: not periodic)
+N_PARAMS = 10
 
 # ``iparams`` (int64, length N_IPARAMS): breakage switches and the global step count
 BREAK_ON = 0  # 1 when the scenario has a [breakage] table

@@ -42,11 +42,20 @@ def _insertion_sort(a, n):
 
 
 @jit
-def build_pairs(n, pos, radius, skin, rowptr, col):
+def min_image(dx, period):
+    """The x separation under the periodic boundary (period 0: none): dx - period round(dx/period)."""
+    if period > 0.0:
+        return dx - period * np.floor(dx / period + 0.5)
+    return dx
+
+
+@jit
+def build_pairs(n, pos, radius, skin, rowptr, col, period=0.0):
     """Fill ``rowptr`` (n+1) and ``col`` with the half pair list; returns the pair count.
 
-    If ``col`` is too small the rows are still counted but not stored and the (positive)
-    number of pairs needed is returned as a negative number.
+    With ``period`` > 0 the x axis is periodic (disks in [0, period)): the grid's columns wrap
+    and distances are minimum images. If ``col`` is too small the rows are still counted but
+    not stored and the (positive) number of pairs needed is returned as a negative number.
     """
     if n == 0:
         rowptr[0] = 0
@@ -61,11 +70,15 @@ def build_pairs(n, pos, radius, skin, rowptr, col):
     while ((xmax - xmin) / cell + 1.0) * ((ymax - ymin) / cell + 1.0) > 4.0 * n + 16.0:
         cell *= 2.0
     nx = int((xmax - xmin) / cell) + 1
+    if period > 0.0:  # columns of width >= cell tiling the period exactly
+        xmin = 0.0
+        nx = max(int(period / cell), 1)
     ny = int((ymax - ymin) / cell) + 1
+    width = period / nx if period > 0.0 else cell
     cell_of = np.empty(n, np.int64)
     count = np.zeros(nx * ny + 1, np.int64)
     for i in range(n):
-        cx = min(int((pos[i, 0] - xmin) / cell), nx - 1)
+        cx = min(max(int((pos[i, 0] - xmin) / width), 0), nx - 1)
         cy = min(int((pos[i, 1] - ymin) / cell), ny - 1)
         cell_of[i] = cx + nx * cy
         count[cell_of[i] + 1] += 1
@@ -85,14 +98,21 @@ def build_pairs(n, pos, radius, skin, rowptr, col):
         cx = cell_of[i] % nx
         cy = cell_of[i] // nx
         k = 0
+        if period > 0.0 and nx < 3:  # every column is a neighbour: visit each once
+            gx_lo, gx_hi = 0, nx
+        elif period > 0.0:
+            gx_lo, gx_hi = cx - 1, cx + 2
+        else:
+            gx_lo, gx_hi = max(cx - 1, 0), min(cx + 2, nx)
         for gy in range(max(cy - 1, 0), min(cy + 2, ny)):
-            for gx in range(max(cx - 1, 0), min(cx + 2, nx)):
+            for gxx in range(gx_lo, gx_hi):
+                gx = gxx % nx
                 c = gx + nx * gy
                 for m in range(count[c], count[c + 1]):
                     j = order[m]
                     if j <= i:
                         continue
-                    dx = pos[j, 0] - pos[i, 0]
+                    dx = min_image(pos[j, 0] - pos[i, 0], period)
                     dy = pos[j, 1] - pos[i, 1]
                     reach = radius[i] + radius[j] + skin
                     if dx * dx + dy * dy < reach * reach:
@@ -178,12 +198,12 @@ def carry_wall_history(n_old, disk_old, wall_old, fs_old, n_new, disk_new, wall_
 
 
 @jit
-def brute_force_pairs(n, pos, radius, skin):
+def brute_force_pairs(n, pos, radius, skin, period=0.0):
     """Reference O(n^2) search, for tests: an (m, 2) array of pairs i < j in row order."""
     out = []
     for i in range(n):
         for j in range(i + 1, n):
-            dx = pos[j, 0] - pos[i, 0]
+            dx = min_image(pos[j, 0] - pos[i, 0], period)
             dy = pos[j, 1] - pos[i, 1]
             reach = radius[i] + radius[j] + skin
             if dx * dx + dy * dy < reach * reach:

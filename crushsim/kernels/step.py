@@ -36,6 +36,7 @@ from crushsim.kernels.neighbours import (
     build_wall_pairs,
     carry_pair_history,
     carry_wall_history,
+    min_image,
     pair_materials,
     segment_closest_point,
 )
@@ -43,7 +44,7 @@ from crushsim.kernels.neighbours import (
 
 @jit
 def rebuild(n, pos, radius, kn, ks, mu, pos_ref, n_walls, seg, bdisp, bdisp_ref, rowptr, col, fs,
-            fn, kn_p, ks_p, mu_p, wp_count, wp_disk, wp_wall, wp_fs, wp_fn, skin):
+            fn, kn_p, ks_p, mu_p, wp_count, wp_disk, wp_wall, wp_fs, wp_fn, skin, period):
     """Rebuild both neighbour lists, carry the shear history over, store the pair materials.
 
     Returns (code, needed): code DONE, or GROW_PAIRS / GROW_WALL_PAIRS with the capacity needed;
@@ -53,7 +54,7 @@ def rebuild(n, pos, radius, kn, ks, mu, pos_ref, n_walls, seg, bdisp, bdisp_ref,
     rowptr_old = rowptr[: n + 1].copy()
     col_old = col[:n_pairs].copy()
     fs_old = fs[:n_pairs].copy()
-    got = build_pairs(n, pos, radius, skin, rowptr, col)
+    got = build_pairs(n, pos, radius, skin, rowptr, col, period)
     if got < 0:
         rowptr[: n + 1] = rowptr_old
         col[:n_pairs] = col_old
@@ -80,11 +81,11 @@ def rebuild(n, pos, radius, kn, ks, mu, pos_ref, n_walls, seg, bdisp, bdisp_ref,
 
 
 @jit
-def _largest_move2(lo, hi, pos, pos_ref):
+def _largest_move2(lo, hi, pos, pos_ref, period):
     """Largest squared displacement since the last build over disks lo..hi-1, m^2."""
     disk = 0.0
     for i in range(lo, hi):
-        dx = pos[i, 0] - pos_ref[i, 0]
+        dx = min_image(pos[i, 0] - pos_ref[i, 0], period)
         dy = pos[i, 1] - pos_ref[i, 1]
         disk = max(disk, dx * dx + dy * dy)
     return disk
@@ -144,7 +145,7 @@ def breakage_check(n, radius, coord, wcoord, pmax, strength, born, util, step, i
 @jit
 def pair_forces(lo, hi, split, pos, vel, spin, radius, mass, kn_p, ks_p, mu_p, rowptr, col, fs,
                 fn, force, torque, coord, pmax, pdir, hforce, htorque, hcoord, hpmax, hpdir, acc,
-                sample, dt, beta_n, max_overlap, last):
+                sample, dt, beta_n, max_overlap, last, period):
     """Disk-disk contacts of CSR rows lo..hi-1. Adds forces, torques, contact counts and the
     largest normal force into ``force, torque, coord, pmax, pdir`` for disks below ``split``,
     and into the halo arrays ``h*`` at index j - split for the partners j >= split (a thread's
@@ -161,7 +162,7 @@ def pair_forces(lo, hi, split, pos, vel, spin, radius, mass, kn_p, ks_p, mu_p, r
             break
         for k in range(rowptr[i], rowptr[i + 1]):
             j = col[k]
-            dx = pos[j, 0] - pos[i, 0]
+            dx = min_image(pos[j, 0] - pos[i, 0], period)
             dy = pos[j, 1] - pos[i, 1]
             dist = math.sqrt(dx * dx + dy * dy)
             overlap = radius[i] + radius[j] - dist
@@ -318,7 +319,7 @@ def boundary_work(n_walls, wbody, wforce, bvel, dt):
 
 @jit
 def integrate(lo, hi, pos, vel, spin, force, torque, mass, inertia, pos_ref, gx, gy, alpha, dt,
-              acc, sample, last):
+              acc, sample, last, period):
     """Local damping and the leapfrog update of disks lo..hi-1; damping and gravity work into
     ``acc``, kinetic energy and unbalanced force into ``sample`` at the last step.
     Returns (-1, or the disk whose velocity became NaN or infinite, left un-updated; the largest
@@ -369,7 +370,12 @@ def integrate(lo, hi, pos, vel, spin, force, torque, mass, inertia, pos_ref, gx,
         spin[i] = w
         pos[i, 0] += vx * dt
         pos[i, 1] += vy * dt
-        ex = pos[i, 0] - pos_ref[i, 0]
+        if period > 0.0:  # back into [0, period)
+            if pos[i, 0] < 0.0:
+                pos[i, 0] += period
+            elif pos[i, 0] >= period:
+                pos[i, 0] -= period
+        ex = min_image(pos[i, 0] - pos_ref[i, 0], period)
         ey = pos[i, 1] - pos_ref[i, 1]
         moved2 = max(moved2, ex * ex + ey * ey)
     acc[L.D_DAMPING] += damping
@@ -394,7 +400,7 @@ def move_walls(n_walls, seg, wbody, bvel, bdisp, dt):
 @jit
 def serial_contact_forces(n, pos, vel, spin, force, torque, radius, mass, kn_p, ks_p, mu_p, coord,
                            wcoord, pmax, pdir, rowptr, col, fs, fn, energy, sample, dt, beta_n,
-                           max_overlap, last):
+                           max_overlap, last, period):
     force[:n] = 0.0
     torque[:n] = 0.0
     coord[:n] = 0
@@ -402,7 +408,7 @@ def serial_contact_forces(n, pos, vel, spin, force, torque, radius, mass, kn_p, 
     pmax[:n] = 0.0
     return pair_forces(0, n, n, pos, vel, spin, radius, mass, kn_p, ks_p, mu_p, rowptr, col, fs, fn,
                        force, torque, coord, pmax, pdir, force, torque, coord, pmax, pdir, energy,
-                       sample, dt, beta_n, max_overlap, last)
+                       sample, dt, beta_n, max_overlap, last, period)
 
 
 @jit
@@ -427,9 +433,10 @@ def balance(n, chunks, rowptr, coord, bounds):
 
 
 @jit_parallel
-def parallel_contact_forces(n, chunks, bounds, pos, vel, spin, force, torque, radius, mass, kn_p, ks_p, mu_p,
-                            coord, wcoord, pmax, pdir, rowptr, col, fs, fn, energy, sample, dt,
-                            beta_n, max_overlap, last, fbuf, tbuf, cbuf, pbuf, dbuf, abuf, sbuf):
+def parallel_contact_forces(n, chunks, bounds, pos, vel, spin, force, torque, radius, mass, kn_p,
+                            ks_p, mu_p, coord, wcoord, pmax, pdir, rowptr, col, fs, fn, energy,
+                            sample, dt, beta_n, max_overlap, last, period, fbuf, tbuf, cbuf, pbuf,
+                            dbuf, abuf, sbuf):
     """``pair_forces`` on ``chunks`` threads without races. Chunk c takes the contiguous block
     of CSR rows [lo, hi) holding about 1/chunks of the pairs; it alone writes the global arrays
     of disks lo..hi-1 (it zeroes them first), and its partners j >= hi go to its own halo
@@ -458,7 +465,8 @@ def parallel_contact_forces(n, chunks, bounds, pos, vel, spin, force, torque, ra
         sbuf[c] = 0.0
         bad[c] = pair_forces(lo, hi, hi, pos, vel, spin, radius, mass, kn_p, ks_p, mu_p, rowptr, col,
                              fs, fn, force, torque, coord, pmax, pdir, fbuf[c], tbuf[c], cbuf[c],
-                             pbuf[c], dbuf[c], abuf[c], sbuf[c], dt, beta_n, max_overlap, last)
+                             pbuf[c], dbuf[c], abuf[c], sbuf[c], dt, beta_n, max_overlap, last,
+                             period)
     for c in range(chunks):
         hi = bounds[c + 1]
         for h in range(width[c]):
@@ -489,7 +497,7 @@ def parallel_integrate(n, chunks, pos, vel, spin, force, torque, mass, inertia, 
         bad[c], moved2[c] = integrate(c * n // chunks, (c + 1) * n // chunks, pos, vel, spin,
                                       force, torque, mass, inertia, pos_ref, params[L.GX],
                                       params[L.GY], params[L.ALPHA], params[L.DT], abuf[c],
-                                      sbuf[c], last)
+                                      sbuf[c], last, params[L.PERIOD])
     for c in range(chunks):
         energy += abuf[c]
         sample[: L.N_SAMPLE_OWN] += sbuf[c, : L.N_SAMPLE_OWN]
@@ -515,6 +523,7 @@ def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn
     skin = params[L.SKIN]
     max_overlap = params[L.MAX_OVERLAP]
     beta_n = params[L.BETA_N]
+    period = params[L.PERIOD]
     chunks = iparams[L.THREADS]
     size = n if chunks > 1 else 1  # the per-thread buffers, allocated once a call
     fbuf = np.zeros((chunks, size, 2))
@@ -525,13 +534,13 @@ def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn
     abuf = np.zeros((chunks, L.N_ENERGY))
     sbuf = np.zeros((chunks, L.N_SAMPLE))
     bounds = np.zeros(chunks + 1, np.int64)
-    moved2 = _largest_move2(0, n, pos, pos_ref)  # then kept up to date by the update pass
+    moved2 = _largest_move2(0, n, pos, pos_ref, period)  # then kept up to date by the update
     for step in range(n_steps):
         last = step == n_steps - 1
         if _needs_rebuild(moved2, bdisp, bdisp_ref, skin):
             code, needed = rebuild(n, pos, radius, kn, ks, mu, pos_ref, n_walls, seg, bdisp,
                                    bdisp_ref, rowptr, col, fs, fn, kn_p, ks_p, mu_p, wp_count,
-                                   wp_disk, wp_wall, wp_fs, wp_fn, skin)
+                                   wp_disk, wp_wall, wp_fs, wp_fn, skin, period)
             if code != L.DONE:
                 return step, code, needed
             iparams[L.REBUILDS] += 1
@@ -544,14 +553,15 @@ def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn
         if chunks > 1:
             if step % 100 == 0:  # and after each rebuild
                 balance(n, chunks, rowptr, coord, bounds)
-            bad = parallel_contact_forces(n, chunks, bounds, pos, vel, spin, force, torque, radius, mass,
-                                          kn_p, ks_p, mu_p, coord, wcoord, pmax, pdir, rowptr, col, fs,
-                                          fn, energy, sample, dt, beta_n, max_overlap, last, fbuf,
-                                          tbuf, cbuf, pbuf, dbuf, abuf, sbuf)
+            bad = parallel_contact_forces(n, chunks, bounds, pos, vel, spin, force, torque,
+                                          radius, mass, kn_p, ks_p, mu_p, coord, wcoord, pmax,
+                                          pdir, rowptr, col, fs, fn, energy, sample, dt, beta_n,
+                                          max_overlap, last, period, fbuf, tbuf, cbuf, pbuf, dbuf,
+                                          abuf, sbuf)
         else:
             bad = serial_contact_forces(n, pos, vel, spin, force, torque, radius, mass, kn_p,
                                         ks_p, mu_p, coord, wcoord, pmax, pdir, rowptr, col, fs, fn,
-                                        energy, sample, dt, beta_n, max_overlap, last)
+                                        energy, sample, dt, beta_n, max_overlap, last, period)
         if bad >= 0:
             return step, L.UNSTABLE_OVERLAP, bad
         kbody = np.zeros(bvel.shape[0])
@@ -577,7 +587,7 @@ def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn
         else:
             bad, moved2 = integrate(0, n, pos, vel, spin, force, torque, mass, inertia, pos_ref,
                                     params[L.GX], params[L.GY], params[L.ALPHA], dt, energy,
-                                    sample, last)
+                                    sample, last, period)
         if bad >= 0:
             return step, L.UNSTABLE_NAN, bad
         move_walls(n_walls, seg, wbody, bvel, bdisp, dt)

@@ -5,10 +5,11 @@ Each protocol module has ``build(sc) -> (disks, walls)`` (the initial sample and
 (the stages from that sample to the end of loading), and ``run(sim)`` (both).
 """
 
-from crushsim.protocols import biaxial, direct_shear, oedometer
+from crushsim.protocols import biaxial, direct_shear, oedometer, ring_shear
 
 PROTOCOLS = {
     "oedometer": oedometer,
     "direct_shear": direct_shear,
     "biaxial": biaxial,
+    "ring_shear": ring_shear,
 }

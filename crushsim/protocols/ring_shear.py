@@ -1,0 +1,131 @@
+"""Ring shear, SPEC section 3, third row: a strip periodic in x between two rough walls.
+
+Geometry: the x axis is periodic with period ``[box] width`` (15 cm; the scenario needs a
+``[periodic]`` table). The bottom and top walls are waves y = y0 + h/2 sin(2 pi x / lambda)
+(``wave_length`` 2.5 cm, ``wave_height`` 0.5 cm peak to peak) made of ``segments_per_wave``
+segments. The bottom wave spans one wavelength beyond the strip on each side; the top wave, which
+moves ``shear_distance`` to the right, starts that much further left, so that every disk in
+[0, width) always has wall beneath and above it without ever re-placing a wall (which would
+reset its contacts' shear history). The walls start ``wall_gap`` apart; the sample is placed
+above the bottom wave (taller when too full) and settles under gravity.
+
+``prepare``: settle; bring the top wall down just above the sample and servo it to the vertical
+``normal_force`` until it holds within ``tolerance``: the recorded sample.
+``load``: raise the target to ``raise_to`` when given (the SPEC's 1.5e5 N run, raised from the
+1e5 N state) and consolidate again; mark a vertical strip of disks (``marked`` in the
+snapshots); move the top wall at ``shear_speed`` for ``shear_distance`` while the servo holds
+the vertical force.
+
+History columns: stage, shear_displacement, normal_force (N), shear_force (the force the disks
+put on the top wall against its motion, N), friction (shear over normal force: the mobilised
+friction coefficient), top_y (the top wave's mid-line, m), porosity (between the two mid-lines,
+exact disk areas), fractal_dimension (count law N(R > r) ~ r^-D over the disk radii; NaN while
+fewer than three sizes are present).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from crushsim import analyze
+from crushsim.build.packing import draw_radii, generation_height, place_disks
+from crushsim.engine import Simulation
+from crushsim.protocols.direct_shear import consolidate
+from crushsim.protocols.settle import settle
+from crushsim.scenario import Scenario, ScenarioError
+from crushsim.state import make_disks, make_walls
+
+
+@dataclass
+class Strip:
+    width: float
+    stage: int = 0
+
+
+def wave(x0: float, x1: float, y0: float, length: float, height: float, per_wave: int):
+    """Segments of the wave y0 + height/2 sin(2 pi x / length) from x0 to x1."""
+    n = max(int(np.ceil((x1 - x0) / length * per_wave)), 1)
+    x = np.linspace(x0, x1, n + 1)
+    y = y0 + 0.5 * height * np.sin(2.0 * np.pi * x / length)
+    return [(x[k], y[k], x[k + 1], y[k + 1]) for k in range(n)]
+
+
+def build(sc: Scenario) -> tuple:
+    if sc.periodic is None:
+        raise ScenarioError("run.protocol = 'ring_shear' needs a [periodic] table (the strip is "
+                            "periodic in x); add [periodic]")
+    d, cfg, width = sc.disks, sc.ring_shear, sc.box.width
+    rng = np.random.default_rng(sc.run.seed)
+    radii = draw_radii(rng, d.count, d.radius, d.radius_spread)
+    floor = 0.5 * cfg.wave_height
+    height = generation_height(radii, width, cfg.wall_gap - cfg.wave_height)
+    x, y, r = place_disks(rng, radii, 0.0, width, floor, floor + height)
+    disks = make_disks(x, y, r, d.density, d.kn, d.ks, d.mu, spare=1.0)
+    lam = cfg.wave_length
+    top = max(cfg.wall_gap, floor + height + floor + 2 * r.max())
+    bodies = {
+        "bottom": wave(-lam, width + lam, 0.0, lam, cfg.wave_height, cfg.segments_per_wave),
+        "top": wave(-lam - cfg.shear_distance, width + lam, top, lam, cfg.wave_height,
+                    cfg.segments_per_wave),
+    }
+    return disks, make_walls(bodies, sc.walls.kn, sc.walls.ks, sc.walls.mu)
+
+
+def observe(strip: Strip, sim: Simulation) -> dict[str, float]:
+    d, walls = sim.disks, sim.walls
+    n = d.n
+    top_mid = float(walls.segments("top")[:, [1, 3]].mean())
+    normal = float(walls.body_force("top")[1])
+    shear = float(-walls.body_force("top")[0])
+    x, y, r = d.pos[:n, 0], d.pos[:n, 1], d.radius[:n]
+    solid = analyze.disk_area_in_band(y, r, 0.0, top_mid).sum()
+    dim = analyze.fractal_dimension(r)
+    return {"stage": float(strip.stage),
+            "shear_displacement": float(walls.disp[walls.body_index("top"), 0]),
+            "normal_force": normal, "shear_force": shear,
+            "friction": shear / normal if normal > 0 else np.nan, "top_y": top_mid,
+            "porosity": float(analyze.porosity(solid, strip.width * top_mid)),
+            "fractal_dimension": dim}
+
+
+def prepare(sim: Simulation) -> None:
+    sc, cfg = sim.sc, sim.sc.ring_shear
+    strip = Strip(width=sc.box.width)
+    sim.observe = lambda s: observe(strip, s)
+    settle(sim)
+    d = sim.disks
+    surface = float((d.pos[: d.n, 1] + d.radius[: d.n]).max())
+    lowest = float(sim.walls.segments("top")[:, [1, 3]].min())
+    sim.walls.translate_body("top", 0.0, surface + 0.5 * sc.disks.radius - lowest)
+    sim.rebuild()
+    sim.set_servo("top", (0.0, -1.0), cfg.normal_force, cfg.servo_max_speed.per_second(sim.dt0),
+                  cfg.servo_gain)
+    consolidate(sim, "top", cfg.normal_force, cfg.tolerance)
+
+
+def load(sim: Simulation) -> None:
+    sc, cfg, walls = sim.sc, sim.sc.ring_shear, sim.walls
+    strip = Strip(width=sc.box.width, stage=1)
+    sim.observe = lambda s: observe(strip, s)
+    target = cfg.raise_to or cfg.normal_force
+    sim.set_servo("top", (0.0, -1.0), target, cfg.servo_max_speed.per_second(sim.dt0),
+                  cfg.servo_gain)
+    if cfg.raise_to is not None:
+        consolidate(sim, "top", target, cfg.tolerance)
+    d = sim.disks
+    middle = 0.5 * sc.box.width
+    half = 0.5 * cfg.strip_over_radius * sc.disks.radius
+    d.marked[: d.n] = np.abs(d.pos[: d.n, 0] - middle) < half
+    strip.stage = 2
+    speed = cfg.shear_speed.per_second(sim.dt0)
+    top = walls.body_index("top")
+    walls.vel[top, 0] = speed
+    start = float(walls.disp[top, 0])
+    sim.snapshot()
+    steps = int(cfg.shear_distance / (speed * sim.dt0)) * 50 + 1  # room for dt to shrink
+    sim.run(steps, until=lambda s: s.walls.disp[top, 0] - start >= cfg.shear_distance)
+
+
+def run(sim: Simulation) -> None:
+    prepare(sim)
+    load(sim)
