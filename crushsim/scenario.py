@@ -20,7 +20,7 @@ the defaults; a protocol table ([oedometer]) is required exactly when run.protoc
                 [steps], min_radius_over_radius = 0.4, conserve_mass = false, mass_scaling = false
     [periodic]  (no keys) the x axis is periodic with period [box] width
     [numerics]  safety in (0, 1] = 0.2 (dt = safety*dt_crit); dt [s] (fixed; default automatic);
-                skin_over_radius = 0.5 [mean radii]; max_overlap_over_radius in (0, 1] = 0.5
+                skin_over_radius = 0.5 [mean radii]; max_overlap_over_radius in (0, 1] = 1.0
                 (of the smaller radius); max_energy_error = 0.05 (relative budget closure error);
                 threads = 0 (0: all of numba's threads above PARALLEL_MIN_DISKS disks)
     [settle]    ratio = 1e-3 (mean unbalanced / mean contact force at quiescence);
@@ -180,7 +180,7 @@ class Numerics:
     dt: float | None = _key("fixed timestep, s (left out: automatic)", None, gt=0.0)
     skin_over_radius: float = _key("neighbour-list skin, in mean radii", 0.5, gt=0.0)
     max_overlap_over_radius: float = _key(
-        "overlap beyond this fraction of the smaller radius stops the run", 0.5, gt=0.0, le=1.0)
+        "overlap beyond this fraction of the smaller radius stops the run", 1.0, gt=0.0, le=1.0)
     max_energy_error: float = _key(
         "relative energy-budget closure error that stops the run", 0.05, gt=0.0)
     threads: int = _key("threads for the contact and update passes (0: all of numba's, "
