@@ -16,7 +16,6 @@ the mechanical energy at its start plus the work done during it), so that a fast
 core cannot pass unseen.
 """
 
-import dataclasses
 import json
 import resource
 import subprocess
@@ -97,7 +96,7 @@ def settle_bed(n: int, width: float, seed: int = 1, steps: int = 130_000,
     sim = Simulation(scenario(0), make_disks(x, y, r, 2500.0, 1e8, 1e8, 0.7, spare=0.2),
                      box_walls(height * 1.2, width))
     sim.params[L.ALPHA], sim.params[L.BETA_N] = 0.0, 0.3
-    for k in range(0, steps - 10_000, 10_000):
+    while sim.step < steps - 10_000:
         sim.run(10_000)
         if progress:
             progress(f"settling {n} disks: step {sim.step} of {steps}")
@@ -266,8 +265,7 @@ def run_all(cache: Path, with_lammps: bool = False, repeats: int = 3, steps: int
 
 
 def _median(runs: list[Result]) -> Result:
-    mid = sorted(runs, key=lambda r: r.particle_steps_per_second)[len(runs) // 2]
-    return dataclasses.replace(mid)
+    return sorted(runs, key=lambda r: r.particle_steps_per_second)[len(runs) // 2]
 
 
 def table(results: list[Result]) -> str:

@@ -1,7 +1,6 @@
 """The wall servo holds its force on a static bed, and after a disk under it breaks."""
 
 import numpy as np
-import pytest
 from systems import disks_in_box
 
 from crushsim.breakage import break_batch

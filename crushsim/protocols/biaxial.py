@@ -139,7 +139,7 @@ def prepare(sim: Simulation) -> None:
 
 
 def load(sim: Simulation) -> None:
-    sc, cfg = sim.sc, sim.sc.biaxial
+    cfg = sim.sc.biaxial
     sigma3 = cfg.confining_stress
     left, right, top = geometry(sim)
     test = Test(stage=2, sigma=sigma3, height0=top, area0=(right - left) * top)

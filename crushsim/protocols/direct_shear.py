@@ -98,7 +98,6 @@ def prepare(sim: Simulation) -> None:
     upper = walls.body == walls.body_index("upper")
     walls.seg[upper & (walls.seg[:, 3] > box.split), 3] = max(sc.box.height,
                                                               surface + 2 * sc.disks.radius)
-    top = walls.body_index("top")
     walls.translate_body("top", 0.0, surface + cfg.gap_over_radius * sc.disks.radius
                          - walls.segments("top")[0, 1])
     sim.rebuild()

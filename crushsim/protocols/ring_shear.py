@@ -77,7 +77,7 @@ def observe(strip: Strip, sim: Simulation) -> dict[str, float]:
     top_mid = float(walls.segments("top")[:, [1, 3]].mean())
     normal = float(walls.body_force("top")[1])
     shear = float(-walls.body_force("top")[0])
-    x, y, r = d.pos[:n, 0], d.pos[:n, 1], d.radius[:n]
+    y, r = d.pos[:n, 1], d.radius[:n]
     solid = analyze.disk_area_in_band(y, r, 0.0, top_mid).sum()
     dim = analyze.fractal_dimension(r)
     return {"stage": float(strip.stage),

@@ -1,0 +1,129 @@
+"""Motion within a step: the leapfrog update of the disks, the walls' servo and rigid motion,
+and the work the walls do.
+"""
+
+import math
+
+import numpy as np
+
+from crushsim.kernels import layout as L
+from crushsim.kernels._jit import jit
+from crushsim.kernels.neighbours import min_image
+
+
+@jit
+def integrate(lo, hi, pos, vel, spin, force, torque, mass, inertia, pos_ref, gx, gy, alpha, dt,
+              acc, sample, last, period):
+    """Local damping and the leapfrog update of disks lo..hi-1; damping and gravity work into
+    ``acc``, kinetic energy and unbalanced force into ``sample`` at the last step.
+    Returns (-1, or the disk whose velocity became NaN or infinite, left un-updated; the largest
+    squared displacement since the last neighbour-list build, m^2)."""
+    damping = 0.0
+    gravity = 0.0
+    moved2 = 0.0
+    bad = -1
+    for i in range(lo, hi):
+        fx = force[i, 0] + mass[i] * gx
+        fy = force[i, 1] + mass[i] * gy
+        tq = torque[i]
+        if last:
+            sample[L.SUM_UNBALANCED] += math.sqrt(fx * fx + fy * fy)
+        dfx = 0.0
+        dfy = 0.0
+        dtq = 0.0
+        if alpha > 0.0:
+            dfx = -alpha * abs(fx) * np.sign(vel[i, 0])
+            dfy = -alpha * abs(fy) * np.sign(vel[i, 1])
+            dtq = -alpha * abs(tq) * np.sign(spin[i])
+            fx += dfx
+            fy += dfy
+            tq += dtq
+        ax = fx / mass[i]
+        ay = fy / mass[i]
+        aw = tq / inertia[i]
+        if last:
+            ux = vel[i, 0] + 0.5 * ax * dt
+            uy = vel[i, 1] + 0.5 * ay * dt
+            uw = spin[i] + 0.5 * aw * dt
+            sample[L.E_KIN_TRANS] += 0.5 * mass[i] * (ux * ux + uy * uy)
+            sample[L.E_KIN_ROT] += 0.5 * inertia[i] * uw * uw
+        vx = vel[i, 0] + ax * dt
+        vy = vel[i, 1] + ay * dt
+        w = spin[i] + aw * dt
+        if not (math.isfinite(vx) and math.isfinite(vy) and math.isfinite(w)):
+            bad = i
+            break
+        if alpha > 0.0:
+            # work of the damping force over the step, with the mid-step velocity
+            # (v(t - dt/2) + v(t + dt/2)) / 2 that the leapfrog kinetic energy change uses
+            damping -= 0.5 * (dfx * (vx + vel[i, 0]) + dfy * (vy + vel[i, 1])
+                              + dtq * (w + spin[i])) * dt
+        gravity += mass[i] * (gx * vx + gy * vy) * dt
+        vel[i, 0] = vx
+        vel[i, 1] = vy
+        spin[i] = w
+        pos[i, 0] += vx * dt
+        pos[i, 1] += vy * dt
+        if period > 0.0:  # back into [0, period)
+            if pos[i, 0] < 0.0:
+                pos[i, 0] += period
+            elif pos[i, 0] >= period:
+                pos[i, 0] -= period
+        ex = min_image(pos[i, 0] - pos_ref[i, 0], period)
+        ey = pos[i, 1] - pos_ref[i, 1]
+        moved2 = max(moved2, ex * ex + ey * ey)
+    acc[L.D_DAMPING] += damping
+    acc[L.W_GRAVITY] += gravity
+    return bad, moved2
+
+
+@jit
+def servo(n_walls, wbody, wforce, kbody, bvel, servo_axis, servo_force, servo_vmax, gain, dt):
+    """PFC-style servo: a body with a servo axis a (unit, pointing into the sample) moves along
+    a at v = G (F_target - F), F = -(force of the disks on the body) . a, G = gain / (k dt) with
+    k the sum of its contacts' normal stiffnesses, |v| capped at its maximum speed; with no
+    contact it closes in at the cap. The velocity across the axis is left as prescribed."""
+    n_bodies = bvel.shape[0]
+    fx = np.zeros(n_bodies)
+    fy = np.zeros(n_bodies)
+    for w in range(n_walls):
+        fx[wbody[w]] += wforce[w, 0]
+        fy[wbody[w]] += wforce[w, 1]
+    for b in range(n_bodies):
+        ax = servo_axis[b, 0]
+        ay = servo_axis[b, 1]
+        if ax == 0.0 and ay == 0.0:
+            continue
+        measured = -(fx[b] * ax + fy[b] * ay)
+        vmax = servo_vmax[b]
+        v = vmax
+        if kbody[b] > 0.0:
+            v = gain * (servo_force[b] - measured) / (kbody[b] * dt)
+            v = min(vmax, max(-vmax, v))
+        along = bvel[b, 0] * ax + bvel[b, 1] * ay
+        bvel[b, 0] += (v - along) * ax
+        bvel[b, 1] += (v - along) * ay
+
+
+@jit
+def boundary_work(n_walls, wbody, wforce, bvel, dt):
+    """Work the walls do on the disks as they move by bvel dt, from t to t + dt, J."""
+    work = 0.0
+    for w in range(n_walls):
+        b = wbody[w]
+        work -= (wforce[w, 0] * bvel[b, 0] + wforce[w, 1] * bvel[b, 1]) * dt
+    return work
+
+
+@jit
+def move_walls(n_walls, seg, wbody, bvel, bdisp, dt):
+    """Walls move rigidly with the velocity of their body."""
+    for w in range(n_walls):
+        b = wbody[w]
+        seg[w, 0] += bvel[b, 0] * dt
+        seg[w, 1] += bvel[b, 1] * dt
+        seg[w, 2] += bvel[b, 0] * dt
+        seg[w, 3] += bvel[b, 1] * dt
+    for b in range(bvel.shape[0]):
+        bdisp[b, 0] += bvel[b, 0] * dt
+        bdisp[b, 1] += bvel[b, 1] * dt

@@ -1,0 +1,122 @@
+"""The contact and update passes split over numba's threads, without races.
+
+Contiguous blocks of disks (balanced by cost for the contacts); each thread writes only its own
+block and a halo buffer for partners beyond it, so there is no shared force array; the halos are
+added in afterwards. ``serial_contact_forces`` is the one-thread pass the step loop uses below
+``PARALLEL_MIN_DISKS``.
+"""
+
+import numpy as np
+from numba import prange
+
+from crushsim.kernels import layout as L
+from crushsim.kernels._jit import jit, jit_parallel
+from crushsim.kernels.forces import pair_forces
+from crushsim.kernels.motion import integrate
+
+
+@jit
+def balance(n, chunks, rowptr, coord, bounds):
+    """Row blocks of about equal cost for the parallel contact pass: a row costs its pairs plus
+    three more for each force-carrying contact of its disk at the last step (a pair in contact
+    costs several times one that is not)."""
+    total = 0.0
+    for i in range(n):
+        total += (rowptr[i + 1] - rowptr[i]) + 3.0 * coord[i]
+    bounds[0] = 0
+    c = 1
+    acc = 0.0
+    for i in range(n):
+        acc += (rowptr[i + 1] - rowptr[i]) + 3.0 * coord[i]
+        while c < chunks and acc >= c * total / chunks:
+            bounds[c] = i + 1
+            c += 1
+    while c <= chunks:
+        bounds[c] = n
+        c += 1
+
+
+@jit
+def serial_contact_forces(n, pos, vel, spin, force, torque, radius, mass, kn_p, ks_p, mu_p, coord,
+                           wcoord, pmax, pdir, rowptr, col, fs, fn, energy, sample, dt, beta_n,
+                           max_overlap, last, period):
+    force[:n] = 0.0
+    torque[:n] = 0.0
+    coord[:n] = 0
+    wcoord[:n] = 0
+    pmax[:n] = 0.0
+    return pair_forces(0, n, n, pos, vel, spin, radius, mass, kn_p, ks_p, mu_p, rowptr, col, fs, fn,
+                       force, torque, coord, pmax, pdir, force, torque, coord, pmax, pdir, energy,
+                       sample, dt, beta_n, max_overlap, last, period)
+
+
+@jit_parallel
+def parallel_contact_forces(n, chunks, bounds, pos, vel, spin, force, torque, radius, mass, kn_p,
+                            ks_p, mu_p, coord, wcoord, pmax, pdir, rowptr, col, fs, fn, energy,
+                            sample, dt, beta_n, max_overlap, last, period, fbuf, tbuf, cbuf, pbuf,
+                            dbuf, abuf, sbuf):
+    """``pair_forces`` on ``chunks`` threads without races. Chunk c takes the contiguous block
+    of CSR rows [lo, hi) holding about 1/chunks of the pairs; it alone writes the global arrays
+    of disks lo..hi-1 (it zeroes them first), and its partners j >= hi go to its own halo
+    buffers (``fbuf`` etc., first axis the chunk), added in afterwards. As rows hold j > i, no
+    chunk ever writes below its own block. With the disks sorted spatially the halos span a few
+    hundred disks. Same results as the serial pass within round-off (sums grouped by chunk)."""
+    bad = np.full(chunks, -1, np.int64)
+    width = np.zeros(chunks, np.int64)
+    for c in prange(chunks):
+        lo = bounds[c]
+        hi = bounds[c + 1]
+        force[lo:hi] = 0.0
+        torque[lo:hi] = 0.0
+        coord[lo:hi] = 0
+        wcoord[lo:hi] = 0
+        pmax[lo:hi] = 0.0
+        top = hi
+        for k in range(rowptr[lo], rowptr[hi]):
+            top = max(top, col[k] + 1)
+        width[c] = top - hi
+        fbuf[c, : width[c]] = 0.0
+        tbuf[c, : width[c]] = 0.0
+        cbuf[c, : width[c]] = 0
+        pbuf[c, : width[c]] = 0.0
+        abuf[c] = 0.0
+        sbuf[c] = 0.0
+        bad[c] = pair_forces(lo, hi, hi, pos, vel, spin, radius, mass, kn_p, ks_p, mu_p, rowptr, col,
+                             fs, fn, force, torque, coord, pmax, pdir, fbuf[c], tbuf[c], cbuf[c],
+                             pbuf[c], dbuf[c], abuf[c], sbuf[c], dt, beta_n, max_overlap, last,
+                             period)
+    for c in range(chunks):
+        hi = bounds[c + 1]
+        for h in range(width[c]):
+            j = hi + h
+            force[j, 0] += fbuf[c, h, 0]
+            force[j, 1] += fbuf[c, h, 1]
+            torque[j] += tbuf[c, h]
+            coord[j] += cbuf[c, h]
+            if pbuf[c, h] > pmax[j]:
+                pmax[j] = pbuf[c, h]
+                pdir[j, 0] = dbuf[c, h, 0]
+                pdir[j, 1] = dbuf[c, h, 1]
+        energy += abuf[c]
+        sample[: L.N_SAMPLE_OWN] += sbuf[c, : L.N_SAMPLE_OWN]
+    return bad.max()
+
+
+@jit_parallel
+def parallel_integrate(n, chunks, pos, vel, spin, force, torque, mass, inertia, pos_ref, params,
+                       energy, sample, last, abuf, sbuf):
+    """``integrate`` on ``chunks`` threads, each over a block of disks with its own energy and
+    sample accumulators, summed afterwards."""
+    bad = np.full(chunks, -1, np.int64)
+    moved2 = np.zeros(chunks)
+    for c in prange(chunks):
+        abuf[c] = 0.0
+        sbuf[c] = 0.0
+        bad[c], moved2[c] = integrate(c * n // chunks, (c + 1) * n // chunks, pos, vel, spin,
+                                      force, torque, mass, inertia, pos_ref, params[L.GX],
+                                      params[L.GY], params[L.ALPHA], params[L.DT], abuf[c],
+                                      sbuf[c], last, params[L.PERIOD])
+    for c in range(chunks):
+        energy += abuf[c]
+        sample[: L.N_SAMPLE_OWN] += sbuf[c, : L.N_SAMPLE_OWN]
+    return bad.max(), moved2.max()
