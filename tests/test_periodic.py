@@ -73,3 +73,29 @@ def test_periodic_pair_list_equals_brute_force(n, seed, skin):
     got = build_pairs(n, pos, radius, skin, rowptr, col, PERIOD)
     pairs = np.column_stack([np.repeat(np.arange(n), np.diff(rowptr)), col[:got]])
     np.testing.assert_array_equal(pairs, brute_force_pairs(n, pos, radius, skin, PERIOD))
+
+
+def test_a_disk_sliding_across_the_seam_keeps_its_wall_contact():
+    """The walls are drawn beyond the strip; a disk wrapping round must find its wall again at
+    once (not at the next scheduled rebuild) or it sinks into it and the budget jumps."""
+    from crushsim.state import make_walls
+
+    r = 0.003
+    sc = scenario("[periodic]\n\n[gravity]", width=PERIOD, height=0.06)
+    d = make_disks([PERIOD - 0.002], [r - 2500 * np.pi * r * r * 9.8 / 9.0909e7], [r], 2500.0,
+                   1e8, 1e8, 0.0)
+    d.vel[0] = (0.2, 0.0)
+    edges = np.linspace(-0.047, PERIOD + 0.053, 26)  # many segments, as a wave; none meet at x = 0
+    walls = make_walls({"bottom": [(a, 0.0, b, 0.0) for a, b in zip(edges[:-1], edges[1:])]},
+                       1e9, 1e9, 0.0)
+    sim = Simulation(sc, d, walls)
+    weight = d.mass[0] * 9.8
+    lowest, forces = [], []
+    for _ in range(100):
+        sim.run(50)
+        lowest.append(sim.disks.pos[0, 1])
+        forces.append(-sim.walls.body_force("bottom")[1])
+    assert sim.disks.pos[0, 0] < 0.01  # it crossed the seam
+    assert min(lowest) > r * 0.99
+    np.testing.assert_allclose(forces, weight, rtol=0.02)
+    assert abs(sim.budget()["energy_error"]) < 1e-3

@@ -1,13 +1,44 @@
 """The one jit decorator of the project.
 
-Every kernel is compiled with the same options: cached on disk (``cache=True``; the folder is
-``NUMBA_CACHE_DIR`` when set, as the Makefile does), no fastmath (results must be reproducible
-bit for bit from one run to the next), no bounds checks, GIL released.
+Every kernel is compiled with the same options: cached on disk (``cache=True``), no fastmath
+(results must be reproducible bit for bit from one run to the next), no bounds checks, GIL
+released.
+
+numba invalidates a cached function when its own file changes, not when a function it calls
+from another file does, so a kernel edited in ``forces.py`` would leave a stale ``advance``
+in the cache. The cache therefore lives in a folder named by a hash of every kernel source
+file: under ``NUMBA_CACHE_DIR`` when set (the Makefile sets ``.numba_cache``), else under
+``~/.cache/crushsim``. An edit to any kernel starts a fresh folder.
 """
+
+import hashlib
+import os
+from pathlib import Path
 
 import numba
 
 OPTIONS = dict(cache=True, nogil=True, fastmath=False, boundscheck=False, error_model="numpy")
+
+
+def _sources_digest() -> str:
+    digest = hashlib.sha256()
+    for path in sorted(Path(__file__).parent.glob("*.py")):
+        digest.update(path.name.encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def _use_cache_folder() -> None:
+    base = Path(os.environ.get("NUMBA_CACHE_DIR") or Path.home() / ".cache" / "crushsim")
+    if base.name.startswith("kernels-"):  # inherited from a parent process
+        base = base.parent
+    folder = base / f"kernels-{_sources_digest()}"
+    if numba.config.CACHE_DIR != str(folder):
+        os.environ["NUMBA_CACHE_DIR"] = str(folder)
+        numba.config.reload_config()
+
+
+_use_cache_folder()
 
 
 def jit(fn):

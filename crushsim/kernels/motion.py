@@ -64,14 +64,14 @@ def integrate(lo, hi, pos, vel, spin, force, torque, mass, inertia, pos_ref, gx,
         spin[i] = w
         pos[i, 0] += vx * dt
         pos[i, 1] += vy * dt
-        if period > 0.0:  # back into [0, period)
-            if pos[i, 0] < 0.0:
-                pos[i, 0] += period
-            elif pos[i, 0] >= period:
-                pos[i, 0] -= period
         ex = min_image(pos[i, 0] - pos_ref[i, 0], period)
         ey = pos[i, 1] - pos_ref[i, 1]
         moved2 = max(moved2, ex * ex + ey * ey)
+        if period > 0.0 and (pos[i, 0] < 0.0 or pos[i, 0] >= period):
+            # back into [0, period); the walls are not periodic (they are drawn beyond the
+            # strip), so the disk's wall contacts must be looked up again: force a rebuild
+            pos[i, 0] -= period * np.floor(pos[i, 0] / period)
+            moved2 = np.inf
     acc[L.D_DAMPING] += damping
     acc[L.W_GRAVITY] += gravity
     return bad, moved2
