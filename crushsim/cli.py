@@ -69,6 +69,9 @@ def run(
         fail(f"{scenario}: {exc}", 2)
     except UnstableRun as exc:
         fail(f"{scenario}: {exc}; the file {path} holds the run up to that point", 3)
+    except OSError as exc:  # e.g. the output file is open in another process
+        fail(f"{scenario}: cannot write {path}: {exc}; close whatever holds it or pick another "
+             "--output", 2)
     for s in summaries:
         typer.echo(f"{s.path}: {s.status}: {s.steps} steps, {s.n_disks} disks, {s.n_broken} "
                    f"breaks, {s.wall_seconds:.1f} s ({s.particle_steps_per_second:.3g} "

@@ -100,3 +100,13 @@ def test_unstable_run_stops_with_a_message_and_keeps_the_file(tmp_path):
 def test_version():
     result = runner.invoke(app, ["version"])
     assert result.exit_code == 0 and result.output.strip()
+
+
+def test_an_output_file_held_open_elsewhere_gives_a_message_not_a_traceback(tmp_path):
+    scenario = small_oedometer(tmp_path)
+    out = tmp_path / "held.h5"
+    with h5py.File(out, "w"):  # another writer holds it (HDF5 locks the file)
+        result = runner.invoke(app, ["run", str(scenario), "-o", str(out), "--overwrite",
+                                     "--max-steps", "10"])
+    assert result.exit_code == 2, result.output
+    assert "cannot write" in result.output and "Traceback" not in result.output
