@@ -12,7 +12,7 @@ import typer
 from crushsim import __version__
 from crushsim.build.packing import PackingError
 from crushsim.engine import UnstableRun
-from crushsim.protocols.oedometer import SampleTooTall
+from crushsim.protocols.direct_shear import NotConsolidated
 from crushsim.protocols.settle import NotSettled
 from crushsim.scenario import ScenarioError, dump, load
 
@@ -65,7 +65,7 @@ def run(
         else:
             summaries = [run_scenario(sc, path, overwrite=overwrite, plots=plots,
                                       max_steps=max_steps, sample=sample)]
-    except (FileExistsError, PackingError, SampleTooTall, NotSettled, ScenarioError) as exc:
+    except (FileExistsError, PackingError, NotSettled, NotConsolidated, ScenarioError) as exc:
         fail(f"{scenario}: {exc}", 2)
     except UnstableRun as exc:
         fail(f"{scenario}: {exc}; the file {path} holds the run up to that point", 3)

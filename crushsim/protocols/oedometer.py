@@ -26,10 +26,6 @@ from crushsim.scenario import Scenario
 from crushsim.state import make_disks, make_walls
 
 
-class SampleTooTall(RuntimeError):
-    """The settled sample does not fit in the box."""
-
-
 @dataclass
 class Oedometer:
     """What the observer needs to know of the test in progress."""
@@ -84,13 +80,12 @@ def prepare(sim: Simulation) -> None:
     settle(sim)
     d = sim.disks
     surface = float((d.pos[: d.n, 1] + d.radius[: d.n]).max())
-    if surface > sc.box.height:
-        raise SampleTooTall(
-            f"the settled sample is {surface:.4g} m tall, more than [box] height = "
-            f"{sc.box.height:g} m; lower [disks] count or raise [box] height")
     walls = sim.walls
-    for side in ("left", "right"):  # the sides were as tall as the generation region
-        walls.seg[walls.body == walls.body_index(side), 3] = sc.box.height
+    # the sides were as tall as the generation region: cut them to the box, or just above a
+    # loose sample that stands higher until the platen compresses it
+    for side in ("left", "right"):
+        walls.seg[walls.body == walls.body_index(side), 3] = max(sc.box.height,
+                                                                 surface + 2 * sc.disks.radius)
 
 
 def load(sim: Simulation) -> None:

@@ -1,8 +1,9 @@
 """Settling: let the sample come to rest under gravity.
 
 Quiescence criterion (PFC's "mean ratio"): the mean unbalanced force on the disks (contact
-forces plus weight) divided by the mean contact force falls below ``[settle] ratio``, checked
-every ``[settle] check_every`` steps. With no contact at all the ratio is infinite.
+forces plus weight) divided by the mean contact force stays below ``[settle] ratio`` at
+``QUIET_CHECKS`` successive checks, ``[settle] check_every`` steps apart (a single check can
+catch a creeping pile in a quiet moment). With no contact at all the ratio is infinite.
 """
 
 from crushsim.engine import Simulation
@@ -12,12 +13,20 @@ class NotSettled(RuntimeError):
     """The sample did not come to rest within the allowed steps."""
 
 
+QUIET_CHECKS = 3
+
+
 def settle(sim: Simulation) -> int:
     """Run until quiescent; returns the number of steps taken."""
     cfg = sim.sc.settle
     start = sim.step
-    quiet = sim.run(cfg.max_steps, until=lambda s: s.unbalanced_ratio() < cfg.ratio,
-                    check_every=cfg.check_every)
+    streak = [0]
+
+    def quiet_now(s: Simulation) -> bool:
+        streak[0] = streak[0] + 1 if s.unbalanced_ratio() < cfg.ratio else 0
+        return streak[0] >= QUIET_CHECKS
+
+    quiet = sim.run(cfg.max_steps, until=quiet_now, check_every=cfg.check_every)
     if not quiet:
         raise NotSettled(
             f"the sample did not settle in [settle] max_steps = {cfg.max_steps} steps (unbalanced "
