@@ -26,7 +26,7 @@ def test_oedometer_twins(tmp_path):
     with h5py.File(out) as f:
         ev = {k: v[()] for k, v in f["events/breakage"].items()}
     top = np.interp(ev["step"], crush["step"], crush["top_y"])
-    assert np.all(ev["y"][:3] > 0.5 * top[:3])  # crushing starts in the upper part
+    assert np.mean(ev["y"] > 0.5 * top) > 0.5  # crushing concentrates in the upper part
     assert np.all(ev["coordination"] <= 3) and np.all(ev["sigma_t"] >= ev["sigma_max"])
     assert crush["void_ratio"][-1] < plain["void_ratio"][-1]  # crushing compresses more
     assert read_attrs(out, "run")["sample_sha256"] == read_attrs(
