@@ -12,7 +12,7 @@ import typer
 from crushsim import __version__
 from crushsim.build.packing import PackingError
 from crushsim.engine import UnstableRun
-from crushsim.protocols.direct_shear import NotConsolidated
+from crushsim.protocols.consolidate import NotConsolidated
 from crushsim.protocols.settle import NotSettled
 from crushsim.scenario import ScenarioError, dump, load
 

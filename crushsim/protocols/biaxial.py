@@ -33,7 +33,7 @@ import numpy as np
 from crushsim import analyze
 from crushsim.build.packing import random_sample
 from crushsim.engine import Simulation
-from crushsim.protocols.direct_shear import NotConsolidated
+from crushsim.protocols.consolidate import NotConsolidated
 from crushsim.protocols.settle import settle
 from crushsim.scenario import Scenario
 from crushsim.state import make_disks, make_walls

@@ -30,13 +30,10 @@ import numpy as np
 from crushsim import analyze
 from crushsim.build.packing import random_sample
 from crushsim.engine import Simulation
+from crushsim.protocols.consolidate import consolidate
 from crushsim.protocols.settle import settle
 from crushsim.scenario import Scenario
 from crushsim.state import make_disks, make_walls
-
-
-class NotConsolidated(RuntimeError):
-    """The servo could not bring the normal force to its target."""
 
 
 @dataclass
@@ -104,24 +101,6 @@ def prepare(sim: Simulation) -> None:
     sim.set_servo("top", (0.0, -1.0), cfg.normal_force, cfg.servo_max_speed.per_second(sim.dt0),
                   cfg.servo_gain)
     consolidate(sim, "top", cfg.normal_force, cfg.tolerance)
-
-
-def consolidate(sim: Simulation, body: str, force: float, tolerance: float,
-                checks: int = 10, max_steps: int = 2_000_000) -> None:
-    """Run until the servo force on ``body`` stays within ``tolerance`` of ``force`` for
-    ``checks`` successive history samples."""
-    held = [0]
-
-    def steady(s: Simulation) -> bool:
-        ok = abs(s.servo_force(body) / force - 1.0) < tolerance
-        held[0] = held[0] + 1 if ok else 0
-        return held[0] >= checks
-
-    if not sim.run(max_steps, until=steady):
-        raise NotConsolidated(
-            f"the servo did not hold {force:g} N within {tolerance:g} in {max_steps} steps "
-            f"(it reached {sim.servo_force(body):.4g} N); raise the servo_max_speed or lower the "
-            "target")
 
 
 def load(sim: Simulation) -> None:

@@ -30,7 +30,7 @@ import numpy as np
 from crushsim import analyze
 from crushsim.build.packing import draw_radii, generation_height, place_disks
 from crushsim.engine import Simulation
-from crushsim.protocols.direct_shear import consolidate
+from crushsim.protocols.consolidate import consolidate
 from crushsim.protocols.settle import settle
 from crushsim.scenario import Scenario, ScenarioError
 from crushsim.state import make_disks, make_walls
