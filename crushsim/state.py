@@ -62,6 +62,10 @@ class Disks:
     def capacity(self) -> int:
         return self.radius.shape[0]
 
+    def highest_point(self) -> float:
+        """The top of the highest disk, m."""
+        return float((self.pos[: self.n, 1] + self.radius[: self.n]).max())
+
     def arrays(self) -> dict[str, np.ndarray]:
         """Every per-disk array by field name."""
         return {k: v for k, v in vars(self).items() if isinstance(v, np.ndarray)}

@@ -34,6 +34,7 @@ from crushsim import analyze
 from crushsim.build.packing import random_sample
 from crushsim.engine import Simulation
 from crushsim.protocols.consolidate import NotConsolidated
+from crushsim.protocols.platen import place_above
 from crushsim.protocols.settle import settle
 from crushsim.scenario import Scenario
 from crushsim.state import make_disks, make_walls
@@ -125,11 +126,7 @@ def prepare(sim: Simulation) -> None:
     test = Test()
     sim.observe = lambda s: observe(test, s)
     settle(sim)
-    d = sim.disks
-    surface = float((d.pos[: d.n, 1] + d.radius[: d.n]).max())
-    sim.walls.translate_body("top", 0.0, surface + 0.5 * sc.disks.radius
-                             - sim.walls.segments("top")[0, 1])
-    sim.rebuild()
+    place_above(sim, "top", 0.5 * sc.disks.radius)
     vmax = cfg.servo_max_speed.per_second(sim.dt0)
     for body, axis in SERVOS.items():
         sim.set_servo(body, axis, 0.0, vmax, cfg.servo_gain)

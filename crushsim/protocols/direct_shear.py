@@ -31,6 +31,7 @@ from crushsim import analyze
 from crushsim.build.packing import random_sample
 from crushsim.engine import Simulation
 from crushsim.protocols.consolidate import consolidate
+from crushsim.protocols.platen import place_above
 from crushsim.protocols.settle import settle
 from crushsim.scenario import Scenario
 from crushsim.state import make_disks, make_walls
@@ -89,15 +90,13 @@ def prepare(sim: Simulation) -> None:
     box = Box(width=sc.box.width, split=cfg.split_over_height * sc.box.height)
     sim.observe = lambda s: observe(box, s)
     settle(sim)
-    d, walls = sim.disks, sim.walls
-    surface = float((d.pos[: d.n, 1] + d.radius[: d.n]).max())
+    walls = sim.walls
+    surface = sim.disks.highest_point()
     # a loose settled sample may stand above the box until the platen consolidates it
     upper = walls.body == walls.body_index("upper")
     walls.seg[upper & (walls.seg[:, 3] > box.split), 3] = max(sc.box.height,
                                                               surface + 2 * sc.disks.radius)
-    walls.translate_body("top", 0.0, surface + cfg.gap_over_radius * sc.disks.radius
-                         - walls.segments("top")[0, 1])
-    sim.rebuild()
+    place_above(sim, "top", cfg.gap_over_radius * sc.disks.radius)
     sim.set_servo("top", (0.0, -1.0), cfg.normal_force, cfg.servo_max_speed.per_second(sim.dt0),
                   cfg.servo_gain)
     consolidate(sim, "top", cfg.normal_force, cfg.tolerance)

@@ -21,6 +21,7 @@ from crushsim import analyze
 from crushsim.build.packing import random_sample
 from crushsim.build.walls import open_box, platen
 from crushsim.engine import Simulation
+from crushsim.protocols.platen import place_above
 from crushsim.protocols.settle import settle
 from crushsim.scenario import Scenario
 from crushsim.state import make_disks, make_walls
@@ -78,8 +79,7 @@ def prepare(sim: Simulation) -> None:
     test = Oedometer(width=sc.box.width)
     sim.observe = lambda s: observe(test, s)
     settle(sim)
-    d = sim.disks
-    surface = float((d.pos[: d.n, 1] + d.radius[: d.n]).max())
+    surface = sim.disks.highest_point()
     walls = sim.walls
     # the sides were as tall as the generation region: cut them to the box, or just above a
     # loose sample that stands higher until the platen compresses it
@@ -89,12 +89,9 @@ def prepare(sim: Simulation) -> None:
 
 
 def load(sim: Simulation) -> None:
-    sc, cfg, d, walls = sim.sc, sim.sc.oedometer, sim.disks, sim.walls
-    surface = float((d.pos[: d.n, 1] + d.radius[: d.n]).max())
+    sc, cfg, walls = sim.sc, sim.sc.oedometer, sim.walls
     top = walls.body_index("top")
-    place_at = surface + cfg.gap_over_radius * sc.disks.radius
-    walls.translate_body("top", 0.0, place_at - walls.segments("top")[0, 1])
-    sim.rebuild()
+    place_at = place_above(sim, "top", cfg.gap_over_radius * sc.disks.radius)
     speed = cfg.wall_speed.per_second(sim.dt0)
     walls.vel[top] = (0.0, -speed)
     test = Oedometer(width=sc.box.width, stage=1, height0=place_at, strain_rate=speed / place_at)

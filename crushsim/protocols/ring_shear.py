@@ -31,6 +31,7 @@ from crushsim import analyze
 from crushsim.build.packing import draw_radii, generation_height, place_disks
 from crushsim.engine import Simulation
 from crushsim.protocols.consolidate import consolidate
+from crushsim.protocols.platen import place_above
 from crushsim.protocols.settle import settle
 from crushsim.scenario import Scenario, ScenarioError
 from crushsim.state import make_disks, make_walls
@@ -93,11 +94,7 @@ def prepare(sim: Simulation) -> None:
     strip = Strip(width=sc.box.width)
     sim.observe = lambda s: observe(strip, s)
     settle(sim)
-    d = sim.disks
-    surface = float((d.pos[: d.n, 1] + d.radius[: d.n]).max())
-    lowest = float(sim.walls.segments("top")[:, [1, 3]].min())
-    sim.walls.translate_body("top", 0.0, surface + 0.5 * sc.disks.radius - lowest)
-    sim.rebuild()
+    place_above(sim, "top", 0.5 * sc.disks.radius)
     sim.set_servo("top", (0.0, -1.0), cfg.normal_force, cfg.servo_max_speed.per_second(sim.dt0),
                   cfg.servo_gain)
     consolidate(sim, "top", cfg.normal_force, cfg.tolerance)
