@@ -102,7 +102,7 @@ def break_batch(d: Disks, c: Contacts, cfg: Breakage, seed: int, step: int, t: f
         vx = d.vel[i, 0] - d.spin[i] * arm_y  # rigid-body field v + w x d
         vy = d.vel[i, 1] + d.spin[i] * arm_x
         ids = np.arange(next_id, next_id + 8)
-        for name in ("spin", "kn", "ks", "mu", "marked"):
+        for name in ("spin", "kn", "ks", "mu", "marked", "crushable"):
             getattr(d, name)[slots] = getattr(d, name)[i]
         d.generation[slots] = d.generation[i] + 1
         d.parent[slots] = d.ids[i]

@@ -7,16 +7,20 @@ protocol check. Python runs once per chunk, never per step.
 
 Energy budget (J), sampled with every history row at the last step of the chunk:
 
-    E_kin + E_strain + D_friction + D_damping + D_viscous + D_breakage - W_boundary - W_gravity
-        = E_0
+    E_kin + E_strain + D_friction + D_damping + D_viscous + D_bonds + D_breakage + D_edits
+        - W_boundary - W_gravity = E_0
 
-E_0 is the kinetic plus strain energy at the start; D_breakage the kinetic and strain energy
-that breakage took out (the removed mass, the parent's contacts). The closure error reported is the
+E_0 is the kinetic plus strain energy at the start; D_bonds the spring energy released by
+contact bonds as they broke; D_breakage the kinetic and strain energy that breakage took out
+(the removed mass, the parent's contacts); D_edits what construction steps took out (deleting
+disks or a wall, lifting the wheel out). W_boundary includes the work of the force and the
+speed constraint on a driven disk. The closure error reported is the
 left-hand side minus E_0, divided by E_0 + |W_boundary| + |W_gravity| (the energy that entered
 the system); it measures the time-integration error of the run.
 """
 
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Callable
 
@@ -29,8 +33,8 @@ from crushsim.kernels.energy import strain_energy
 from crushsim.kernels.step import advance, rebuild
 from crushsim.scenario import Scenario
 from crushsim.kernels.neighbours import relabel_pairs
-from crushsim.state import (Contacts, Disks, Walls, grow_pairs, grow_wall_pairs, make_contacts,
-                            permute_disks)
+from crushsim.state import (Contacts, Disks, Walls, add_body, allocate_bonds, delete_disks, grow_disks,
+                            grow_pairs, grow_wall_pairs, make_contacts, permute_disks, remove_body)
 
 
 PARALLEL_MIN_DISKS = 2000  # measured on the B1 bed: 1 thread wins below ~1800 disks (README)
@@ -109,7 +113,9 @@ class Simulation:
         self.t = t
         self.kernel_seconds = 0.0
         self.particle_steps = 0  # sum over kernel calls of disks x steps
-        self.energy = np.zeros(L.N_ENERGY) if energy is None else np.array(energy, np.float64)
+        self.energy = np.zeros(L.N_ENERGY)
+        if energy is not None:  # a state saved with fewer integrals has none of the later ones
+            self.energy[: len(energy)] = energy
         self.sample = np.zeros(L.N_SAMPLE)
         self.history_every = Every(sc.output.history_every)
         self.snapshot_every = Every(sc.output.snapshot_every)
@@ -125,17 +131,28 @@ class Simulation:
         self.mass_removed = 0.0
         self.mass_added = 0.0
         self.n_broken = 0
+        self.d_edits = 0.0  # energy taken out by construction steps, J
         self.last_events: dict[str, np.ndarray] | None = None  # the last breakage batch
+        self.driven_id: int | None = None  # id of the driven disk (the wheel)
+        self.turns = 0  # reversals of cyclic loading so far
+        self.on_turn: Callable[["Simulation"], None] | None = None  # called after each reversal
+        # the strength law construction stages compare forces with: the scenario's, or (set by
+        # the caller) the crushable twin's while its shared sample is made with breakage off
+        self.strength_model = sc.breakage
         if sc.breakage is not None:  # keyed by seed and id: a resumed state gets the same
-            n = disks.n
-            disks.strength[:n] = strengths(sc.breakage, sc.run.seed, disks.radius[:n],
-                                           disks.ids[:n])
+            self._assign_strengths(0, disks.n)
         self.rebuild()
         self.sorted_at = self.step
         if disks.n >= PARALLEL_MIN_DISKS:
             self.sort_spatially()
 
     # --- set-up -------------------------------------------------------------------------------
+    def _assign_strengths(self, lo: int, hi: int) -> None:
+        """Tensile strengths of disks lo..hi-1 from [breakage]; inf where not crushable."""
+        d = self.disks
+        s = strengths(self.sc.breakage, self.sc.run.seed, d.radius[lo:hi], d.ids[lo:hi])
+        d.strength[lo:hi] = np.where(d.crushable[lo:hi] == 1, s, np.inf)
+
     def _set_params(self) -> None:
         sc, p = self.sc, self.params
         p[L.DT] = self.dt
@@ -153,8 +170,11 @@ class Simulation:
             ip[L.COUNT_WALLS] = int(b.count_walls)
             ip[L.CHECK_EVERY] = b.check_every
             ip[L.FRAGMENT_DELAY] = b.fragment_delay
+        p[L.DRIVEN_VX] = np.nan
+        ip[L.DRIVEN] = -1
         self.set_threads()
         self.iparams[L.SERVO_ON] = int(self.walls.servo_axis.any())  # a resumed state's servos
+        self.iparams[L.CYCLIC_ON] = int((self.walls.cycle[:, 2] > 0).any())
 
     def set_servo(self, body: str, axis: tuple[float, float], force: float, max_speed: float,
                   gain: float) -> None:
@@ -183,6 +203,131 @@ class Simulation:
         b = self.walls.body_index(body)
         return float(-(self.walls.body_force(body) @ self.walls.servo_axis[b]))
 
+    def set_cycle(self, body: str, axis: tuple[float, float], speed: float, upper: float,
+                  lower: float = 0.0) -> None:
+        """Load ``body`` cyclically along the unit ``axis`` (into the sample) at ``speed`` (m/s):
+        forward until the disks push back with ``upper`` (N), back until that falls to
+        ``lower``, and so on; the kernel turns it in the step a bound is reached
+        (kernels.motion.cycle_loading) and ``on_turn`` is called after each turn."""
+        b = self.walls.body_index(body)
+        a = np.asarray(axis, np.float64)
+        self.walls.cycle[b] = (*(a / np.hypot(*a)), speed, upper, lower, 1.0)
+        self.iparams[L.CYCLIC_ON] = 1
+
+    def stop_cycle(self, body: str) -> None:
+        """End cyclic loading of ``body``; it stops."""
+        w = self.walls
+        b = w.body_index(body)
+        w.cycle[b] = 0.0
+        w.vel[b] = 0.0
+        self.iparams[L.CYCLIC_ON] = int((w.cycle[:, 2] > 0).any())
+
+    def drive_disk(self, disk_id: int, force: tuple[float, float], vx: float | None) -> None:
+        """Apply ``force`` (N) to disk ``disk_id`` every step and, unless ``vx`` is None, hold its
+        x velocity at ``vx`` (m/s); it stays free to spin (a wheel)."""
+        self.driven_id = int(disk_id)
+        self.params[L.DRIVEN_FX], self.params[L.DRIVEN_FY] = force
+        self.params[L.DRIVEN_VX] = np.nan if vx is None else vx
+
+    def stop_drive(self) -> None:
+        self.driven_id = None
+        self.iparams[L.DRIVEN] = -1
+        self.params[L.DRIVEN_FX] = self.params[L.DRIVEN_FY] = 0.0
+        self.params[L.DRIVEN_VX] = np.nan
+
+    @contextmanager
+    def edit(self):
+        """A construction step by hand (disks or walls added, deleted or placed): the neighbour
+        lists are rebuilt afterwards and the mechanical energy it took out is booked as
+        D_edits, so the energy budget still closes."""
+        before = self.mechanical_energy()
+        yield
+        self.rebuild()
+        self.update_timestep()
+        self.set_threads()
+        self.d_edits += before - self.mechanical_energy()
+
+    def delete_disks(self, gone: np.ndarray) -> int:
+        """Delete the disks where ``gone`` (bool, (n,)) holds; returns how many."""
+        gone = np.asarray(gone, bool)
+        with self.edit():
+            delete_disks(self.disks, self.contacts, gone, relabel_pairs)
+        return int(gone.sum())
+
+    def add_disks(self, x, y, r, density: float, kn: float, ks: float, mu: float,
+                  crushable: bool = True) -> np.ndarray:
+        """Append disks at rest; returns their ids (continuing from the largest in use)."""
+        d, c = self.disks, self.contacts
+        k = len(r)
+        n0 = d.n
+        grow_disks(d, c, n0 + k)
+        new = slice(n0, n0 + k)
+        r = np.asarray(r, np.float64)
+        with self.edit():
+            d.pos[new, 0], d.pos[new, 1] = x, y
+            d.pos_ref[new] = d.pos[new]
+            d.vel[new], d.spin[new], d.force[new], d.torque[new] = 0.0, 0.0, 0.0, 0.0
+            d.radius[new] = r
+            d.mass[new] = density * np.pi * r**2
+            d.inertia[new] = 0.5 * d.mass[new] * r**2
+            d.kn[new], d.ks[new], d.mu[new] = kn, ks, mu
+            d.ids[new] = int(d.ids[:n0].max(initial=-1)) + 1 + np.arange(k)
+            d.generation[new], d.parent[new], d.born[new] = 0, -1, self.step
+            d.marked[new], d.util[new], d.crushable[new] = 0, 0.0, int(crushable)
+            d.strength[new] = np.inf
+            c.rowptr[n0 + 1 : n0 + k + 1] = c.rowptr[n0]  # no pairs yet
+            d.n = n0 + k
+            if self.sc.breakage is not None:
+                self._assign_strengths(n0, n0 + k)
+        return d.ids[new].copy()
+
+    def bond(self, disk_ids: np.ndarray, normal_strength: float, shear_strength: float,
+             gap: float) -> int:
+        """Bond every pair of the disks ``disk_ids`` whose surfaces are less than ``gap`` (m)
+        apart (or overlap); returns the number of bonds. The bond arrays are made here: a scene
+        that never bonds has none."""
+        d, c = self.disks, self.contacts
+        allocate_bonds(c)
+        self.rebuild()
+        n = d.n
+        pick = np.isin(d.ids[:n], disk_ids)
+        n_pairs = int(c.rowptr[n])
+        i = np.repeat(np.arange(n), np.diff(c.rowptr[: n + 1]))
+        j = c.col[:n_pairs]
+        dx = d.pos[j, 0] - d.pos[i, 0]
+        if self.params[L.PERIOD] > 0:
+            period = self.params[L.PERIOD]
+            dx -= period * np.floor(dx / period + 0.5)
+        dist = np.hypot(dx, d.pos[j, 1] - d.pos[i, 1])
+        near = pick[i] & pick[j] & (dist - d.radius[i] - d.radius[j] < gap)
+        c.bn[:n_pairs][near] = normal_strength
+        c.bs[:n_pairs][near] = shear_strength
+        return int(near.sum())
+
+    @property
+    def n_bonds(self) -> int:
+        """Intact contact bonds."""
+        c = self.contacts
+        return int((c.bn[: c.rowptr[self.disks.n]] > 0).sum()) if c.bonded else 0
+
+    def add_body(self, name: str, segments: list, kn: float, ks: float, mu: float) -> None:
+        """Add a rigid wall body at rest (a pile, a footing, sleepers, a temporary platen)."""
+        with self.edit():
+            self.walls = add_body(self.walls, name, segments, kn, ks, mu)
+
+    def remove_body(self, name: str) -> None:
+        """Delete a wall body and its contacts."""
+        with self.edit():
+            self.walls = remove_body(self.walls, self.contacts, name)
+            self.iparams[L.SERVO_ON] = int(self.walls.servo_axis.any())
+            self.iparams[L.CYCLIC_ON] = int((self.walls.cycle[:, 2] > 0).any())
+
+    def set_friction(self, mu: float) -> None:
+        """Set every disk's friction coefficient (a frictionless compaction stage and back);
+        contacts above the new slip limit slip in the next step, the loss booked as friction."""
+        self.disks.mu[: self.disks.n] = mu
+        self.rebuild()
+
     def set_threads(self) -> None:
         """Serial below PARALLEL_MIN_DISKS disks, where thread start-up costs more than it
         saves; otherwise [numerics] threads, 0 meaning all of numba's threads."""
@@ -209,9 +354,10 @@ class Simulation:
         d, w, c = self.disks, self.walls, self.contacts
         while True:
             code, needed = rebuild(d.n, d.pos, d.radius, d.kn, d.ks, d.mu, d.pos_ref, w.n, w.seg,
-                                   w.disp, w.disp_ref, c.rowptr, c.col, c.fs, c.fn, c.kn_p,
-                                   c.ks_p, c.mu_p, c.wp_count, c.wp_disk, c.wp_wall, c.wp_fs,
-                                   c.wp_fn, self.params[L.SKIN], self.params[L.PERIOD])
+                                   w.disp, w.disp_ref, c.rowptr, c.col, c.fs, c.fn, c.bn, c.bs,
+                                   c.kn_p, c.ks_p, c.mu_p, c.wp_count, c.wp_disk, c.wp_wall,
+                                   c.wp_fs, c.wp_fn, self.params[L.SKIN], self.params[L.PERIOD],
+                                   self.iparams)
             if code == L.DONE:
                 self.iparams[L.REBUILDS] += 1
                 return
@@ -249,7 +395,7 @@ class Simulation:
         n = d.n
         kinetic = 0.5 * float((d.mass[:n] * (d.vel[:n] ** 2).sum(axis=1)).sum()
                               + (d.inertia[:n] * d.spin[:n] ** 2).sum())
-        return kinetic + strain_energy(n, d.pos, d.radius, d.kn, d.ks, c.rowptr, c.col, c.fs,
+        return kinetic + strain_energy(n, d.pos, d.radius, d.kn, d.ks, c.rowptr, c.col, c.fs, c.bn,
                                        int(c.wp_count[0]), c.wp_disk, c.wp_wall, c.wp_fs, w.seg,
                                        w.kn, w.ks, self.params[L.PERIOD])
 
@@ -260,6 +406,8 @@ class Simulation:
             self.e0 = self.mechanical_energy()
         remaining = n_steps
         while remaining > 0:
+            if self.driven_id is not None:  # its row changes as disks are sorted or break
+                self.iparams[L.DRIVEN] = int(np.flatnonzero(d.ids[: d.n] == self.driven_id)[0])
             t0 = time.perf_counter()
             self.iparams[L.STEP0] = self.step
             done, code, info = advance(
@@ -267,7 +415,7 @@ class Simulation:
                 d.inertia, d.kn, d.ks, d.mu, d.coord, d.wcoord, d.pmax, d.pdir, d.strength,
                 d.born, d.util, d.pos_ref, w.n, w.seg, w.kn, w.ks, w.mu,
                 w.body, w.force, w.vel, w.disp, w.disp_ref, w.servo_axis, w.servo_force,
-                w.servo_vmax, c.rowptr, c.col, c.fs, c.fn, c.kn_p,
+                w.servo_vmax, w.cycle, c.rowptr, c.col, c.fs, c.fn, c.bn, c.bs, c.kn_p,
                 c.ks_p, c.mu_p, c.wp_count, c.wp_disk, c.wp_wall, c.wp_fs, c.wp_fn, self.params,
                 self.iparams, self.energy, self.sample,
             )
@@ -283,6 +431,10 @@ class Simulation:
                 self._break()
                 if d.n >= PARALLEL_MIN_DISKS:  # fragments were appended far from their place
                     self.sort_spatially()
+            elif code == L.TURN:
+                self.turns += 1
+                if self.on_turn is not None:
+                    self.on_turn(self)
             elif code != L.DONE:
                 raise UnstableRun(self._instability_message(code, info))
             if d.n >= PARALLEL_MIN_DISKS and self.step - self.sorted_at >= SORT_EVERY:
@@ -356,9 +508,11 @@ class Simulation:
             "d_viscous": s[own + L.D_VISCOUS],
         }
         e0 = self.e0 or 0.0
+        e["d_bonds"] = s[own + L.D_BONDS]
         e["d_breakage"] = self.d_breakage
+        e["d_edits"] = self.d_edits
         held = (e["e_kin"] + e["e_strain"] + e["d_friction"] + e["d_damping"] + e["d_viscous"]
-                + e["d_breakage"])
+                + e["d_bonds"] + e["d_breakage"] + e["d_edits"])
         supplied = e0 + e["w_boundary"] + e["w_gravity"]
         scale = e0 + abs(e["w_boundary"]) + abs(e["w_gravity"])
         e["energy_error"] = (held - supplied) / scale if scale > 0 else 0.0
@@ -385,6 +539,9 @@ class Simulation:
             row.update({f"n_gen{g}": float((gen == g).sum()) for g in range(3)})
             row.update({"n_gen3plus": float((gen >= 3).sum()), "n_broken": float(self.n_broken),
                         "mass_removed": self.mass_removed, "mass_added": self.mass_added})
+        if self.contacts.bonded:
+            row["n_bonds"] = float(self.n_bonds)
+            row["bonds_lost"] = float(self.iparams[L.BONDS_LOST])
         if self.observe is not None:
             row.update(self.observe(self))
         return row
@@ -406,7 +563,7 @@ class Simulation:
         n = d.n
         n_pairs = int(c.rowptr[n])
         pair_i = np.repeat(np.arange(n), np.diff(c.rowptr[: n + 1]))
-        live = c.fn[:n_pairs] > 0
+        live = c.fn[:n_pairs] != 0  # bonds carry tension
         nw = int(c.wp_count[0])
         wlive = c.wp_fn[:nw] > 0
         return {

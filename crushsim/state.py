@@ -12,19 +12,24 @@ carrying force, ``wcoord`` those of them with walls; ``ids, generation, parent``
 direction, ``strength`` the tensile strength sigma_max (Pa), ``born`` the step the disk was
 made, ``util`` sigma_t / sigma_max at the last check (0 where the disk may not break);
 ``marked`` 1 for disks of a marked strip or grid (plots show the deformation), inherited by
-fragments.
+fragments; ``crushable`` 0 for disks that never break (a bonded asphalt layer, a wheel).
 
 Walls (``Walls``, W segments grouped into B rigid bodies): ``seg`` (W, 4) x0, y0, x1, y1 in m;
 ``kn, ks, mu`` (W,); ``body`` (W,) index of the rigid body; ``force`` (W, 2) force exerted on the
 segment by the disks in the last step, N; per body ``vel`` (B, 2) prescribed velocity, ``disp``
-(B, 2) displacement since the start, ``disp_ref`` (B, 2) at the last build; ``body_names`` (B,).
+(B, 2) displacement since the start, ``disp_ref`` (B, 2) at the last build; servo ``servo_axis,
+servo_force, servo_vmax``; cyclic loading ``cycle`` (B, 6): axis x, y (unit, into the sample),
+speed (m/s, 0 = off), upper and lower force (N) and the current direction (+1 loading along the
+axis, -1 unloading); ``body_names`` (B,).
 
 Contacts (``Contacts``): the half pair list in CSR rows (``rowptr`` (C+1,), ``col``) with the
 shear force ``fs`` and elastic normal force ``fn`` of each pair; disk-wall pairs ``wp_disk,
-wp_wall, wp_fs, wp_fn`` with their count in ``wp_count[0]``.
+wp_wall, wp_fs, wp_fn`` with their count in ``wp_count[0]``. Contact bonds: ``bn, bs`` the
+normal (tensile) and shear strength of each pair's bond, N, 0 for an unbonded pair; both are
+empty (length 0) in a scene without bonds, which is how the kernels know to skip them.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -57,6 +62,7 @@ class Disks:
     born: np.ndarray
     util: np.ndarray
     marked: np.ndarray
+    crushable: np.ndarray
 
     @property
     def capacity(self) -> int:
@@ -86,6 +92,7 @@ def make_disks(x, y, r, density, kn, ks, mu, spare=0.0) -> Disks:
         generation=zeros(dtype=np.int64), parent=np.full(cap, -1, np.int64), pos_ref=zeros(2),
         wcoord=zeros(dtype=np.int64), pmax=zeros(), pdir=zeros(2), strength=np.full(cap, np.inf),
         born=zeros(dtype=np.int64), util=zeros(), marked=zeros(dtype=np.int64),
+        crushable=np.ones(cap, np.int64),
     )
     d.pos[:n, 0] = x
     d.pos[:n, 1] = y
@@ -114,6 +121,7 @@ class Walls:
     servo_axis: np.ndarray  # (B, 2) unit vector into the sample; zero: no servo
     servo_force: np.ndarray  # (B,) target force along the axis, N
     servo_vmax: np.ndarray  # (B,) speed cap, m/s
+    cycle: np.ndarray  # (B, 6) cyclic loading: axis x, y, speed, upper, lower force, direction
     body_names: list[str] = field(default_factory=list)
 
     @property
@@ -149,7 +157,7 @@ def make_walls(bodies: dict[str, list[tuple[float, float, float, float]]], kn, k
         ks=np.full(w, float(ks)), mu=np.full(w, float(mu)), body=np.array(owner, np.int64),
         force=np.zeros((w, 2)), vel=np.zeros((nb, 2)), disp=np.zeros((nb, 2)),
         disp_ref=np.zeros((nb, 2)), servo_axis=np.zeros((nb, 2)), servo_force=np.zeros(nb),
-        servo_vmax=np.zeros(nb), body_names=list(bodies),
+        servo_vmax=np.zeros(nb), cycle=np.zeros((nb, 6)), body_names=list(bodies),
     )
 
 
@@ -167,7 +175,13 @@ class Contacts:
     wp_wall: np.ndarray
     wp_fs: np.ndarray
     wp_fn: np.ndarray
+    bn: np.ndarray
+    bs: np.ndarray
 
+    @property
+    def bonded(self) -> bool:
+        """Whether this scene has contact bonds (the bond arrays are allocated)."""
+        return self.bn.shape[0] > 0
 
 
 def make_contacts(disk_capacity: int, pairs_per_disk: int = 8, wall_pairs: int = 64) -> Contacts:
@@ -178,7 +192,7 @@ def make_contacts(disk_capacity: int, pairs_per_disk: int = 8, wall_pairs: int =
         fs=np.zeros(p), fn=np.zeros(p), kn_p=np.zeros(p), ks_p=np.zeros(p), mu_p=np.zeros(p),
         wp_count=np.zeros(1, np.int64),
         wp_disk=np.zeros(wall_pairs, np.int64), wp_wall=np.zeros(wall_pairs, np.int64),
-        wp_fs=np.zeros(wall_pairs), wp_fn=np.zeros(wall_pairs),
+        wp_fs=np.zeros(wall_pairs), wp_fn=np.zeros(wall_pairs), bn=np.zeros(0), bs=np.zeros(0),
     )
 
 
@@ -209,6 +223,14 @@ def grow_pairs(c: Contacts, needed: int) -> None:
         size *= 2
     c.col, c.fs, c.fn = _grown(c.col, size), _grown(c.fs, size), _grown(c.fn, size)
     c.kn_p, c.ks_p, c.mu_p = _grown(c.kn_p, size), _grown(c.ks_p, size), _grown(c.mu_p, size)
+    if c.bonded:
+        c.bn, c.bs = _grown(c.bn, size), _grown(c.bs, size)
+
+
+def allocate_bonds(c: Contacts) -> None:
+    """Give the pair list its (empty) bond arrays: the scene has bonds from now on."""
+    if not c.bonded:
+        c.bn, c.bs = np.zeros_like(c.fs), np.zeros_like(c.fs)
 
 
 def grow_wall_pairs(c: Contacts, needed: int) -> None:
@@ -225,6 +247,7 @@ def disks_from_arrays(n: int, arrays: dict[str, np.ndarray], spare: float = 0.5)
     cap = max(int(n * (1.0 + spare)), n + 8)
     arrays = dict(arrays)
     arrays.setdefault("marked", np.zeros(n, np.int64))  # states saved before marking existed
+    arrays.setdefault("crushable", np.ones(n, np.int64))
     return Disks(n=n, **{k: _grown(np.asarray(v)[:n], cap) for k, v in arrays.items()})
 
 
@@ -234,6 +257,7 @@ def walls_from_arrays(arrays: dict[str, np.ndarray], body_names: list[str]) -> W
     arrays.setdefault("servo_axis", np.zeros((nb, 2)))
     arrays.setdefault("servo_force", np.zeros(nb))
     arrays.setdefault("servo_vmax", np.zeros(nb))
+    arrays.setdefault("cycle", np.zeros((nb, 6)))
     return Walls(**{k: np.array(v) for k, v in arrays.items()}, body_names=list(body_names))
 
 
@@ -242,6 +266,8 @@ def contacts_from_arrays(arrays: dict[str, np.ndarray], disk_capacity: int) -> C
     arrays = dict(arrays)
     for name in ("kn_p", "ks_p", "mu_p"):  # derived: the next rebuild fills them
         arrays.setdefault(name, np.zeros_like(arrays["fs"]))
+    for name in ("bn", "bs"):
+        arrays.setdefault(name, np.zeros(0))
     c = Contacts(**{k: np.array(v) for k, v in arrays.items()})
     n = c.rowptr.shape[0] - 1
     rowptr = np.full(disk_capacity + 1, c.rowptr[-1], np.int64)
@@ -252,20 +278,91 @@ def contacts_from_arrays(arrays: dict[str, np.ndarray], disk_capacity: int) -> C
 
 def permute_disks(d: Disks, c: Contacts, order: np.ndarray, relabel) -> None:
     """Reorder the live disks: new row k holds old disk ``order[k]``. The pair lists are renamed
-    with ``relabel`` (kernels.neighbours.relabel_pairs), shear history kept."""
+    with ``relabel`` (kernels.neighbours.relabel_pairs), shear history and bonds kept."""
     n = d.n
     for a in d.arrays().values():
         a[:n] = a[:n][order]
     new_of = np.empty(n, np.int64)
     new_of[order] = np.arange(n)
     rowptr = np.zeros_like(c.rowptr)
-    col, fs, fn = np.zeros_like(c.col), np.zeros_like(c.fs), np.zeros_like(c.fn)
-    relabel(n, new_of, c.rowptr, c.col, c.fs, c.fn, rowptr, col, fs, fn)
+    col, source = np.zeros_like(c.col), np.zeros_like(c.col)
+    n_pairs = relabel(n, new_of, c.rowptr, c.col, rowptr, col, source)
     rowptr[n + 1:] = rowptr[n]
-    c.rowptr, c.col, c.fs, c.fn = rowptr, col, fs, fn
+    c.rowptr, c.col = rowptr, col
+    for name in ("fs", "fn") + (("bn", "bs") if c.bonded else ()):
+        a = getattr(c, name)
+        a[:n_pairs] = a[source[:n_pairs]]
     n_wp = int(c.wp_count[0])
     disk = new_of[c.wp_disk[:n_wp]]
     by = np.lexsort((c.wp_wall[:n_wp], disk))
     c.wp_disk[:n_wp] = disk[by]
     for a in (c.wp_wall, c.wp_fs, c.wp_fn):
         a[:n_wp] = a[:n_wp][by]
+
+
+def delete_disks(d: Disks, c: Contacts, gone: np.ndarray, relabel) -> None:
+    """Remove the live disks where ``gone`` (bool, (n,)) holds; the others keep their order, their
+    contacts' shear history and their bonds; the pairs of removed disks go with them."""
+    n = d.n
+    keep = np.flatnonzero(~gone)
+    m = len(keep)
+    permute_disks(d, c, np.concatenate([keep, np.flatnonzero(gone)]), relabel)
+    rows = np.repeat(np.arange(m), np.diff(c.rowptr[: m + 1]))
+    stay = c.col[: c.rowptr[m]] < m
+    per_pair = ("col", "fs", "fn", "kn_p", "ks_p", "mu_p") + (("bn", "bs") if c.bonded else ())
+    for name in per_pair:
+        a = getattr(c, name)
+        kept = a[: c.rowptr[m]][stay]
+        a[: len(kept)] = kept
+    c.rowptr[: m + 1] = np.concatenate([[0], np.cumsum(np.bincount(rows[stay], minlength=m))])
+    c.rowptr[m + 1:] = c.rowptr[m]
+    n_wp = int(c.wp_count[0])
+    wstay = c.wp_disk[:n_wp] < m
+    for a in (c.wp_disk, c.wp_wall, c.wp_fs, c.wp_fn):
+        kept = a[:n_wp][wstay]
+        a[: len(kept)] = kept
+    c.wp_count[0] = int(wstay.sum())
+    d.n = m
+
+
+def add_body(w: Walls, name: str, segments: list, kn: float, ks: float, mu: float) -> Walls:
+    """The walls with a new rigid body ``name`` of ``segments`` appended, at rest (the existing
+    segments keep their indices, so the disk-wall history stays valid)."""
+    if name in w.body_names:
+        raise ValueError(f"a wall body named {name!r} exists already")
+    new = make_walls({name: segments}, kn, ks, mu)
+    nb = len(w.body_names)
+    arrays = {}
+    for fld in fields(Walls):
+        if fld.name == "body_names":
+            continue
+        a, b = getattr(w, fld.name), getattr(new, fld.name)
+        arrays[fld.name] = np.concatenate([a, b + nb if fld.name == "body" else b])
+    return Walls(**arrays, body_names=w.body_names + [name])
+
+
+def remove_body(w: Walls, c: Contacts, name: str) -> Walls:
+    """The walls without body ``name``; its disk-wall pairs are dropped and the others renumbered
+    (their order by (disk, wall) is kept, so their history stays valid)."""
+    b = w.body_index(name)
+    seg_keep = w.body != b
+    body_keep = np.arange(len(w.body_names)) != b
+    new_index = np.cumsum(seg_keep) - 1
+    arrays = {}
+    for fld in fields(Walls):
+        if fld.name == "body_names":
+            continue
+        a = getattr(w, fld.name)
+        arrays[fld.name] = a[seg_keep] if fld.name in _SEGMENT_FIELDS else a[body_keep]
+    arrays["body"] = np.where(arrays["body"] > b, arrays["body"] - 1, arrays["body"])
+    n_wp = int(c.wp_count[0])
+    stay = seg_keep[c.wp_wall[:n_wp]]
+    c.wp_wall[:n_wp] = new_index[c.wp_wall[:n_wp]]
+    for a in (c.wp_disk, c.wp_wall, c.wp_fs, c.wp_fn):
+        kept = a[:n_wp][stay]
+        a[: len(kept)] = kept
+    c.wp_count[0] = int(stay.sum())
+    return Walls(**arrays, body_names=[n for n in w.body_names if n != name])
+
+
+_SEGMENT_FIELDS = ("seg", "kn", "ks", "mu", "body", "force")

@@ -89,3 +89,21 @@ def contact_response(overlap, vn, vt, fs_old, k_n, k_s, mu, beta_n, m_eff, dt):
         viscous = c_n * vn * vn * dt
     fs, friction = shear_force(fs_old, k_s, vt, dt, mu, fn_el)
     return fn_el, fn, fs, friction, viscous
+
+
+@jit
+def bond_response(overlap, vt, fs_old, k_n, k_s, dt):
+    """A contact bond (PFC's contact bond): the normal spring works in tension too and the
+    shear spring never slips: (fn_el = kn overlap, negative in tension; fs = fs_old - ks vt dt)."""
+    return k_n * overlap, fs_old - k_s * vt * dt
+
+
+@jit
+def break_bond(fn_el, fs, k_n, k_s, mu):
+    """The forces of a bond that just broke, now an ordinary frictional contact: no tension,
+    the shear force capped by the slip model. Returns (fn_el, fs, energy released, J)."""
+    fn_new = max(fn_el, 0.0)
+    fs_new = coulomb_cap(fs, mu, fn_new)
+    released = (spring_energy(fn_el, k_n) - spring_energy(fn_new, k_n)
+                + spring_energy(fs, k_s) - spring_energy(fs_new, k_s))
+    return fn_new, fs_new, released

@@ -9,7 +9,8 @@ import math
 
 from crushsim.kernels import layout as L
 from crushsim.kernels._jit import jit
-from crushsim.kernels.contacts import contact_response, series, spring_energy
+from crushsim.kernels.contacts import (bond_response, break_bond, contact_response, series,
+                                      spring_energy)
 from crushsim.kernels.neighbours import min_image, segment_closest_point
 
 
@@ -33,8 +34,8 @@ def _keep_largest(i, fn_el, nx, ny, pmax, pdir):
 
 @jit
 def pair_forces(lo, hi, split, pos, vel, spin, radius, mass, kn_p, ks_p, mu_p, rowptr, col, fs,
-                fn, force, torque, coord, pmax, pdir, hforce, htorque, hcoord, hpmax, hpdir, acc,
-                sample, dt, beta_n, max_overlap, last, period):
+                fn, bn, bs, force, torque, coord, pmax, pdir, hforce, htorque, hcoord, hpmax, hpdir,
+                acc, sample, dt, beta_n, max_overlap, last, period):
     """Disk-disk contacts of CSR rows lo..hi-1. Adds forces, torques, contact counts and the
     largest normal force into ``force, torque, coord, pmax, pdir`` for disks below ``split``,
     and into the halo arrays ``h*`` at index j - split for the partners j >= split (a thread's
@@ -42,9 +43,16 @@ def pair_forces(lo, hi, split, pos, vel, spin, radius, mass, kn_p, ks_p, mu_p, r
     ``acc``, and, at the last step of a call, the contacts' share of ``sample``. Returns -1, or
     the disk whose overlap is too large. Losses are summed locally and added to ``acc`` once:
     threads must not share a cache line.
+
+    Bonds (``bn, bs`` non-empty): a pair with ``bn[k] > 0`` is bonded (``bond_response``: tension
+    allowed, no slip) until its tension exceeds ``bn[k]`` or its shear force ``bs[k]``; then the
+    bond is gone for good (``bn = bs = 0``), the step's forces are those of an ordinary contact
+    (``break_bond``) and the spring energy released goes to D_BONDS.
     """
     friction = 0.0
     viscous = 0.0
+    released = 0.0
+    has_bonds = bn.shape[0] > 0
     bad = -1
     for i in range(lo, hi):
         if bad >= 0:
@@ -55,7 +63,8 @@ def pair_forces(lo, hi, split, pos, vel, spin, radius, mass, kn_p, ks_p, mu_p, r
             dy = pos[j, 1] - pos[i, 1]
             dist = math.sqrt(dx * dx + dy * dy)
             overlap = radius[i] + radius[j] - dist
-            if overlap <= 0.0 or dist == 0.0:
+            bonded = has_bonds and bn[k] > 0.0
+            if (overlap <= 0.0 and not bonded) or dist == 0.0:
                 # the contact opened: the energy left in its shear spring is lost
                 if fs[k] != 0.0:
                     friction += spring_energy(fs[k], ks_p[k])
@@ -79,10 +88,23 @@ def pair_forces(lo, hi, split, pos, vel, spin, radius, mass, kn_p, ks_p, mu_p, r
             k_n = kn_p[k]
             k_s = ks_p[k]
             m_eff = mass[i] * mass[j] / (mass[i] + mass[j]) if beta_n > 0.0 else 0.0
-            fn_el, fn_tot, fs_new, loss, visc = contact_response(
-                overlap, vn, vt, fs[k], k_n, k_s, mu_p[k], beta_n, m_eff, dt)
-            friction += loss
-            viscous += visc
+            if bonded:
+                fn_el, fs_new = bond_response(overlap, vt, fs[k], k_n, k_s, dt)
+                if -fn_el > bn[k] or abs(fs_new) > bs[k]:
+                    fn_el, fs_new, energy_out = break_bond(fn_el, fs_new, k_n, k_s, mu_p[k])
+                    released += energy_out
+                    bn[k] = 0.0
+                    bs[k] = 0.0
+                    if fn_el == 0.0:  # pulled apart: an open contact now
+                        fs[k] = 0.0
+                        fn[k] = 0.0
+                        continue
+                fn_tot = fn_el
+            else:
+                fn_el, fn_tot, fs_new, loss, visc = contact_response(
+                    overlap, vn, vt, fs[k], k_n, k_s, mu_p[k], beta_n, m_eff, dt)
+                friction += loss
+                viscous += visc
             fs[k] = fs_new
             fn[k] = fn_el
             fx = -fn_tot * nx + fs_new * tx
@@ -109,6 +131,7 @@ def pair_forces(lo, hi, split, pos, vel, spin, radius, mass, kn_p, ks_p, mu_p, r
                 _sample_contact(sample, fn_el, fn_tot, fs_new, k_n, k_s)
     acc[L.D_FRICTION] += friction
     acc[L.D_VISCOUS] += viscous
+    acc[L.D_BONDS] += released
     return bad
 
 

@@ -20,7 +20,10 @@ MAX_OVERLAP = 6  # overlap / smaller radius that stops the run as unstable
 MIN_BREAK_RADIUS = 7  # comminution limit: smaller disks do not break, m
 SERVO_GAIN = 8  # servo gain (PFC style, about 0.8)
 PERIOD = 9  # period of the x axis, m (0: not periodic)
-N_PARAMS = 10
+DRIVEN_FX = 10  # force applied to the driven disk (the wheel), N
+DRIVEN_FY = 11
+DRIVEN_VX = 12  # prescribed x velocity of the driven disk, m/s (NaN: free)
+N_PARAMS = 13
 
 # ``iparams`` (int64, length N_IPARAMS): breakage switches and the global step count
 BREAK_ON = 0  # 1 when the scenario has a [breakage] table
@@ -32,7 +35,10 @@ STEP0 = 5  # global step number of the first step of this call
 REBUILDS = 6  # neighbour-list builds so far (the kernel counts its own)
 THREADS = 7  # 1: serial; k > 1: contact and update passes in k chunks on numba's threads
 SERVO_ON = 8  # 1 when some wall body is servo-controlled
-N_IPARAMS = 9
+DRIVEN = 9  # row of the driven disk (the wheel), -1: none
+CYCLIC_ON = 10  # 1 when some wall body is under cyclic loading
+BONDS_LOST = 11  # bonded pairs that moved apart by more than the skin (the bond is lost)
+N_IPARAMS = 12
 
 # energy accumulators
 W_BOUNDARY = 0  # work done on the disks by moving walls
@@ -40,7 +46,8 @@ W_GRAVITY = 1  # work done by gravity
 D_FRICTION = 2  # dissipated in contact slip
 D_DAMPING = 3  # dissipated by local damping
 D_VISCOUS = 4  # dissipated by viscous contact dashpots
-N_ENERGY = 5
+D_BONDS = 5  # released by contact bonds as they broke
+N_ENERGY = 6
 
 # instantaneous sample
 E_KIN_TRANS = 0
@@ -61,3 +68,4 @@ GROW_WALL_PAIRS = 2
 UNSTABLE_NAN = 3  # a position or velocity became NaN or infinite
 UNSTABLE_OVERLAP = 4  # an overlap exceeded MAX_OVERLAP of the smaller radius
 BREAK = 5  # at least one disk meets the breakage criterion (``util`` > 1): break it in Python
+TURN = 6  # a cyclically loaded body reversed (the step is complete): Python records the turn

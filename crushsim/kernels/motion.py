@@ -13,18 +13,26 @@ from crushsim.kernels.neighbours import min_image
 
 @jit
 def integrate(lo, hi, pos, vel, spin, force, torque, mass, inertia, pos_ref, gx, gy, alpha, dt,
-              acc, sample, last, period):
+              acc, sample, last, period, driven=-1, drive_fx=0.0, drive_fy=0.0, drive_vx=np.nan):
     """Local damping and the leapfrog update of disks lo..hi-1; damping and gravity work into
     ``acc``, kinetic energy and unbalanced force into ``sample`` at the last step.
+
+    The ``driven`` disk (a wheel; -1: none) also carries the force (drive_fx, drive_fy), N, and,
+    unless ``drive_vx`` is NaN, has its x velocity held at drive_vx (m/s) by whatever force that
+    takes; the work of both goes to W_BOUNDARY. It spins freely.
     Returns (-1, or the disk whose velocity became NaN or infinite, left un-updated; the largest
     squared displacement since the last neighbour-list build, m^2)."""
     damping = 0.0
     gravity = 0.0
+    external = 0.0
     moved2 = 0.0
     bad = -1
     for i in range(lo, hi):
         fx = force[i, 0] + mass[i] * gx
         fy = force[i, 1] + mass[i] * gy
+        if i == driven:
+            fx += drive_fx
+            fy += drive_fy
         tq = torque[i]
         if last:
             sample[L.SUM_UNBALANCED] += math.sqrt(fx * fx + fy * fy)
@@ -41,6 +49,13 @@ def integrate(lo, hi, pos, vel, spin, force, torque, mass, inertia, pos_ref, gx,
         ax = fx / mass[i]
         ay = fy / mass[i]
         aw = tq / inertia[i]
+        if i == driven:
+            held = 0.0  # the x force that holds the prescribed speed, N
+            if not math.isnan(drive_vx):
+                held = mass[i] * (drive_vx - vel[i, 0]) / dt - fx
+                ax = (drive_vx - vel[i, 0]) / dt
+            external += ((drive_fx + held) * (2.0 * vel[i, 0] + ax * dt)
+                         + drive_fy * (2.0 * vel[i, 1] + ay * dt)) * 0.5 * dt
         if last:
             ux = vel[i, 0] + 0.5 * ax * dt
             uy = vel[i, 1] + 0.5 * ay * dt
@@ -74,7 +89,46 @@ def integrate(lo, hi, pos, vel, spin, force, torque, mass, inertia, pos_ref, gx,
             moved2 = np.inf
     acc[L.D_DAMPING] += damping
     acc[L.W_GRAVITY] += gravity
+    acc[L.W_BOUNDARY] += external
     return bad, moved2
+
+
+@jit
+def body_forces(n_walls, wbody, wforce, n_bodies):
+    """Total force of the disks on each rigid body, N: (fx, fy), each (n_bodies,)."""
+    fx = np.zeros(n_bodies)
+    fy = np.zeros(n_bodies)
+    for w in range(n_walls):
+        fx[wbody[w]] += wforce[w, 0]
+        fy[wbody[w]] += wforce[w, 1]
+    return fx, fy
+
+
+@jit
+def cycle_loading(n_walls, wbody, wforce, bvel, cycle):
+    """Cyclic loading between two forces: a body with ``cycle[b] = (ax, ay, speed, upper, lower,
+    direction)``, speed > 0, moves at ``direction * speed`` along the unit axis (pointing into
+    the sample); it turns back (direction -1) in the step its force along the axis, F = -(force
+    of the disks) . a, reaches ``upper``, and forward again in the step F falls to ``lower``.
+    Returns how many bodies turned."""
+    fx, fy = body_forces(n_walls, wbody, wforce, bvel.shape[0])
+    turns = 0
+    for b in range(bvel.shape[0]):
+        speed = cycle[b, 2]
+        if speed <= 0.0:
+            continue
+        ax = cycle[b, 0]
+        ay = cycle[b, 1]
+        measured = -(fx[b] * ax + fy[b] * ay)
+        if cycle[b, 5] > 0.0 and measured >= cycle[b, 3]:
+            cycle[b, 5] = -1.0
+            turns += 1
+        elif cycle[b, 5] < 0.0 and measured <= cycle[b, 4]:
+            cycle[b, 5] = 1.0
+            turns += 1
+        bvel[b, 0] = cycle[b, 5] * speed * ax
+        bvel[b, 1] = cycle[b, 5] * speed * ay
+    return turns
 
 
 @jit
@@ -83,13 +137,8 @@ def servo(n_walls, wbody, wforce, kbody, bvel, servo_axis, servo_force, servo_vm
     a at v = G (F_target - F), F = -(force of the disks on the body) . a, G = gain / (k dt) with
     k the sum of its contacts' normal stiffnesses, |v| capped at its maximum speed; with no
     contact it closes in at the cap. The velocity across the axis is left as prescribed."""
-    n_bodies = bvel.shape[0]
-    fx = np.zeros(n_bodies)
-    fy = np.zeros(n_bodies)
-    for w in range(n_walls):
-        fx[wbody[w]] += wforce[w, 0]
-        fy[wbody[w]] += wforce[w, 1]
-    for b in range(n_bodies):
+    fx, fy = body_forces(n_walls, wbody, wforce, bvel.shape[0])
+    for b in range(bvel.shape[0]):
         ax = servo_axis[b, 0]
         ay = servo_axis[b, 1]
         if ax == 0.0 and ay == 0.0:

@@ -168,20 +168,39 @@ def pair_materials(n, rowptr, col, kn, ks, mu, kn_p, ks_p, mu_p):
 
 
 @jit
-def carry_pair_history(n, rowptr_old, col_old, fs_old, rowptr, col, fs):
-    """Shear history of the new CSR list from the old one: a pair in both keeps its ``fs``,
-    a new pair starts at 0. Rows of both lists are sorted, so each row is one merge."""
+def carry_pair_history(n, rowptr_old, col_old, fs_old, bn_old, bs_old, rowptr, col, fs, bn, bs):
+    """Shear history and bonds of the new CSR list from the old one: a pair in both keeps its
+    ``fs`` (and its bond strengths ``bn, bs`` when the scene has bonds: non-empty arrays), a new
+    pair starts at 0, unbonded. Rows of both lists are sorted, so each row is one merge.
+    Returns the number of bonded pairs that dropped out of the list (their disks moved apart by
+    more than the skin: the bond is lost)."""
+    bonded = bn.shape[0] > 0
+    lost = 0
     for i in range(n):
         a = rowptr_old[i]
         a_end = rowptr_old[i + 1]
         for k in range(rowptr[i], rowptr[i + 1]):
             j = col[k]
             while a < a_end and col_old[a] < j:
+                if bonded and bn_old[a] > 0.0:
+                    lost += 1
                 a += 1
             if a < a_end and col_old[a] == j:
                 fs[k] = fs_old[a]
+                if bonded:
+                    bn[k] = bn_old[a]
+                    bs[k] = bs_old[a]
+                a += 1
             else:
                 fs[k] = 0.0
+                if bonded:
+                    bn[k] = 0.0
+                    bs[k] = 0.0
+        if bonded:
+            for q in range(a, a_end):
+                if bn_old[q] > 0.0:
+                    lost += 1
+    return lost
 
 
 @jit
@@ -216,10 +235,12 @@ def brute_force_pairs(n, pos, radius, skin, period=0.0):
 
 
 @jit
-def relabel_pairs(n, new_of, rowptr, col, fs, fn, rowptr_out, col_out, fs_out, fn_out):
+def relabel_pairs(n, new_of, rowptr, col, rowptr_out, col_out, source):
     """The CSR pair list with disk i renamed ``new_of[i]``: pairs (a, b) stored in row min(a, b),
-    rows sorted, shear history kept. The scalar ``fs`` needs no sign change when a pair's order
-    flips: it is the shear force on the pair's first disk along that disk's tangent."""
+    rows sorted. ``source[m]`` is the old slot of new slot m, so every per-pair array (shear
+    history, bonds) follows with ``a[source]``. The scalar ``fs`` needs no sign change when a
+    pair's order flips: it is the shear force on the pair's first disk along that disk's tangent.
+    Returns the pair count."""
     n_pairs = rowptr[n]
     count = np.zeros(n + 1, np.int64)
     for i in range(n):
@@ -238,19 +259,16 @@ def relabel_pairs(n, new_of, rowptr, col, fs, fn, rowptr_out, col_out, fs_out, f
                 a, b = b, a
             m = fill[a]
             col_out[m] = b
-            fs_out[m] = fs[k]
-            fn_out[m] = fn[k]
+            source[m] = k
             fill[a] += 1
-    for a in range(n):  # sort each row by column, carrying the history along
+    for a in range(n):  # sort each row by column, carrying the source slot along
         for m in range(rowptr_out[a] + 1, rowptr_out[a + 1]):
-            c, f, g = col_out[m], fs_out[m], fn_out[m]
+            c, f = col_out[m], source[m]
             q = m - 1
             while q >= rowptr_out[a] and col_out[q] > c:
                 col_out[q + 1] = col_out[q]
-                fs_out[q + 1] = fs_out[q]
-                fn_out[q + 1] = fn_out[q]
+                source[q + 1] = source[q]
                 q -= 1
             col_out[q + 1] = c
-            fs_out[q + 1] = f
-            fn_out[q + 1] = g
+            source[q + 1] = f
     return n_pairs

@@ -38,7 +38,7 @@ def balance(n, chunks, rowptr, coord, bounds):
 
 @jit
 def serial_contact_forces(n, pos, vel, spin, force, torque, radius, mass, kn_p, ks_p, mu_p, coord,
-                           wcoord, pmax, pdir, rowptr, col, fs, fn, energy, sample, dt, beta_n,
+                           wcoord, pmax, pdir, rowptr, col, fs, fn, bn, bs, energy, sample, dt, beta_n,
                            max_overlap, last, period):
     force[:n] = 0.0
     torque[:n] = 0.0
@@ -46,13 +46,14 @@ def serial_contact_forces(n, pos, vel, spin, force, torque, radius, mass, kn_p, 
     wcoord[:n] = 0
     pmax[:n] = 0.0
     return pair_forces(0, n, n, pos, vel, spin, radius, mass, kn_p, ks_p, mu_p, rowptr, col, fs, fn,
-                       force, torque, coord, pmax, pdir, force, torque, coord, pmax, pdir, energy,
+                       bn, bs, force, torque, coord, pmax, pdir, force, torque, coord, pmax, pdir, energy,
                        sample, dt, beta_n, max_overlap, last, period)
 
 
 @jit_parallel
 def parallel_contact_forces(n, chunks, bounds, pos, vel, spin, force, torque, radius, mass, kn_p,
-                            ks_p, mu_p, coord, wcoord, pmax, pdir, rowptr, col, fs, fn, energy,
+                            ks_p, mu_p, coord, wcoord, pmax, pdir, rowptr, col, fs, fn, bn, bs,
+                            energy,
                             sample, dt, beta_n, max_overlap, last, period, fbuf, tbuf, cbuf, pbuf,
                             dbuf, abuf, sbuf):
     """``pair_forces`` on ``chunks`` threads without races. Chunk c takes the contiguous block
@@ -82,7 +83,7 @@ def parallel_contact_forces(n, chunks, bounds, pos, vel, spin, force, torque, ra
         abuf[c] = 0.0
         sbuf[c] = 0.0
         bad[c] = pair_forces(lo, hi, hi, pos, vel, spin, radius, mass, kn_p, ks_p, mu_p, rowptr, col,
-                             fs, fn, force, torque, coord, pmax, pdir, fbuf[c], tbuf[c], cbuf[c],
+                             fs, fn, bn, bs, force, torque, coord, pmax, pdir, fbuf[c], tbuf[c], cbuf[c],
                              pbuf[c], dbuf[c], abuf[c], sbuf[c], dt, beta_n, max_overlap, last,
                              period)
     for c in range(chunks):
@@ -104,7 +105,7 @@ def parallel_contact_forces(n, chunks, bounds, pos, vel, spin, force, torque, ra
 
 @jit_parallel
 def parallel_integrate(n, chunks, pos, vel, spin, force, torque, mass, inertia, pos_ref, params,
-                       energy, sample, last, abuf, sbuf):
+                       iparams, energy, sample, last, abuf, sbuf):
     """``integrate`` on ``chunks`` threads, each over a block of disks with its own energy and
     sample accumulators, summed afterwards."""
     bad = np.full(chunks, -1, np.int64)
@@ -115,7 +116,9 @@ def parallel_integrate(n, chunks, pos, vel, spin, force, torque, mass, inertia, 
         bad[c], moved2[c] = integrate(c * n // chunks, (c + 1) * n // chunks, pos, vel, spin,
                                       force, torque, mass, inertia, pos_ref, params[L.GX],
                                       params[L.GY], params[L.ALPHA], params[L.DT], abuf[c],
-                                      sbuf[c], last, params[L.PERIOD])
+                                      sbuf[c], last, params[L.PERIOD], iparams[L.DRIVEN],
+                                      params[L.DRIVEN_FX], params[L.DRIVEN_FY],
+                                      params[L.DRIVEN_VX])
     for c in range(chunks):
         energy += abuf[c]
         sample[: L.N_SAMPLE_OWN] += sbuf[c, : L.N_SAMPLE_OWN]

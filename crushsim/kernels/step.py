@@ -29,7 +29,7 @@ import numpy as np
 from crushsim.kernels import layout as L
 from crushsim.kernels._jit import jit
 from crushsim.kernels.forces import wall_forces
-from crushsim.kernels.motion import boundary_work, integrate, move_walls, servo
+from crushsim.kernels.motion import boundary_work, cycle_loading, integrate, move_walls, servo
 from crushsim.kernels.parallel import (balance, parallel_contact_forces, parallel_integrate,
                                        serial_contact_forces)
 from crushsim.kernels.neighbours import (
@@ -45,8 +45,10 @@ from crushsim.kernels.neighbours import (
 
 @jit
 def rebuild(n, pos, radius, kn, ks, mu, pos_ref, n_walls, seg, bdisp, bdisp_ref, rowptr, col, fs,
-            fn, kn_p, ks_p, mu_p, wp_count, wp_disk, wp_wall, wp_fs, wp_fn, skin, period):
-    """Rebuild both neighbour lists, carry the shear history over, store the pair materials.
+            fn, bn, bs, kn_p, ks_p, mu_p, wp_count, wp_disk, wp_wall, wp_fs, wp_fn, skin, period,
+            iparams):
+    """Rebuild both neighbour lists, carry the shear history and bonds over, store the pair
+    materials; bonded pairs that dropped out are counted in ``iparams[BONDS_LOST]``.
 
     Returns (code, needed): code DONE, or GROW_PAIRS / GROW_WALL_PAIRS with the capacity needed;
     on a GROW code the old lists are left as they were.
@@ -55,12 +57,15 @@ def rebuild(n, pos, radius, kn, ks, mu, pos_ref, n_walls, seg, bdisp, bdisp_ref,
     rowptr_old = rowptr[: n + 1].copy()
     col_old = col[:n_pairs].copy()
     fs_old = fs[:n_pairs].copy()
+    bn_old = bn[:n_pairs].copy()
+    bs_old = bs[:n_pairs].copy()
     got = build_pairs(n, pos, radius, skin, rowptr, col, period)
     if got < 0:
         rowptr[: n + 1] = rowptr_old
         col[:n_pairs] = col_old
         return L.GROW_PAIRS, -got
-    carry_pair_history(n, rowptr_old, col_old, fs_old, rowptr, col, fs)
+    iparams[L.BONDS_LOST] += carry_pair_history(n, rowptr_old, col_old, fs_old, bn_old, bs_old,
+                                                rowptr, col, fs, bn, bs)
     fn[:got] = 0.0
     pair_materials(n, rowptr, col, kn, ks, mu, kn_p, ks_p, mu_p)
 
@@ -129,14 +134,14 @@ def breakage_check(n, radius, coord, wcoord, pmax, strength, born, util, step, i
 def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn, ks, mu, coord,
             wcoord, pmax, pdir, strength, born, util,
             pos_ref, n_walls, seg, wkn, wks, wmu, wbody, wforce, bvel, bdisp, bdisp_ref,
-            servo_axis, servo_force, servo_vmax,
-            rowptr, col, fs, fn, kn_p, ks_p, mu_p, wp_count, wp_disk, wp_wall, wp_fs, wp_fn,
+            servo_axis, servo_force, servo_vmax, cycle,
+            rowptr, col, fs, fn, bn, bs, kn_p, ks_p, mu_p, wp_count, wp_disk, wp_wall, wp_fs, wp_fn,
             params, iparams, energy, sample):
     """Advance up to ``n_steps`` steps. Returns (steps_done, code, info).
 
     code is layout.DONE, a GROW_* code (info = capacity needed; grow, rebuild, call again), an
-    UNSTABLE_* code (info = the disk concerned), or BREAK (info = how many disks meet the
-    breakage criterion; ``util`` says which). The step that meets an instability is not
+    UNSTABLE_* code (info = the disk concerned), BREAK (info = how many disks meet the
+    breakage criterion; ``util`` says which), or TURN (a cyclically loaded body reversed). The step that meets an instability is not
     integrated, so the state returned is the last sound one plus its forces; the step that
     finds a break is completed, so no contact is ever updated twice.
     """
@@ -160,8 +165,9 @@ def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn
         last = step == n_steps - 1
         if _needs_rebuild(moved2, bdisp, bdisp_ref, skin):
             code, needed = rebuild(n, pos, radius, kn, ks, mu, pos_ref, n_walls, seg, bdisp,
-                                   bdisp_ref, rowptr, col, fs, fn, kn_p, ks_p, mu_p, wp_count,
-                                   wp_disk, wp_wall, wp_fs, wp_fn, skin, period)
+                                   bdisp_ref, rowptr, col, fs, fn, bn, bs, kn_p, ks_p, mu_p,
+                                   wp_count, wp_disk, wp_wall, wp_fs, wp_fn, skin, period,
+                                   iparams)
             if code != L.DONE:
                 return step, code, needed
             iparams[L.REBUILDS] += 1
@@ -176,13 +182,13 @@ def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn
                 balance(n, chunks, rowptr, coord, bounds)
             bad = parallel_contact_forces(n, chunks, bounds, pos, vel, spin, force, torque,
                                           radius, mass, kn_p, ks_p, mu_p, coord, wcoord, pmax,
-                                          pdir, rowptr, col, fs, fn, energy, sample, dt, beta_n,
-                                          max_overlap, last, period, fbuf, tbuf, cbuf, pbuf, dbuf,
-                                          abuf, sbuf)
+                                          pdir, rowptr, col, fs, fn, bn, bs, energy, sample, dt,
+                                          beta_n, max_overlap, last, period, fbuf, tbuf, cbuf,
+                                          pbuf, dbuf, abuf, sbuf)
         else:
             bad = serial_contact_forces(n, pos, vel, spin, force, torque, radius, mass, kn_p,
                                         ks_p, mu_p, coord, wcoord, pmax, pdir, rowptr, col, fs, fn,
-                                        energy, sample, dt, beta_n, max_overlap, last, period)
+                                        bn, bs, energy, sample, dt, beta_n, max_overlap, last, period)
         if bad >= 0:
             return step, L.UNSTABLE_OVERLAP, bad
         kbody = np.zeros(bvel.shape[0])
@@ -195,6 +201,9 @@ def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn
         if iparams[L.SERVO_ON] == 1:
             servo(n_walls, wbody, wforce, kbody, bvel, servo_axis, servo_force, servo_vmax,
                   params[L.SERVO_GAIN], dt)
+        turns = 0
+        if iparams[L.CYCLIC_ON] == 1:
+            turns = cycle_loading(n_walls, wbody, wforce, bvel, cycle)
         w_boundary = boundary_work(n_walls, wbody, wforce, bvel, dt)
         # friction and dashpot losses of this step belong to the motion up to t, boundary,
         # gravity and damping work to the motion from t to t + dt: the sample sits between them
@@ -203,12 +212,14 @@ def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn
         energy[L.W_BOUNDARY] += w_boundary
         if chunks > 1:
             bad, moved2 = parallel_integrate(n, chunks, pos, vel, spin, force, torque, mass,
-                                             inertia, pos_ref, params, energy, sample, last,
-                                             abuf, sbuf)
+                                             inertia, pos_ref, params, iparams, energy, sample,
+                                             last, abuf, sbuf)
         else:
             bad, moved2 = integrate(0, n, pos, vel, spin, force, torque, mass, inertia, pos_ref,
                                     params[L.GX], params[L.GY], params[L.ALPHA], dt, energy,
-                                    sample, last, period)
+                                    sample, last, period, iparams[L.DRIVEN],
+                                    params[L.DRIVEN_FX], params[L.DRIVEN_FY],
+                                    params[L.DRIVEN_VX])
         if bad >= 0:
             return step, L.UNSTABLE_NAN, bad
         move_walls(n_walls, seg, wbody, bvel, bdisp, dt)
@@ -219,4 +230,6 @@ def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn
                                   iparams, params[L.MIN_BREAK_RADIUS])
             if over > 0:
                 return step + 1, L.BREAK, over
+        if turns > 0:
+            return step + 1, L.TURN, turns
     return n_steps, L.DONE, 0
