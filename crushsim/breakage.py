@@ -21,7 +21,7 @@ The step loop flags the disks the Brazilian criterion overloads (``Disks.util`` 
 import numpy as np
 
 from crushsim.scenario import Breakage
-from crushsim.state import Contacts, Disks, grow_disks
+from crushsim.state import Contacts, Disks, forget_contacts, grow_disks
 
 # fragment template in units of R: (along q, along p, radius)
 TEMPLATE = np.array([
@@ -59,19 +59,6 @@ def order(d: Disks) -> np.ndarray:
     return over[np.lexsort((d.ids[over], -d.util[over]))]
 
 
-def _forget_contacts(c: Contacts, n: int, disks: np.ndarray) -> None:
-    """Zero the shear history of every contact of ``disks`` (their slots get new disks)."""
-    n_pairs = int(c.rowptr[n])
-    rows = np.repeat(np.arange(n), np.diff(c.rowptr[: n + 1]))
-    gone = np.isin(rows, disks) | np.isin(c.col[:n_pairs], disks)
-    c.fs[:n_pairs][gone] = 0.0
-    c.fn[:n_pairs][gone] = 0.0
-    n_wp = int(c.wp_count[0])
-    wgone = np.isin(c.wp_disk[:n_wp], disks)
-    c.wp_fs[:n_wp][wgone] = 0.0
-    c.wp_fn[:n_wp][wgone] = 0.0
-
-
 def break_batch(d: Disks, c: Contacts, cfg: Breakage, seed: int, step: int, t: float,
                 min_mass: float = 0.0) -> dict[str, np.ndarray]:
     """Replace every overloaded disk by its 8 fragments; returns the event rows (EVENT_COLUMNS).
@@ -82,7 +69,7 @@ def break_batch(d: Disks, c: Contacts, cfg: Breakage, seed: int, step: int, t: f
     parents = order(d)
     n0 = d.n
     grow_disks(d, c, n0 + 7 * len(parents))
-    _forget_contacts(c, n0, parents)
+    forget_contacts(c, n0, parents)
     next_id = int(d.ids[:n0].max()) + 1
     rows = {k: np.zeros(len(parents)) for k in EVENT_COLUMNS}
     for k, i in enumerate(parents):

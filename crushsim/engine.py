@@ -98,9 +98,10 @@ class Simulation:
                  observe: Callable[["Simulation"], dict] | None = None,
                  contacts: Contacts | None = None, step: int = 0, t: float = 0.0,
                  dt0: float | None = None, energy: np.ndarray | None = None,
-                 e0: float | None = None):
-        """A new system, or (``contacts``, ``step``, ``t``, ``dt0``, ``energy``, ``e0`` given)
-        a saved one resumed, its energy budget carried on."""
+                 e0: float | None = None, d_edits: float = 0.0, notes: dict | None = None):
+        """A new system, or (``contacts``, ``step``, ``t``, ``dt0``, ``energy``, ``e0``,
+        ``d_edits`` given) a saved one resumed, its energy budget carried on; ``notes`` are the
+        figures its construction stages reported."""
         self.sc = sc
         self.disks = disks
         self.walls = walls
@@ -131,7 +132,8 @@ class Simulation:
         self.mass_removed = 0.0
         self.mass_added = 0.0
         self.n_broken = 0
-        self.d_edits = 0.0  # energy taken out by construction steps, J
+        self.d_edits = d_edits  # energy taken out by construction steps, J
+        self.notes: dict[str, float] = dict(notes or {})  # construction figures, into /run attrs
         self.last_events: dict[str, np.ndarray] | None = None  # the last breakage batch
         self.driven_id: int | None = None  # id of the driven disk (the wheel)
         self.turns = 0  # reversals of cyclic loading so far

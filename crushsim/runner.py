@@ -53,7 +53,8 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
     else:
         disks, walls, contacts, saved = load_state(sample)
         resume = dict(contacts=contacts, step=int(saved["step"]), t=float(saved["t"]),
-                      dt0=float(saved["dt0"]), energy=saved["energy"], e0=float(saved["e0"]))
+                      dt0=float(saved["dt0"]), energy=saved["energy"], e0=float(saved["e0"]),
+                      d_edits=float(saved["d_edits"]), notes=saved["notes"])
     writer = RunWriter(path, dump(sc), {"name": sc.run.name, "protocol": sc.run.protocol,
                                         "seed": sc.run.seed}, overwrite=overwrite)
     status, failure, sim = "completed", None, None
@@ -82,7 +83,7 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
                 mass_conserved=bool(sc.breakage and sc.breakage.conserve_mass),
                 wall_seconds=time.perf_counter() - start, kernel_seconds=sim.kernel_seconds,
                 particle_steps=sim.particle_steps, dt0=sim.dt0, dt=sim.dt, dt_crit=sim.dt_crit, energy_error=energy_error,
-                message=str(failure) if failure else "", **(attrs or {}))
+                message=str(failure) if failure else "", **sim.notes, **(attrs or {}))
         writer.close()
         write_xdmf(path)  # lets ParaView open the snapshots
     figures = tuple(plot_run(path, path.parent)) if plots else ()
@@ -100,9 +101,11 @@ def record_sample(sc: Scenario, path: Path) -> Path:
     unbroken = dataclasses.replace(sc, breakage=None)
     disks, walls = protocol.build(unbroken)
     sim = Simulation(unbroken, disks, walls)
+    sim.strength_model = sc.breakage  # construction stages compare forces with this strength
     protocol.prepare(sim)
     save_state(path, sim.disks, sim.walls, sim.contacts, step=sim.step, t=sim.t, dt0=sim.dt0,
-               scenario_toml=dump(sc), energy=sim.energy, e0=sim.e0)
+               scenario_toml=dump(sc), energy=sim.energy, e0=sim.e0, d_edits=sim.d_edits,
+               notes=sim.notes)
     return path
 
 

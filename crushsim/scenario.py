@@ -39,6 +39,20 @@ the defaults; a protocol table ([oedometer]) is required exactly when run.protoc
                 "5e-7 m/step"; shear_distance = 0.15 [m]; wave_length = 0.025, wave_height =
                 0.005, wall_gap = 0.06 [m]; segments_per_wave = 16; strip_over_radius = 4;
                 servo_gain = 0.8; servo_max_speed = "1e-6 m/step"; tolerance = 0.01
+    [pile]      compact_speed = "1e-6 m/step"; compact_to = 0.9 [of the break force];
+                width = 0.03 [m]; tip_angle = 45 [deg to the vertical]; speed = "1e-6 m/step";
+                penetration = 0.45 [m]
+    [footing]   compact_speed = "1e-6 m/step"; compact_to = 0.9; width = 0.2, embedment = 0.05,
+                height = 0.15 [m]; speed = "5e-7 m/step"; settlement = 0.05 [m]; grid = 0.1 [m]
+    [ballast]   compact_speed = "1e-7 m/step"; compact_to = 0.9; sleeper_width = 0.3,
+                sleeper_height = 0.15, sleeper_gap = 0.3, sleeper_margin = 0.3, bed = 0.45 [m];
+                seat_speed = "1e-7 m/step"; seat_to = 0.5 [of the break force]; cycle_speed =
+                "5e-7 m/step"; cycle_force = 62000 [N]; cycles = 200
+    [pavement]  compact_speed = "1e-7 m/step"; compact_breaks = 3; asphalt_rows = 9;
+                asphalt_radius = 0.003 [m]; bond_normal = 5e4, bond_shear = 5e4 [N];
+                wheel_radius = 0.03 [m]; wheel_density = 2500; wheel_kn = wheel_ks = 1e8;
+                wheel_mu = 0.7; seating_force = 30000, wheel_force = 75000 [N]; passes = 17;
+                wheel_speed = "1e-5 m/step"; wheel_margin = 0.04 [m]; ramp_steps = 4000
 
 A speed is a string with a unit, "1e-7 m/step" or "0.025 m/s"; m/step is converted once with
 the timestep of the initial unbroken assembly (Speed.per_second). Each field's metadata holds
@@ -58,7 +72,8 @@ from typing import Any, get_args
 
 import tomli_w
 
-PROTOCOL_NAMES = ("oedometer", "direct_shear", "biaxial", "ring_shear")
+PROTOCOL_NAMES = ("oedometer", "direct_shear", "biaxial", "ring_shear", "pile", "footing",
+                  "ballast", "pavement")
 SPEED_UNITS = ("m/step", "m/s")
 DENSEST_PACKING = math.pi / (2.0 * math.sqrt(3.0))  # 0.9069: hexagonal packing of equal disks
 NAME_PATTERN = r"[A-Za-z0-9_.-]+"
@@ -298,6 +313,84 @@ class RingShear:
         gt=0.0, lt=1.0)
 
 
+_COMPACT_TO = "compact until the largest contact force is this fraction of the break force"
+
+
+@dataclass(frozen=True)
+class Pile:
+    """[pile]: a container compacted twice (with friction, then without) by a temporary top
+    wall; a closed-ended pile driven down at constant speed."""
+    compact_speed: Speed = _key("temporary top wall speed, m/step or m/s", Speed(1e-6, "m/step"))
+    compact_to: float = _key(_COMPACT_TO, 0.9, gt=0.0, le=1.0)
+    width: float = _key("pile width, m", 0.03, gt=0.0)
+    tip_angle: float = _key("angle of the two tip planes to the vertical, deg", 45.0, gt=0.0,
+                            lt=90.0)
+    speed: Speed = _key("driving speed, m/step or m/s", Speed(1e-6, "m/step"))
+    penetration: float = _key("depth of the tip below the surface at the end, m", 0.45, gt=0.0)
+
+
+@dataclass(frozen=True)
+class Footing:
+    """[footing]: a layer compacted without friction by a temporary top wall; a rigid footing
+    embedded at mid width and pushed down at constant speed."""
+    compact_speed: Speed = _key("temporary top wall speed, m/step or m/s", Speed(1e-6, "m/step"))
+    compact_to: float = _key(_COMPACT_TO, 0.9, gt=0.0, le=1.0)
+    width: float = _key("footing width B, m", 0.2, gt=0.0)
+    embedment: float = _key("depth of the footing base below the surface, m", 0.05, ge=0.0)
+    height: float = _key("footing height, m", 0.15, gt=0.0)
+    speed: Speed = _key("footing speed, m/step or m/s", Speed(5e-7, "m/step"))
+    settlement: float = _key("settlement at the end, m", 0.05, gt=0.0)
+    grid: float = _key("cell size of the coloured grid of disks, m", 0.1, gt=0.0)
+
+
+@dataclass(frozen=True)
+class Ballast:
+    """[ballast]: a ballast bed compacted by a temporary top wall; three sleepers, one rigid
+    body, seated and then loaded cyclically between zero and a total force."""
+    compact_speed: Speed = _key("temporary top wall speed, m/step or m/s", Speed(1e-7, "m/step"))
+    compact_to: float = _key(_COMPACT_TO, 0.9, gt=0.0, le=1.0)
+    sleeper_width: float = _key("sleeper width, m", 0.3, gt=0.0)
+    sleeper_height: float = _key("sleeper height, m", 0.15, gt=0.0)
+    sleeper_gap: float = _key("clear distance between sleepers, m", 0.3, ge=0.0)
+    sleeper_margin: float = _key("clear distance of the outer sleepers from the side walls, m",
+                                 0.3, ge=0.0)
+    bed: float = _key("height of the sleepers' base above the bottom, m", 0.45, gt=0.0)
+    seat_speed: Speed = _key("seating speed, m/step or m/s", Speed(1e-7, "m/step"))
+    seat_to: float = _key("seat until the largest contact force is this fraction of the break "
+                          "force", 0.5, gt=0.0, le=1.0)
+    cycle_speed: Speed = _key("speed of the sleepers in the cycles, m/step or m/s",
+                              Speed(5e-7, "m/step"))
+    cycle_force: float = _key("total sleeper force at which a cycle turns back, N", 62e3, gt=0.0)
+    cycles: int = _key("number of load cycles", 200, ge=1)
+
+
+@dataclass(frozen=True)
+class Pavement:
+    """[pavement]: a granular base compacted until disks break, a bonded hexagonal asphalt layer
+    on it, and a wheel rolling across under a constant vertical force, pass after pass."""
+    compact_speed: Speed = _key("temporary top wall speed, m/step or m/s", Speed(1e-7, "m/step"))
+    compact_breaks: int = _key("compact until this many base disks meet the breakage criterion",
+                               3, ge=1)
+    asphalt_rows: int = _key("rows of the hexagonal asphalt layer", 9, ge=1)
+    asphalt_radius: float = _key("radius of the asphalt disks, m", 0.003, gt=0.0)
+    bond_normal: float = _key("tensile strength of the asphalt bonds, N", 5e4, gt=0.0)
+    bond_shear: float = _key("shear strength of the asphalt bonds, N", 5e4, gt=0.0)
+    wheel_radius: float = _key("wheel radius, m", 0.03, gt=0.0)
+    wheel_density: float = _key("wheel density, kg/m^3", 2500.0, gt=0.0)
+    wheel_kn: float = _key("wheel normal stiffness, N/m", 1e8, gt=0.0)
+    wheel_ks: float = _key("wheel shear stiffness, N/m", 1e8, ge=0.0)
+    wheel_mu: float = _key("wheel friction coefficient", 0.7, ge=0.0)
+    seating_force: float = _key("vertical wheel force of the first, uncounted pass, N", 30e3,
+                                gt=0.0)
+    wheel_force: float = _key("vertical wheel force of the counted passes, N", 75e3, gt=0.0)
+    passes: int = _key("counted passes", 17, ge=1)
+    wheel_speed: Speed = _key("horizontal wheel speed, m/step or m/s", Speed(1e-5, "m/step"))
+    wheel_margin: float = _key("clear distance of the wheel from the side walls at the start "
+                               "and end of a pass, m", 0.04, ge=0.0)
+    ramp_steps: int = _key("steps over which the wheel force rises at the start of a pass",
+                           4000, ge=1)
+
+
 def _table(kind: str, doc: str, cls: type | None = None) -> Any:
     """A Scenario field: kind is required, settings (default cls()), mode or protocol (None)."""
     md = {"kind": kind, "doc": doc}
@@ -328,6 +421,10 @@ class Scenario:
     biaxial: Biaxial | None = _table("protocol", "confining_stress (Pa) and the shear")
     ring_shear: RingShear | None = _table("protocol", "normal_force (N) and the shear")
     direct_shear: DirectShear | None = _table("protocol", "normal_force (N) and the shear")
+    pile: Pile | None = _table("protocol", "pile geometry and driving")
+    footing: Footing | None = _table("protocol", "footing geometry and loading")
+    ballast: Ballast | None = _table("protocol", "sleepers and load cycles")
+    pavement: Pavement | None = _table("protocol", "asphalt layer and wheel passes")
 
 
 _BOUNDS = {"ge": (operator.ge, ">="), "gt": (operator.gt, ">"),

@@ -366,3 +366,17 @@ def remove_body(w: Walls, c: Contacts, name: str) -> Walls:
 
 
 _SEGMENT_FIELDS = ("seg", "kn", "ks", "mu", "body", "force")
+
+
+def forget_contacts(c: Contacts, n: int, disks: np.ndarray) -> None:
+    """Zero the shear history of every contact of ``disks`` (rows < n): they are about to be
+    replaced or moved."""
+    n_pairs = int(c.rowptr[n])
+    rows = np.repeat(np.arange(n), np.diff(c.rowptr[: n + 1]))
+    gone = np.isin(rows, disks) | np.isin(c.col[:n_pairs], disks)
+    c.fs[:n_pairs][gone] = 0.0
+    c.fn[:n_pairs][gone] = 0.0
+    n_wp = int(c.wp_count[0])
+    wgone = np.isin(c.wp_disk[:n_wp], disks)
+    c.wp_fs[:n_wp][wgone] = 0.0
+    c.wp_fn[:n_wp][wgone] = 0.0

@@ -176,7 +176,8 @@ def test_snapshot_figure_without_contacts():
 
 def test_plot_run(run_file, tmp_path):
     paths = plot_run(run_file, tmp_path / "plots")
-    assert [p.name for p in paths] == ["tiny_force_void_ratio.png", "tiny_snapshot.png"]
+    assert [p.name for p in paths] == ["tiny_force_void_ratio.png", "tiny_snapshot.png",
+                                      "tiny_velocity.png"]
     assert all(p.stat().st_size > 0 for p in paths)
 
 
@@ -185,4 +186,4 @@ def test_plot_run_without_force_history(tmp_path):
     with RunWriter(path, TOML, {}) as w:
         w.append_history({"t": 0.0})
         w.write_snapshot(0, 0.0, three_disk_snapshot())
-    assert [p.name for p in plot_run(path, tmp_path)] == ["nf_snapshot.png"]
+    assert [p.name for p in plot_run(path, tmp_path)] == ["nf_snapshot.png", "nf_velocity.png"]

@@ -1,8 +1,9 @@
 """Saved states (recorded samples) as HDF5, never pickle: opening one runs no code.
 
 ``/state`` holds the disk arrays (first n rows), the walls and their bodies, the contact lists
-with their shear history, the energy integrals, and attrs n, step, t, dt0 (the timestep of the
-initial unbroken assembly, which converts m/step speeds), e0, scenario, crushsim_version.
+with their shear history and bonds, the energy integrals, and attrs n, step, t, dt0 (the
+timestep of the initial unbroken assembly, which converts m/step speeds), e0, d_edits, scenario,
+crushsim_version; ``/state/notes`` attrs the construction figures.
 """
 
 import hashlib
@@ -18,16 +19,19 @@ from crushsim.state import (Contacts, Disks, Walls, contacts_from_arrays, disks_
 
 
 def save_state(path: Path, disks: Disks, walls: Walls, contacts: Contacts, *, step: int,
-               t: float, dt0: float, scenario_toml: str, energy: np.ndarray, e0: float) -> None:
-    """Write the state; ``energy`` (the budget's integrals) and ``e0`` let a resumed run carry
-    its energy budget on from this point."""
+               t: float, dt0: float, scenario_toml: str, energy: np.ndarray, e0: float,
+               d_edits: float = 0.0, notes: dict | None = None) -> None:
+    """Write the state; ``energy`` (the budget's integrals), ``e0`` and ``d_edits`` let a resumed
+    run carry its energy budget on from this point; ``notes`` (name: number, the figures of the
+    construction stages) go to ``/state/notes`` attrs."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     n = disks.n
     with h5py.File(path, "w") as f:
         g = f.create_group("state")
         g.attrs.update(n=n, step=step, t=t, dt0=dt0, crushsim_version=__version__,
-                       scenario=scenario_toml, e0=e0)
+                       scenario=scenario_toml, e0=e0, d_edits=d_edits)
+        g.create_group("notes").attrs.update(notes or {})
         g.create_dataset("energy", data=energy)
         for name, a in disks.arrays().items():
             g.create_dataset(f"disks/{name}", data=a[:n])
@@ -51,6 +55,8 @@ def load_state(path: Path) -> tuple[Disks, Walls, Contacts, dict]:
         contacts = contacts_from_arrays({k: v[()] for k, v in g["contacts"].items()},
                                         disks.capacity)
         attrs["energy"] = g["energy"][()]
+        attrs["notes"] = dict(g["notes"].attrs) if "notes" in g else {}
+        attrs.setdefault("d_edits", 0.0)
     return disks, walls, contacts, attrs
 
 

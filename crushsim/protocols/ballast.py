@@ -1,0 +1,134 @@
+"""Railway ballast under cyclic sleeper loads, SPEC section 3, seventh row.
+
+``prepare``: settle the ballast; compact it with a temporary top wall until the largest contact
+force is ``compact_to`` of the break force, unload, delete the wall (construct.compact); embed
+three sleepers (``sleeper_width`` x ``sleeper_height``, ``sleeper_gap`` apart and
+``sleeper_margin`` from the side walls, bases at ``bed`` above the bottom), one rigid body,
+deleting the disks they overlap; seat them: down at ``seat_speed`` until the largest contact
+force is ``seat_to`` of the break force, then up until they carry no force. Their base level
+then is the reference level. The state after it is the recorded sample.
+``load``: ``cycles`` load cycles (kernels.motion.cycle_loading): down at ``cycle_speed`` until
+the total force reaches ``cycle_force``, up at the same speed until it is zero; the kernel turns
+the sleepers in the step a bound is reached.
+
+History columns: stage, cycle (the cycle under way, from 1), sleeper_disp (the sleepers' base
+below the reference level, m), sleeper_force (the upward force of the disks on the three, N),
+sleeper_force_1..3 (each sleeper's), permanent_deformation (sleeper_disp at the end of the last
+completed cycle, when the force returned to zero, m). Table ``events/cycles``: cycle, step,
+permanent_deformation, max_disp (m), n_broken (disks broken so far).
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from crushsim.build.walls import rectangle
+from crushsim.engine import Simulation
+from crushsim.protocols.construct import (ConstructionError, compact_to_force, container, embed,
+                                          force_ratio, layer_report)
+from crushsim.protocols.settle import settle
+from crushsim.scenario import Scenario
+
+SLEEPERS = "sleepers"
+SEGMENTS_PER_SLEEPER = 4  # build.walls.rectangle
+
+
+@dataclass
+class Cycles:
+    reference: float  # base level of the sleepers after seating, m
+    stage: int = 0
+    completed: int = 0
+    permanent: float = np.nan
+    max_disp: float = 0.0
+    rows: dict = field(default_factory=dict)
+
+
+def build(sc: Scenario) -> tuple:
+    return container(sc)
+
+
+def base_level(sim: Simulation) -> float:
+    """Height of the sleepers' base, m."""
+    return float(sim.walls.segments(SLEEPERS)[:, [1, 3]].min())
+
+
+def observe(test: Cycles, sim: Simulation) -> dict[str, float]:
+    w = sim.walls
+    row = {"stage": float(test.stage), "cycle": float(test.completed + 1), "sleeper_disp": np.nan,
+           "sleeper_force": np.nan, "permanent_deformation": test.permanent}
+    if SLEEPERS in w.body_names:
+        forces = w.force[w.body == w.body_index(SLEEPERS), 1].reshape(-1, SEGMENTS_PER_SLEEPER)
+        each = forces.sum(axis=1)
+        row["sleeper_disp"] = test.reference - base_level(sim)
+        row["sleeper_force"] = float(each.sum())
+        row.update({f"sleeper_force_{k + 1}": float(f) for k, f in enumerate(each)})
+        test.max_disp = max(test.max_disp, row["sleeper_disp"])
+    return row
+
+
+def sleeper_segments(cfg, width: float) -> list:
+    segments = []
+    for k in range(3):
+        x0 = cfg.sleeper_margin + k * (cfg.sleeper_width + cfg.sleeper_gap)
+        segments += rectangle(x0, cfg.bed, x0 + cfg.sleeper_width, cfg.bed + cfg.sleeper_height)
+    right = segments[-4][2]
+    if right > width - cfg.sleeper_margin + 1e-9:
+        raise ValueError(f"the sleepers reach x = {right:g} m, beyond the box")
+    return segments
+
+
+def prepare(sim: Simulation) -> None:
+    sc, cfg = sim.sc, sim.sc.ballast
+    test = Cycles(reference=np.nan)
+    sim.observe = lambda s: observe(test, s)
+    settle(sim)
+    sim.notes.update(compact_to_force(sim, cfg.compact_speed.per_second(sim.dt0), cfg.compact_to))
+    settle(sim)
+    sim.notes.update(layer_report(sim, sc.box.width, sc.gravity.g if sc.gravity else 0.0))
+    sim.notes["embedding_deleted"] = embed(sim, SLEEPERS, sleeper_segments(cfg, sc.box.width))
+    settle(sim)
+    # seat: down until the largest contact force is seat_to of the break force, back up
+    w = sim.walls
+    b = w.body_index(SLEEPERS)
+    speed = cfg.seat_speed.per_second(sim.dt0)
+    w.vel[b] = (0.0, -speed)
+    budget = int(cfg.bed / (speed * sim.dt0)) + 1
+    sim.run(budget, until=lambda s: force_ratio(s) >= cfg.seat_to, check_every=10)
+    w.vel[b] = (0.0, speed)
+    sim.run(budget, until=lambda s: s.walls.body_force(SLEEPERS)[1] <= 0.0, check_every=10)
+    w.vel[b] = 0.0
+    settle(sim)
+    sim.notes["reference_level"] = base_level(sim)
+    sim.notes["seat_travel"] = cfg.bed - base_level(sim)
+
+
+def load(sim: Simulation) -> None:
+    cfg = sim.sc.ballast
+    test = Cycles(reference=float(sim.notes["reference_level"]), stage=1)
+    sim.observe = lambda s: observe(test, s)
+    def turned(s: Simulation) -> None:
+        if s.walls.cycle[s.walls.body_index(SLEEPERS), 5] < 0:  # turned back at the top force
+            return
+        test.completed += 1
+        test.permanent = test.reference - base_level(s)
+        row = {"cycle": test.completed, "step": s.step, "permanent_deformation": test.permanent,
+               "max_disp": test.max_disp, "n_broken": s.n_broken}
+        if s.writer is not None:
+            s.writer.write_table("events/cycles", {k: np.array([v]) for k, v in row.items()})
+        s.record(check=False)
+        test.max_disp = 0.0
+        if test.completed >= cfg.cycles:
+            s.stop_cycle(SLEEPERS)
+
+    sim.on_turn = turned  # one events/cycles row per cycle, when the force is back to zero
+    speed = cfg.cycle_speed.per_second(sim.dt0)
+    sim.set_cycle(SLEEPERS, (0.0, -1.0), speed, cfg.cycle_force, 0.0)
+    sim.snapshot()
+    stroke = int(0.1 * cfg.bed / (speed * sim.dt0))  # a generous bound on one way of a cycle
+    if not sim.run(2 * stroke * cfg.cycles * 50, until=lambda s: test.completed >= cfg.cycles):
+        raise ConstructionError(f"{cfg.cycles} load cycles did not complete; lower cycle_force")
+
+
+def run(sim: Simulation) -> None:
+    prepare(sim)
+    load(sim)

@@ -1,0 +1,162 @@
+"""Construction steps of the field studies (SPEC section 3, pile to pavement).
+
+Compaction by a temporary top wall (``compact``): the wall is placed just above the surface and
+moved down at a set speed until a stop condition holds (the largest contact force a fraction of
+the break force, or some disks meeting the breakage criterion), then moved back up at the same
+speed until the disks no longer touch it, and deleted. Embedding (``embed``): a rigid structure
+is added after deleting every disk that overlaps it. ``layer_report`` measures the layer.
+
+The break force of a disk is the diametral load that meets its strength: from sigma_t =
+2 P / (pi D L) = sigma_max, P = pi r L sigma_max. The strength law is the scenario's [breakage]
+table, or (while the twins' shared sample is made with breakage off) the crushable twin's
+(``Simulation.strength_model``), or the [breakage] defaults when the scenario has none.
+"""
+
+import numpy as np
+
+from crushsim.breakage import strengths
+from crushsim.build.packing import random_sample
+from crushsim.build.walls import open_box
+from crushsim.engine import Simulation
+from crushsim.protocols.platen import place_above
+from crushsim.scenario import Breakage
+from crushsim.state import THICKNESS, make_disks, make_walls
+
+PLATEN = "platen"  # name of the temporary top wall
+
+
+class ConstructionError(RuntimeError):
+    """A construction step did not reach its end; the message says what to change."""
+
+
+def break_forces(sim: Simulation) -> np.ndarray:
+    """The break force P = pi r L sigma_max of every live disk, N (inf where not crushable)."""
+    d = sim.disks
+    n = d.n
+    model = sim.strength_model or Breakage()
+    sigma = strengths(model, sim.sc.run.seed, d.radius[:n], d.ids[:n])
+    return np.where(d.crushable[:n] == 1, np.pi * d.radius[:n] * THICKNESS * sigma, np.inf)
+
+
+def force_ratio(sim: Simulation) -> float:
+    """The largest of (largest normal contact force on a disk) / (its break force)."""
+    d = sim.disks
+    return float((d.pmax[: d.n] / break_forces(sim)).max())
+
+
+def overloaded(sim: Simulation) -> int:
+    """Disks that meet the breakage criterion now (coordination and load), whether or not the run
+    breaks them."""
+    d = sim.disks
+    n = d.n
+    model = sim.strength_model or Breakage()
+    coord = d.coord[:n] - (0 if model.count_walls else d.wcoord[:n])
+    return int(((d.pmax[:n] > break_forces(sim)) & (coord <= model.max_coordination)).sum())
+
+
+def compact(sim: Simulation, speed: float, until, width: float, check_every: int = 100) -> dict:
+    """Compact with a temporary top wall across ``width``: down at ``speed`` (m/s) until
+    ``until(sim)``, back up at the same speed until it carries no force, then deleted.
+    Returns the wall's travel down and its largest force."""
+    sim.add_body(PLATEN, [(0.0, 0.0, width, 0.0)], sim.sc.walls.kn, sim.sc.walls.ks,
+                 sim.sc.walls.mu)
+    start = place_above(sim, PLATEN, 0.5 * sim.sc.disks.radius)
+    b = sim.walls.body_index(PLATEN)
+    sim.walls.vel[b] = (0.0, -speed)
+    peak = [0.0]
+
+    def reached(s: Simulation) -> bool:
+        peak[0] = max(peak[0], float(s.walls.body_force(PLATEN)[1]))
+        return until(s)
+
+    budget = int(start / (speed * sim.dt0)) + 1
+    if not sim.run(budget, until=reached, check_every=check_every):
+        raise ConstructionError(
+            f"the compaction wall travelled the whole sample height ({start:.3g} m) without "
+            "reaching its stop condition; lower compact_to or compact_breaks")
+    bottom = float(sim.walls.segments(PLATEN)[0, 1])
+    sim.walls.vel[b] = (0.0, speed)
+    sim.run(budget, until=lambda s: s.walls.body_force(PLATEN)[1] <= 0.0, check_every=10)
+    sim.remove_body(PLATEN)
+    return {"compaction_travel": start - bottom, "compaction_peak_force": peak[0]}
+
+
+def surface_height(sim: Simulation, x0: float, x1: float, bin_width: float | None = None) -> float:
+    """Mean height of the top of the layer between x0 and x1, m: in bins 4 mean radii wide, the
+    top of the highest disk, averaged over the bins."""
+    d = sim.disks
+    x, top = d.pos[: d.n, 0], d.pos[: d.n, 1] + d.radius[: d.n]
+    bin_width = bin_width or 4.0 * float(d.radius[: d.n].mean())
+    edges = np.arange(x0, x1 + 0.5 * bin_width, bin_width)
+    k = np.digitize(x, edges) - 1
+    inside = (k >= 0) & (k < len(edges) - 1)
+    highest = np.full(len(edges) - 1, -np.inf)
+    np.maximum.at(highest, k[inside], top[inside])
+    return float(highest[np.isfinite(highest)].mean())
+
+
+def layer_report(sim: Simulation, width: float, gravity: float) -> dict:
+    """Layer thickness (mean surface height, m) and bulk unit weight (the disks' weight over the
+    layer's volume, N/m^3) of a layer on the bottom y = 0 across ``width``."""
+    d = sim.disks
+    thickness = surface_height(sim, 0.0, width)
+    weight = float(d.mass[: d.n].sum()) * gravity
+    return {"layer_thickness": thickness,
+            "unit_weight": weight / (thickness * width * THICKNESS)}
+
+
+def inside_polygon(px: np.ndarray, py: np.ndarray, segments: np.ndarray) -> np.ndarray:
+    """Whether each point lies inside the closed polygon made of ``segments`` (k, 4): crossing
+    number of a ray to +x."""
+    x0, y0, x1, y1 = (segments[:, c][None, :] for c in range(4))
+    py_, px_ = py[:, None], px[:, None]
+    straddles = (y0 > py_) != (y1 > py_)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cross_x = x0 + (py_ - y0) * (x1 - x0) / (y1 - y0)
+    return ((straddles & (px_ < cross_x)).sum(axis=1) % 2) == 1
+
+
+def distance_to_segments(px: np.ndarray, py: np.ndarray, segments: np.ndarray) -> np.ndarray:
+    """Distance from each point to the nearest of ``segments`` (k, 4), m."""
+    x0, y0, x1, y1 = (segments[:, c][None, :] for c in range(4))
+    ex, ey = x1 - x0, y1 - y0
+    length2 = ex * ex + ey * ey
+    s = np.clip(((px[:, None] - x0) * ex + (py[:, None] - y0) * ey) / np.where(length2 > 0, length2, 1),
+                0.0, 1.0)
+    return np.hypot(px[:, None] - x0 - s * ex, py[:, None] - y0 - s * ey).min(axis=1)
+
+
+def overlapping(sim: Simulation, segments: np.ndarray) -> np.ndarray:
+    """The live disks that overlap the closed structure made of ``segments``: centre inside it,
+    or closer to its outline than their radius."""
+    d = sim.disks
+    x, y, r = d.pos[: d.n, 0], d.pos[: d.n, 1], d.radius[: d.n]
+    segments = np.asarray(segments, np.float64).reshape(-1, 4)
+    return inside_polygon(x, y, segments) | (distance_to_segments(x, y, segments) < r)
+
+
+def embed(sim: Simulation, name: str, segments: list, mu: float | None = None) -> int:
+    """Delete the disks that overlap the closed structure ``segments`` and add it as the rigid
+    body ``name`` (wall material, friction ``mu`` if given); returns the disks deleted."""
+    gone = overlapping(sim, np.array(segments))
+    deleted = sim.delete_disks(gone)
+    w = sim.sc.walls
+    sim.add_body(name, segments, w.kn, w.ks, w.mu if mu is None else mu)
+    return deleted
+
+
+
+def container(sc) -> tuple:
+    """The random initial sample of ``[disks]`` in an open box ``[box] width`` wide, its side
+    walls as tall as the generation region: (disks, walls)."""
+    d = sc.disks
+    x, y, r, top = random_sample(sc)
+    disks = make_disks(x, y, r, d.density, d.kn, d.ks, d.mu, spare=1.0)
+    walls = make_walls(open_box(sc.box.width, top + 2.0 * r.max()), sc.walls.kn, sc.walls.ks,
+                       sc.walls.mu)
+    return disks, walls
+
+
+def compact_to_force(sim: Simulation, speed: float, fraction: float) -> dict:
+    """``compact`` until the largest contact force is ``fraction`` of the break force."""
+    return compact(sim, speed, lambda s: force_ratio(s) >= fraction, sim.sc.box.width)

@@ -1,0 +1,172 @@
+"""Flexible pavement under a rolling wheel, SPEC section 3, eighth row.
+
+``prepare``: settle the granular base; compact it with a temporary top wall until
+``compact_breaks`` base disks meet the breakage criterion (the shared sample is made with
+breakage off, so the disks are counted, not broken), unload and delete the wall; lay the asphalt:
+``asphalt_rows`` rows of a hexagonal packing of disks of ``asphalt_radius`` across the section
+(rows of width / 2r and width / 2r - 1 disks), just above the base, every touching pair bonded
+(``bond_normal``, ``bond_shear``), not crushable; let it settle onto the base. The state after
+it is the recorded sample.
+``load``: a wheel (a disk of ``wheel_radius``, not crushable, free to spin) is set on the
+asphalt ``wheel_margin`` from the left wall; its vertical force rises to the pass force over
+``ramp_steps`` with the wheel held in x, then it travels right at ``wheel_speed`` (held by the
+speed constraint of kernels.motion.integrate) until it is ``wheel_margin`` from the right wall,
+where it is lifted out and set back at the left (its contacts' energy booked as D_edits). Pass 0
+at ``seating_force`` is not counted; passes 1..``passes`` at ``wheel_force``.
+
+History columns: stage, pass, wheel_x, wheel_y (m), wheel_load (the vertical force of the
+asphalt on the wheel, N), surface_settlement (the mean drop of the asphalt's top row since the
+first pass began, m). Table ``events/passes``: pass, force, step, n_broken (breaks in that pass),
+surface_settlement (at its end, m), break_depth (mean depth below the base surface of the
+fragments made in that pass, m; NaN with none).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from crushsim.engine import Simulation
+from crushsim.protocols.construct import compact, container, overloaded, surface_height
+from crushsim.protocols.settle import settle
+from crushsim.scenario import Scenario
+from crushsim.state import forget_contacts
+
+BOND_GAP = 1e-9  # m: hexagonal neighbours touch; bond every pair closer than this
+RAMP_CHUNKS = 20
+
+
+@dataclass
+class Passes:
+    top_row: np.ndarray  # ids of the asphalt's top row
+    wheel: int = -1  # id of the wheel disk
+    stage: int = 0
+    current: int = 0
+    surface0: float = np.nan
+
+
+def build(sc: Scenario) -> tuple:
+    return container(sc)
+
+
+def hexagonal_layer(width: float, r: float, rows: int, y0: float) -> tuple[np.ndarray, ...]:
+    """Centres (x, y) of a hexagonal packing of disks of radius r across [0, width], its lowest
+    row's centres at y0: even rows width // 2r disks from x = r, odd rows one fewer from x = 2r;
+    returns (x, y, row)."""
+    per_row = int(np.floor(width / (2.0 * r) + 1e-9))
+    xs, ys, row = [], [], []
+    for k in range(rows):
+        count = per_row - (k % 2)
+        xs.append(r * (1 + k % 2) + 2.0 * r * np.arange(count))
+        ys.append(np.full(count, y0 + k * np.sqrt(3.0) * r))
+        row.append(np.full(count, k))
+    return np.concatenate(xs), np.concatenate(ys), np.concatenate(row)
+
+
+def rows_of(sim: Simulation, ids: np.ndarray) -> np.ndarray:
+    """Rows of the live disks with the given ids."""
+    return np.flatnonzero(np.isin(sim.disks.ids[: sim.disks.n], ids))
+
+
+def observe(test: Passes, sim: Simulation) -> dict[str, float]:
+    d = sim.disks
+    row = {"stage": float(test.stage), "pass": float(test.current), "wheel_x": np.nan,
+           "wheel_y": np.nan, "wheel_load": np.nan, "surface_settlement": np.nan}
+    if test.stage == 1:
+        k = rows_of(sim, [test.wheel])[0]
+        top = rows_of(sim, test.top_row)
+        row.update(wheel_x=float(d.pos[k, 0]), wheel_y=float(d.pos[k, 1]),
+                   wheel_load=float(d.force[k, 1]),
+                   surface_settlement=test.surface0 - float(d.pos[top, 1].mean()))
+    return row
+
+
+def prepare(sim: Simulation) -> None:
+    sc, cfg = sim.sc, sim.sc.pavement
+    test = Passes(top_row=np.zeros(0, np.int64))
+    sim.observe = lambda s: observe(test, s)
+    settle(sim)
+    sim.notes.update(compact(sim, cfg.compact_speed.per_second(sim.dt0),
+                             lambda s: overloaded(s) >= cfg.compact_breaks, sc.box.width,
+                             check_every=10))
+    settle(sim)
+    sim.notes["base_surface"] = surface_height(sim, 0.0, sc.box.width)
+    r = cfg.asphalt_radius
+    x, y, rows = hexagonal_layer(sc.box.width, r, cfg.asphalt_rows,
+                                 sim.disks.highest_point() + r + 0.1 * r)
+    d = sc.disks
+    ids = sim.add_disks(x, y, np.full(len(x), r), d.density, d.kn, d.ks, d.mu, crushable=False)
+    sim.notes["n_asphalt"] = len(ids)
+    sim.notes["n_bonds"] = sim.bond(ids, cfg.bond_normal, cfg.bond_shear, BOND_GAP * r)
+    sim.notes["asphalt_top_row_first_id"] = int(ids[rows == rows.max()][0])
+    settle(sim)
+
+
+def place_wheel(sim: Simulation, test: Passes) -> None:
+    """Set the wheel, at rest, on the asphalt ``wheel_margin`` from the left wall."""
+    cfg = sim.sc.pavement
+    d = sim.disks
+    R = cfg.wheel_radius
+    x = cfg.wheel_margin + R
+    near = np.abs(d.pos[: d.n, 0] - x) < R
+    near[rows_of(sim, [test.wheel])] = False
+    y = float((d.pos[: d.n, 1] + d.radius[: d.n])[near].max()) + R + 0.1 * cfg.asphalt_radius
+    with sim.edit():
+        k = rows_of(sim, [test.wheel])[0]
+        forget_contacts(sim.contacts, d.n, np.array([k]))
+        d.pos[k] = (x, y)
+        d.pos_ref[k] = d.pos[k]
+        d.vel[k], d.spin[k] = 0.0, 0.0
+
+
+def wheel_pass(sim: Simulation, test: Passes, force: float) -> dict:
+    """One pass at ``force``: place, ramp the force up with the wheel held, roll to the right."""
+    cfg, width = sim.sc.pavement, sim.sc.box.width
+    place_wheel(sim, test)
+    broken0, step0 = sim.n_broken, sim.step
+    chunk = max(cfg.ramp_steps // RAMP_CHUNKS, 1)
+    for k in range(1, RAMP_CHUNKS + 1):
+        sim.drive_disk(test.wheel, (0.0, -force * k / RAMP_CHUNKS), 0.0)
+        sim.run(chunk)
+    speed = cfg.wheel_speed.per_second(sim.dt0)
+    sim.drive_disk(test.wheel, (0.0, -force), speed)
+    end = width - cfg.wheel_margin - cfg.wheel_radius
+    steps = int((end - cfg.wheel_margin) / (speed * sim.dt0)) * 50 + 1
+    sim.run(steps, until=lambda s: s.disks.pos[rows_of(s, [test.wheel])[0], 0] >= end,
+            check_every=50)
+    d = sim.disks
+    new = (d.born[: d.n] >= step0) & (d.generation[: d.n] > 0)  # fragments made in this pass
+    depth = float(np.mean(sim.notes["base_surface"] - d.pos[: d.n, 1][new])) if new.any() else np.nan
+    top = rows_of(sim, test.top_row)
+    return {"pass": test.current, "force": force, "step": step0,
+            "n_broken": sim.n_broken - broken0,
+            "surface_settlement": test.surface0 - float(sim.disks.pos[top, 1].mean()),
+            "break_depth": depth}
+
+
+def load(sim: Simulation) -> None:
+    sc, cfg = sim.sc, sim.sc.pavement
+    d = sim.disks
+    first_top = int(sim.notes["asphalt_top_row_first_id"])
+    per_row = int(np.floor(sc.box.width / (2.0 * cfg.asphalt_radius) + 1e-9))
+    top_ids = np.arange(first_top, first_top + per_row - ((cfg.asphalt_rows - 1) % 2))
+    test = Passes(top_row=top_ids, stage=1)
+    top = rows_of(sim, top_ids)
+    test.surface0 = float(d.pos[top, 1].mean())
+    test.wheel = int(sim.add_disks([cfg.wheel_margin + cfg.wheel_radius], [sim.disks.highest_point()
+                                    + 2 * cfg.wheel_radius], [cfg.wheel_radius],
+                                   cfg.wheel_density, cfg.wheel_kn, cfg.wheel_ks, cfg.wheel_mu,
+                                   crushable=False)[0])
+    sim.observe = lambda s: observe(test, s)
+    sim.snapshot()
+    for p in range(cfg.passes + 1):
+        test.current = p
+        row = wheel_pass(sim, test, cfg.seating_force if p == 0 else cfg.wheel_force)
+        if sim.writer is not None:
+            sim.writer.write_table("events/passes", {k: np.array([v]) for k, v in row.items()})
+        sim.snapshot()
+    sim.stop_drive()
+
+
+def run(sim: Simulation) -> None:
+    prepare(sim)
+    load(sim)

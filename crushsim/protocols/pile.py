@@ -1,0 +1,103 @@
+"""Driven pile, SPEC section 3, fifth row.
+
+``prepare``: settle the sample in the container; compact it with a temporary top wall until the
+largest contact force is ``compact_to`` of the break force and unload (construct.compact); set
+the disk friction to zero, compact and unload again the same way; restore the friction. The
+state after it is the recorded sample twins share; the notes give the layer thickness and unit
+weight.
+``load``: a closed-ended pile (``width``, two tip planes at ``tip_angle`` to the vertical) is
+placed with its tip just above the surface at mid width and driven down at ``speed`` until the
+tip is ``penetration`` below the surface it started from.
+
+History columns: stage, penetration (m), tip_force and shaft_force (the upward force of the
+disks on the tip planes and on the shaft, N: the tip and shaft resistance), pile_force (their
+sum, N), pile_side_force (the horizontal pressure of the disks on the shaft, N, summed over
+both sides as magnitudes).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from crushsim.build.walls import pile as pile_segments
+from crushsim.engine import Simulation
+from crushsim.protocols.construct import container, compact_to_force, layer_report, surface_height
+from crushsim.protocols.settle import settle
+from crushsim.scenario import Scenario
+
+PILE = "pile"
+TIP, SHAFT = (0, 1), (2, 3, 4)  # segment numbers within the pile body (build.walls.pile)
+
+
+@dataclass
+class Driving:
+    stage: int = 0
+    surface: float = np.nan  # the surface level under the pile before driving, m
+    tip0: float = np.nan  # tip height at the start, m
+
+
+def build(sc: Scenario) -> tuple:
+    return container(sc)
+
+
+def pile_forces(sim: Simulation) -> dict[str, float]:
+    """Forces of the disks on the pile's tip and shaft, N."""
+    w = sim.walls
+    segs = np.flatnonzero(w.body == w.body_index(PILE))
+    tip = w.force[segs[list(TIP)]]
+    shaft = w.force[segs[list(SHAFT)]]
+    return {"tip_force": float(tip[:, 1].sum()), "shaft_force": float(shaft[:, 1].sum()),
+            "pile_side_force": float(np.abs(shaft[:, 0]).sum())}
+
+
+def observe(test: Driving, sim: Simulation) -> dict[str, float]:
+    row = {"stage": float(test.stage), "penetration": np.nan, "tip_force": np.nan,
+           "shaft_force": np.nan, "pile_force": np.nan, "pile_side_force": np.nan}
+    if test.stage == 1:
+        tip_y = float(sim.walls.segments(PILE)[0, 1])
+        row.update(pile_forces(sim))
+        row["penetration"] = test.surface - tip_y
+        row["pile_force"] = row["tip_force"] + row["shaft_force"]
+    return row
+
+
+def prepare(sim: Simulation) -> None:
+    sc, cfg = sim.sc, sim.sc.pile
+    test = Driving()
+    sim.observe = lambda s: observe(test, s)
+    settle(sim)
+    speed = cfg.compact_speed.per_second(sim.dt0)
+    first = compact_to_force(sim, speed, cfg.compact_to)
+    sim.set_friction(0.0)
+    second = compact_to_force(sim, speed, cfg.compact_to)
+    sim.set_friction(sc.disks.mu)
+    settle(sim)
+    sim.notes.update({f"first_{k}": v for k, v in first.items()})
+    sim.notes.update({f"second_{k}": v for k, v in second.items()})
+    sim.notes.update(layer_report(sim, sc.box.width, sc.gravity.g if sc.gravity else 0.0))
+
+
+def load(sim: Simulation) -> None:
+    sc, cfg = sim.sc, sim.sc.pile
+    middle = 0.5 * sc.box.width
+    half = 0.5 * cfg.width
+    surface = surface_height(sim, middle - 4 * cfg.width, middle + 4 * cfg.width)
+    d = sim.disks
+    under = np.abs(d.pos[: d.n, 0] - middle) < half + d.radius[: d.n]
+    tip0 = float((d.pos[: d.n, 1] + d.radius[: d.n])[under].max()) + 0.5 * sc.disks.radius
+    length = (tip0 - surface) + cfg.penetration + 0.1 * sc.box.height + half
+    sim.add_body(PILE, pile_segments(middle, tip0, cfg.width, cfg.tip_angle, length),
+                 sc.walls.kn, sc.walls.ks, sc.walls.mu)
+    test = Driving(stage=1, surface=surface, tip0=tip0)
+    sim.observe = lambda s: observe(test, s)
+    speed = cfg.speed.per_second(sim.dt0)
+    sim.walls.vel[sim.walls.body_index(PILE)] = (0.0, -speed)
+    sim.snapshot()
+    travel = tip0 - surface + cfg.penetration
+    steps = int(travel / (speed * sim.dt0)) * 50 + 1  # room for dt to shrink
+    sim.run(steps, until=lambda s: surface - s.walls.segments(PILE)[0, 1] >= cfg.penetration)
+
+
+def run(sim: Simulation) -> None:
+    prepare(sim)
+    load(sim)
