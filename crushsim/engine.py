@@ -247,7 +247,8 @@ class Simulation:
         self.rebuild()
         self.update_timestep()
         self.set_threads()
-        self.d_edits += before - self.mechanical_energy()
+        if self.e0 is not None:  # before the first step, E_0 (taken then) includes the edit
+            self.d_edits += before - self.mechanical_energy()
 
     def delete_disks(self, gone: np.ndarray) -> int:
         """Delete the disks where ``gone`` (bool, (n,)) holds; returns how many."""

@@ -61,7 +61,6 @@ def prepare(sim: Simulation) -> None:
     settle(sim)
     sim.set_friction(0.0)
     sim.notes.update(compact_to_force(sim, cfg.compact_speed.per_second(sim.dt0), cfg.compact_to))
-    settle(sim)
     sim.notes.update(layer_report(sim, sc.box.width, sc.gravity.g if sc.gravity else 0.0))
     middle = 0.5 * sc.box.width
     surface = surface_height(sim, middle - cfg.width, middle + cfg.width)
