@@ -77,11 +77,10 @@ def test_both_twins_complete_from_one_sample(study):
 def test_construction_notes(study):
     name, sc, crushable, _ = study
     run = read_attrs(crushable, "run")
-    if name != "pavement":
-        thickness, weight = run["layer_thickness"], run["unit_weight"]
-        solid = sc.disks.density * sc.gravity.g
-        assert 0.02 < thickness < sc.box.height
-        assert 0.6 * solid < weight < 0.95 * solid  # a packing of disks, porosity 5-40 %
+    thickness, weight = run["layer_thickness"], run["unit_weight"]
+    solid = sc.disks.density * sc.gravity.g
+    assert 0.02 < thickness < sc.box.height
+    assert 0.6 * solid < weight < 0.95 * solid  # a packing of disks, porosity 5-40 %
     if name in ("footing", "ballast"):
         assert run["embedding_deleted"] > 0
     if name == "pile":  # compacted with friction, then again without: it went further down

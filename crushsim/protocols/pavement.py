@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from crushsim.engine import Simulation
-from crushsim.protocols.construct import compact, container, overloaded, surface_height
+from crushsim.protocols.construct import compact, container, layer_report, overloaded
 from crushsim.protocols.settle import settle
 from crushsim.scenario import Scenario
 from crushsim.state import forget_contacts
@@ -89,7 +89,8 @@ def prepare(sim: Simulation) -> None:
                              lambda s: overloaded(s) >= cfg.compact_breaks, sc.box.width,
                              check_every=10))
     settle(sim)
-    sim.notes["base_surface"] = surface_height(sim, 0.0, sc.box.width)
+    sim.notes.update(layer_report(sim, sc.box.width, sc.gravity.g if sc.gravity else 0.0))
+    sim.notes["base_surface"] = sim.notes["layer_thickness"]
     r = cfg.asphalt_radius
     x, y, rows = hexagonal_layer(sc.box.width, r, cfg.asphalt_rows,
                                  sim.disks.highest_point() + r + 0.1 * r)
