@@ -13,6 +13,7 @@ from crushsim import __version__
 from crushsim.build.packing import PackingError
 from crushsim.engine import UnstableRun
 from crushsim.protocols.consolidate import NotConsolidated
+from crushsim.protocols.construct import ConstructionError
 from crushsim.protocols.settle import NotSettled
 from crushsim.scenario import ScenarioError, dump, load
 
@@ -65,7 +66,8 @@ def run(
         else:
             summaries = [run_scenario(sc, path, overwrite=overwrite, plots=plots,
                                       max_steps=max_steps, sample=sample)]
-    except (FileExistsError, PackingError, NotSettled, NotConsolidated, ScenarioError) as exc:
+    except (FileExistsError, PackingError, NotSettled, NotConsolidated, ConstructionError,
+            ScenarioError) as exc:
         fail(f"{scenario}: {exc}", 2)
     except UnstableRun as exc:
         fail(f"{scenario}: {exc}; the file {path} holds the run up to that point", 3)
@@ -78,6 +80,32 @@ def run(
                    f"particle-steps/s in the kernel), energy closure error {s.energy_error:.2e}")
         for fig in s.figures:
             typer.echo(f"wrote {fig}")
+
+
+@app.command()
+def analyze(
+    runs: Annotated[list[Path], typer.Argument(help="run HDF5 files (twins are paired by their "
+                                                    "recorded sample)", show_default=False)],
+    out: Annotated[Path, typer.Option("--out", help="folder to write into")] = Path(
+        "results/analysis"),
+    cutoff: Annotated[float, typer.Option(help="Hardin's cut-off diameter, m (sizes below it "
+                                               "have no breakage potential; Hardin: 0.074 mm)",
+                                          min=1e-9)] = 7.4e-5,
+) -> None:
+    """Post-process run files: summary.json, summary.md and figures for each run, and for twins
+    side by side."""
+    from crushsim.analysis.report import analyze as report
+
+    for path in runs:
+        if not path.is_file():
+            fail(f"{path}: no such run file; give the .h5 files written by crushsim run", 2)
+    try:
+        written = report(runs, out, cutoff)
+    except (OSError, KeyError) as exc:
+        fail(f"cannot analyse: {exc}; give run files written by crushsim run (not a "
+             "*_sample.h5 state)", 2)
+    for path in written:
+        typer.echo(f"wrote {path}")
 
 
 @app.command()

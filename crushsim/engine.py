@@ -574,6 +574,7 @@ class Simulation:
             "vx": d.vel[:n, 0].copy(), "vy": d.vel[:n, 1].copy(), "spin": d.spin[:n].copy(),
             "id": d.ids[:n].copy(), "generation": d.generation[:n].copy(),
             "parent": d.parent[:n].copy(), "marked": d.marked[:n].copy(),
+            "crushable": d.crushable[:n].copy(),
             "pair_i": pair_i[live], "pair_j": c.col[:n_pairs][live].copy(),
             "fn": c.fn[:n_pairs][live].copy(), "fs": c.fs[:n_pairs][live].copy(),
             "wall_i": c.wp_disk[:nw][wlive].copy(), "wall_w": c.wp_wall[:nw][wlive].copy(),

@@ -33,5 +33,5 @@ def test_layer_rules(path):
         assert not crushsim - {"crushsim"}, f"layer 1 imports {crushsim}"
     if not rel.startswith("output/"):
         assert not any(n.split(".")[0] in ("h5py", "matplotlib") for n in found), rel
-    if rel == "analyze.py":
-        assert not crushsim
+    if rel in ("analysis/geometry.py", "analysis/grading.py", "analysis/strength.py"):
+        assert not crushsim, f"{rel} is pure numpy: {crushsim}"

@@ -235,3 +235,11 @@ def read_attrs(path: Path, group: str) -> dict:
         if group not in f:
             raise KeyError(f"{path}: no group {group!r}")
         return {key: _python_value(value) for key, value in f[group].attrs.items()}
+
+
+def read_table(path: Path, name: str) -> dict[str, np.ndarray] | None:
+    """The columns of table ``/<name>`` (written by ``RunWriter.write_table``), or None."""
+    with h5py.File(path, "r") as f:
+        if name not in f:
+            return None
+        return {key: ds[()] for key, ds in f[name].items()}

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from crushsim import analyze
+from crushsim.analysis import geometry
 from crushsim.build.packing import random_sample
 from crushsim.engine import Simulation
 from crushsim.protocols.consolidate import NotConsolidated
@@ -65,7 +65,7 @@ def build(sc: Scenario) -> tuple:
     return disks, make_walls(bodies, sc.walls.kn, sc.walls.ks, sc.walls.mu)
 
 
-def geometry(sim: Simulation) -> tuple[float, float, float]:
+def box_extent(sim: Simulation) -> tuple[float, float, float]:
     """(left x, right x, top y) of the sample's box, m."""
     w = sim.walls
     return (float(w.segments("left")[0, 0]), float(w.segments("right")[0, 0]),
@@ -74,7 +74,7 @@ def geometry(sim: Simulation) -> tuple[float, float, float]:
 
 def hold(sim: Simulation, sigma: float, bodies=tuple(SERVOS)) -> None:
     """Servo targets for the stress ``sigma`` on the current loaded lengths."""
-    left, right, top = geometry(sim)
+    left, right, top = box_extent(sim)
     for body in bodies:
         length = top if body in ("left", "right") else right - left
         b = sim.walls.body_index(body)
@@ -82,7 +82,7 @@ def hold(sim: Simulation, sigma: float, bodies=tuple(SERVOS)) -> None:
 
 
 def observe(test: Test, sim: Simulation) -> dict[str, float]:
-    left, right, top = geometry(sim)
+    left, right, top = box_extent(sim)
     width, height = right - left, top
     sxx = 0.5 * (sim.servo_force("left") + sim.servo_force("right")) / height
     syy = float(sim.walls.body_force("top")[1]) / width
@@ -97,8 +97,8 @@ def observe(test: Test, sim: Simulation) -> dict[str, float]:
     x, y, r = d.pos[: d.n, 0], d.pos[: d.n, 1], d.radius[: d.n]
     for key, (y0, y1) in (("void_ratio", (0.0, top)), ("void_ratio_lower", (0.0, 0.5 * top)),
                           ("void_ratio_upper", (0.5 * top, top))):
-        solid = analyze.disk_area_in_rect(x, y, r, left, right, y0, y1).sum()
-        row[key] = float(analyze.void_ratio(solid, width * (y1 - y0)))
+        solid = geometry.disk_area_in_rect(x, y, r, left, right, y0, y1).sum()
+        row[key] = float(geometry.void_ratio(solid, width * (y1 - y0)))
     return row
 
 
@@ -138,7 +138,7 @@ def prepare(sim: Simulation) -> None:
 def load(sim: Simulation) -> None:
     cfg = sim.sc.biaxial
     sigma3 = cfg.confining_stress
-    left, right, top = geometry(sim)
+    left, right, top = box_extent(sim)
     test = Test(stage=2, sigma=sigma3, height0=top, area0=(right - left) * top)
     sim.observe = lambda s: observe(test, s)
     vmax = cfg.servo_max_speed.per_second(sim.dt0)
@@ -154,7 +154,7 @@ def load(sim: Simulation) -> None:
 
     def done(s: Simulation) -> bool:
         hold(s, sigma3, ("left", "right"))
-        return (top - geometry(s)[2]) / top >= cfg.axial_strain
+        return (top - box_extent(s)[2]) / top >= cfg.axial_strain
 
     steps = int(cfg.axial_strain * top / (speed * sim.dt0)) * 50 + 1  # room for dt to shrink
     sim.run(steps, until=done)

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from crushsim import analyze
+from crushsim.analysis import geometry
 from crushsim.build.packing import random_sample
 from crushsim.engine import Simulation
 from crushsim.protocols.consolidate import consolidate
@@ -74,11 +74,11 @@ def observe(box: Box, sim: Simulation) -> dict[str, float]:
            "normal_force": normal, "tau": shear / area, "sigma": normal / area,
            "tau_over_sigma": shear / normal if normal > 0 else np.nan, "top_y": top_y}
     for side, x0 in (("left", 0.0), ("right", half)):
-        solid = (analyze.disk_area_in_rect(x, y, r, x0, x0 + half, 0.0, box.split).sum()
-                 + analyze.disk_area_in_rect(x, y, r, x0 + shift, x0 + shift + half, box.split,
+        solid = (geometry.disk_area_in_rect(x, y, r, x0, x0 + half, 0.0, box.split).sum()
+                 + geometry.disk_area_in_rect(x, y, r, x0 + shift, x0 + shift + half, box.split,
                                              top_y).sum())
         room = half * box.split + half * (top_y - box.split)
-        row[f"porosity_{side}"] = float(analyze.porosity(solid, room))
+        row[f"porosity_{side}"] = float(geometry.porosity(solid, room))
     inside_lower = (y < box.split) & (x > -r) & (x < box.width + r)
     inside_upper = (y >= box.split) & (x > shift - r) & (x < box.width + shift + r)
     row["n_outside"] = float(n - np.count_nonzero(inside_lower | inside_upper))

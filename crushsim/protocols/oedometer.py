@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from crushsim import analyze
+from crushsim.analysis import geometry
 from crushsim.build.packing import random_sample
 from crushsim.build.walls import open_box, platen
 from crushsim.engine import Simulation
@@ -65,8 +65,8 @@ def observe(test: Oedometer, sim: Simulation) -> dict[str, float]:
         mid = 0.5 * top_y
         for key, (y0, y1) in (("void_ratio", (0.0, top_y)), ("void_ratio_lower", (0.0, mid)),
                               ("void_ratio_upper", (mid, top_y))):
-            solid = analyze.disk_area_in_band(yc, r, y0, y1).sum()
-            row[key] = float(analyze.void_ratio(solid, test.width * (y1 - y0)))
+            solid = geometry.disk_area_in_band(yc, r, y0, y1).sum()
+            row[key] = float(geometry.void_ratio(solid, test.width * (y1 - y0)))
         stress = top_force / test.width
         if stress > 0:
             density = sim.sc.disks.density

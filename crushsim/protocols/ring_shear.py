@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from crushsim import analyze
+from crushsim.analysis import geometry, grading
 from crushsim.build.packing import draw_radii, generation_height, place_disks
 from crushsim.engine import Simulation
 from crushsim.protocols.consolidate import consolidate
@@ -79,13 +79,13 @@ def observe(strip: Strip, sim: Simulation) -> dict[str, float]:
     normal = float(walls.body_force("top")[1])
     shear = float(-walls.body_force("top")[0])
     y, r = d.pos[:n, 1], d.radius[:n]
-    solid = analyze.disk_area_in_band(y, r, 0.0, top_mid).sum()
-    dim = analyze.fractal_dimension(r)
+    solid = geometry.disk_area_in_band(y, r, 0.0, top_mid).sum()
+    dim = grading.fractal_fit(r).D
     return {"stage": float(strip.stage),
             "shear_displacement": float(walls.disp[walls.body_index("top"), 0]),
             "normal_force": normal, "shear_force": shear,
             "friction": shear / normal if normal > 0 else np.nan, "top_y": top_mid,
-            "porosity": float(analyze.porosity(solid, strip.width * top_mid)),
+            "porosity": float(geometry.porosity(solid, strip.width * top_mid)),
             "fractal_dimension": dim}
 
 

@@ -130,17 +130,3 @@ def coordination_number(n_disks, pair_i, pair_j, wall_i, fn, wall_fn) -> float:
     if n_disks == 0:
         return float("nan")
     return float(contact_counts(n_disks, pair_i, pair_j, wall_i, fn, wall_fn).sum() / n_disks)
-
-
-def fractal_dimension(radii: np.ndarray) -> float:
-    """2D fragmentation fractal dimension D of the count law N(R > r) = K r^-D (Tyler and
-    Wheatcraft 1992; Sammis et al. 1987): the slope of log N(R >= r) against log r, least
-    squares over the distinct radii (a power regression). NaN with fewer than three sizes.
-    """
-    r = np.asarray(radii, dtype=float)
-    sizes = np.unique(np.round(r, 12))
-    if sizes.size < 3:
-        return float("nan")
-    count = np.array([np.count_nonzero(r >= s * (1 - 1e-9)) for s in sizes])
-    slope = np.polyfit(np.log(sizes), np.log(count), 1)[0]
-    return float(-slope)

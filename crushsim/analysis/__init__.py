@@ -1,0 +1,1 @@
+"""Post-processing of run files: measures (grading, strength) and the analyze report."""

@@ -1,0 +1,403 @@
+"""``crushsim analyze``: run files -> summary.json, summary.md and figures, twins side by side.
+
+For each run file ``<stem>.h5`` the folder ``<out>/<stem>/`` receives ``summary.json`` (every
+number below), ``summary.md`` (the same, short) and the figures: the standard set of
+``output.plots.plot_run`` (the study's curves, the last snapshot coloured by generation or by the
+marked strip or grid with its force chains, velocity vectors, the size distribution), the size
+distributions by count and by mass with the fractal fit, D against the study's deformation
+measure, and an animation of the snapshots (GIF). A crushable run and its unbreakable twin (the
+same recorded sample, by SHA-256) get ``<out>/twins_<stem>/`` with their numbers side by side and
+the study curve of both on one plot; biaxial runs of several confining stresses (same twin
+variant) get their Mohr-Coulomb envelope in ``<out>/mohr_coulomb.json``.
+
+Measures (SPEC section 4) come from ``analysis.grading``, ``analysis.strength`` and ``analysis.geometry``
+(exact disk-region areas, coordination).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from crushsim.analysis import geometry, grading, strength
+from crushsim.output.hdf5 import (read_attrs, read_history, read_snapshot, read_table,
+                                  snapshot_count)
+from crushsim.output.plots import plot_run, save_figure
+from crushsim.output.report_figures import (fractal_evolution_figure, grading_figure, twin_figure,
+                                            write_animation)
+from crushsim.scenario import Scenario, loads
+
+#: each study's deformation measure: history column, axis label, scale to the label's unit
+DEFORMATION = {
+    "oedometer": ("strain", "axial strain [-]", 1.0),
+    "direct_shear": ("shear_displacement", "shear displacement [mm]", 1e3),
+    "ring_shear": ("shear_displacement", "shear displacement [cm]", 1e2),
+    "biaxial": ("axial_strain", "axial strain [-]", 1.0),
+    "pile": ("penetration", "penetration [cm]", 1e2),
+    "footing": ("settlement", "settlement [mm]", 1e3),
+    "ballast": ("cycle", "load cycle", 1.0),
+    "pavement": ("pass", "wheel pass", 1.0),
+}
+#: each study's main curve for the twin plot: (x column, y column, y label, y scale)
+MAIN_CURVE = {
+    "oedometer": ("strain", "top_force", "top wall force [kN]", 1e-3),
+    "direct_shear": ("shear_displacement", "tau_over_sigma", "tau / sigma [-]", 1.0),
+    "ring_shear": ("shear_displacement", "friction", "mobilised friction [-]", 1.0),
+    "biaxial": ("axial_strain", "deviator", "deviator stress [kPa]", 1e-3),
+    "pile": ("penetration", "pile_force", "pile resistance [kN]", 1e-3),
+    "footing": ("settlement", "footing_pressure", "footing pressure [kPa]", 1e-3),
+    "ballast": ("cycle", "permanent_deformation", "permanent deformation [mm]", 1e3),
+    "pavement": ("pass", "surface_settlement", "surface settlement [mm]", 1e3),
+}
+ANIMATION_FRAMES = 40  # at most, spread evenly over the snapshots
+RATTLER_CONTACTS = 2  # disks with fewer force-carrying contacts are rattlers (Thornton 2000)
+
+
+@dataclass
+class RunFile:
+    path: Path
+    scenario: Scenario
+    run: dict
+    history: dict
+    snapshots: int
+
+    @property
+    def protocol(self) -> str:
+        return self.scenario.run.protocol
+
+    @property
+    def last_stage(self) -> dict:
+        """History rows of the last stage (the loading)."""
+        h = self.history
+        if "stage" not in h or not len(h["stage"]):
+            return h
+        keep = h["stage"] == np.nanmax(h["stage"])
+        return {k: v[keep] for k, v in h.items()}
+
+
+def open_run(path: Path) -> RunFile:
+    path = Path(path)
+    toml = read_attrs(path, "scenario")["toml"]
+    return RunFile(path=path, scenario=loads(toml, source=str(path)),
+                   run=read_attrs(path, "run"), history=read_history(path),
+                   snapshots=snapshot_count(path))
+
+
+def _clean(value):
+    """JSON-safe: numpy scalars to Python, NaN and inf to None."""
+    if isinstance(value, dict):
+        return {k: _clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [_clean(v) for v in value]
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value) if math.isfinite(value) else None
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value
+
+
+# --- measures of one run ----------------------------------------------------------------------
+def material_radii(snap: dict) -> np.ndarray:
+    """Radii of the crushable material: the wheel and the asphalt of a pavement are left out."""
+    r = snap["r"]
+    return r[snap["crushable"] == 1] if "crushable" in snap else r
+
+
+def grading_summary(rf: RunFile, cutoff: float) -> dict:
+    """Fractal fit of every snapshot; Hardin, B10, Einav from the first to the last."""
+    fits = []
+    for k in range(rf.snapshots):
+        snap = read_snapshot(rf.path, k)
+        r = material_radii(snap)
+        fit = grading.fractal_fit(r)
+        fits.append({"step": snap["step"], **asdict(fit),
+                     "d10": grading.percentile_diameter(r, 10.0),
+                     "d50": grading.percentile_diameter(r, 50.0)})
+    out = {"snapshots": fits}
+    if rf.snapshots >= 2:
+        r0 = material_radii(read_snapshot(rf.path, 0))
+        r1 = material_radii(read_snapshot(rf.path, -1))
+        out.update(hardin_breakage=grading.hardin_breakage(r0, r1, cutoff),
+                   hardin_cutoff=cutoff, b10=grading.b10(r0, r1),
+                   einav_breakage=grading.einav_breakage(r0, r1),
+                   mass_exponent_last=grading.mass_exponent(fits[-1]["D"]),
+                   D_3d_equivalent_last=fits[-1]["D"] + 1.0)
+    return out
+
+
+def breakage_summary(rf: RunFile) -> dict:
+    """Breaks by generation, broken fraction, mass removed, the first break."""
+    events = read_table(rf.path, "events/breakage")
+    n_initial = int(rf.history["n_disks"][0]) if "n_disks" in rf.history else 0
+    out = {"n_broken": int(rf.run.get("n_broken", 0)),
+           "mass_removed": rf.run.get("mass_removed", 0.0),
+           "mass_conserved": rf.run.get("mass_conserved", False),
+           "broken_fraction_of_initial": (int(rf.run.get("n_broken", 0)) / n_initial
+                                          if n_initial else math.nan)}
+    if events is not None and len(events["step"]):
+        gens, counts = np.unique(events["generation"], return_counts=True)
+        out["broken_by_generation"] = {int(g): int(c) for g, c in zip(gens, counts)}
+        first = int(np.argmin(events["step"]))
+        out["first_break"] = {k: events[k][first] for k in ("step", "t", "x", "y", "r", "P",
+                                                            "coordination")}
+        x_name = DEFORMATION[rf.protocol][0]
+        h = rf.history
+        if x_name in h:
+            out["first_break"][x_name] = float(np.interp(events["step"][first], h["step"],
+                                                         h[x_name]))
+    return out
+
+
+def packing_summary(rf: RunFile) -> dict:
+    """Porosity and void ratio of the last snapshot (the layer up to its mean surface, whole and
+    by lower and upper half, exact areas) and coordination with and without rattlers."""
+    if rf.snapshots == 0:
+        return {}
+    snap = read_snapshot(rf.path, -1)
+    x, y, r = snap["x"], snap["y"], snap["r"]
+    width = rf.scenario.box.width
+    surface = float(np.median(np.sort(y + r)[-max(len(r) // 20, 1):]))  # the top 5 %
+    top = min(surface, float((y + r).max()))
+    out = {"surface": top}
+    for name, (y0, y1) in {"whole": (0.0, top), "lower": (0.0, top / 2),
+                           "upper": (top / 2, top)}.items():
+        solid = geometry.disk_area_in_rect(x, y, r, 0.0, width, y0, y1).sum()
+        area = width * (y1 - y0)
+        out[f"porosity_{name}"] = geometry.porosity(solid, area)
+        out[f"void_ratio_{name}"] = geometry.void_ratio(solid, area)
+    contacts = geometry.contact_counts(len(r), snap["pair_i"], snap["pair_j"], snap["wall_i"],
+                                       snap["fn"], snap["wall_fn"])
+    out["coordination"] = float(contacts.mean())
+    held = contacts >= RATTLER_CONTACTS
+    out["rattler_fraction"] = float(1.0 - held.mean())
+    out["coordination_without_rattlers"] = float(contacts[held].mean()) if held.any() else math.nan
+    return out
+
+
+def study_summary(rf: RunFile) -> dict:
+    """The numbers each study is run for."""
+    h, sc, p = rf.last_stage, rf.scenario, rf.protocol
+    if not h or "step" not in h or not len(h["step"]):
+        return {}
+    if p == "oedometer":
+        stress = h["top_force"] / sc.box.width
+        ok = stress > 0
+        out = {"max_top_force": float(h["top_force"].max())}
+        if ok.sum() >= 6:
+            out["yield"] = strength.yield_point(stress[ok], h["void_ratio"][ok])
+        return out
+    if p in ("direct_shear", "ring_shear"):
+        y = "tau_over_sigma" if p == "direct_shear" else "friction"
+        return {"friction": strength.peak_and_residual(h["shear_displacement"], h[y])}
+    if p == "biaxial":
+        k = int(np.nanargmax(h["deviator"]))
+        s3, s1 = float(h["sigma_xx"][k]), float(h["sigma_yy"][k])
+        return {"peak_deviator": float(h["deviator"][k]), "sigma3": s3, "sigma1": s1,
+                "axial_strain_at_peak": float(h["axial_strain"][k]),
+                "phi_deg": math.degrees(math.asin((s1 - s3) / (s1 + s3)))}
+    if p == "pile":
+        return {name: {"peak": float(np.nanmax(h[name])), "mean": float(np.nanmean(h[name])),
+                       "final": float(h[name][-1])}
+                for name in ("tip_force", "shaft_force", "pile_force")} | {
+                "penetration": float(h["penetration"][-1])}
+    if p == "footing":
+        cap = strength.bearing_capacity(h["settlement"], h["footing_pressure"], sc.footing.width)
+        gamma = rf.run.get("unit_weight", math.nan)
+        return {"bearing_capacity": cap, "unit_weight": gamma,
+                "n_gamma": strength.n_gamma(cap["q_ult"], gamma, sc.footing.width)}
+    if p == "ballast":
+        cycles = read_table(rf.path, "events/cycles") or {}
+        perm = cycles.get("permanent_deformation", np.zeros(0))
+        return {"cycles": len(perm), "permanent_deformation": perm,
+                "permanent_deformation_final": float(perm[-1]) if len(perm) else math.nan,
+                "breaks_by_cycle": cycles.get("n_broken", np.zeros(0))}
+    if p == "pavement":
+        passes = read_table(rf.path, "events/passes") or {}
+        return {k: passes.get(k, np.zeros(0)) for k in ("pass", "force", "n_broken",
+                                                        "surface_settlement", "break_depth")}
+    return {}
+
+
+def summarize(rf: RunFile, cutoff: float) -> dict:
+    run = rf.run
+    kernel = run.get("kernel_seconds", 0.0)
+    return _clean({
+        "file": str(rf.path), "name": rf.scenario.run.name, "protocol": rf.protocol,
+        "twin": run.get("twin", ""), "status": run.get("status"), "steps": run.get("steps"),
+        "n_disks": run.get("n_disks"), "wall_seconds": run.get("wall_seconds"),
+        "particle_steps_per_second": run.get("particle_steps", 0) / kernel if kernel else None,
+        "energy_error": run.get("energy_error"),
+        "construction": {k: run[k] for k in ("layer_thickness", "unit_weight",
+                                             "embedding_deleted", "compaction_travel",
+                                             "n_bonds") if k in run},
+        "breakage": breakage_summary(rf), "grading": grading_summary(rf, cutoff),
+        "packing": packing_summary(rf), "study": study_summary(rf),
+    })
+
+
+# --- figures ----------------------------------------------------------------------------------
+def main_curve(rf: RunFile) -> tuple[np.ndarray, np.ndarray]:
+    """The study's main curve (x, y) in the units of DEFORMATION and MAIN_CURVE; the ballast's
+    comes from its per-cycle table (a history row's cycle is the one under way)."""
+    xk, yk, _, yscale = MAIN_CURVE[rf.protocol]
+    xscale = DEFORMATION[rf.protocol][2]
+    table = read_table(rf.path, "events/cycles") if rf.protocol == "ballast" else None
+    h = table if table is not None else rf.last_stage
+    if xk not in h or yk not in h:
+        return np.zeros(0), np.zeros(0)
+    return np.asarray(h[xk]) * xscale, np.asarray(h[yk]) * yscale
+
+
+def run_figures(rf: RunFile, summary: dict, out: Path) -> list[Path]:
+    written = list(plot_run(rf.path, out))
+    stem = rf.path.stem
+    if rf.snapshots:
+        first, last = read_snapshot(rf.path, 0), read_snapshot(rf.path, -1)
+        curves = []
+        for snap in (first, last):
+            r = material_radii(snap)
+            curves.append({"label": f"step {int(snap['step'])}", "r": r,
+                           "fit": grading.fractal_fit(r),
+                           "by_mass": grading.size_distribution(r, by="mass"),
+                           "by_count": grading.size_distribution(r, by="count")})
+        written.append(save_figure(grading_figure(curves), out / f"{stem}_grading.png"))
+        fits = summary["grading"]["snapshots"]
+        column, label, scale = DEFORMATION[rf.protocol]
+        steps = np.array([f["step"] for f in fits])
+        h = rf.history
+        if column in h:
+            x = np.interp(steps, h["step"], np.nan_to_num(h[column])) * scale
+        else:
+            x, label = steps, "step"
+        D = np.array([np.nan if f["D"] is None else f["D"] for f in fits])
+        written.append(save_figure(fractal_evolution_figure(x, D, label),
+                                   out / f"{stem}_fractal_dimension.png"))
+        if rf.snapshots >= 2:
+            picks = np.unique(np.linspace(0, rf.snapshots - 1,
+                                          min(rf.snapshots, ANIMATION_FRAMES)).astype(int))
+            frames = (read_snapshot(rf.path, int(k)) for k in picks)
+            written.append(write_animation(frames, rf.scenario.run.name,
+                                           out / f"{stem}_animation.gif"))
+    return written
+
+
+# --- markdown ---------------------------------------------------------------------------------
+def _fmt(value) -> str:
+    if value is None:
+        return "n/a"
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    if isinstance(value, list):
+        if len(value) > 8:
+            return f"{len(value)} values, last {_fmt(value[-1])}"
+        return ", ".join(_fmt(v) for v in value)
+    return str(value)
+
+
+def _flat(d: dict, prefix: str = "") -> list[tuple[str, object]]:
+    rows = []
+    for k, v in d.items():
+        if isinstance(v, dict):
+            rows += _flat(v, f"{prefix}{k}.")
+        else:
+            rows.append((f"{prefix}{k}", v))
+    return rows
+
+
+def markdown(summary: dict, figures: list[Path]) -> str:
+    lines = [f"# {summary['name']} ({summary['protocol']}, {summary['twin'] or 'single run'})", "",
+             f"{summary['status']}: {summary['steps']} steps, {summary['n_disks']} disks at the "
+             f"end, {_fmt(summary['wall_seconds'])} s, energy closure error "
+             f"{_fmt(summary['energy_error'])}.", ""]
+    for section in ("construction", "study", "breakage", "packing"):
+        if summary.get(section):
+            lines += [f"## {section}", "", "| measure | value |", "|---|---|"]
+            lines += [f"| {k} | {_fmt(v)} |" for k, v in _flat(summary[section])]
+            lines.append("")
+    g = summary["grading"]
+    if g["snapshots"]:
+        last = g["snapshots"][-1]
+        lines += ["## grading", "", f"Last snapshot: D = {_fmt(last['D'])} (R² = "
+                  f"{_fmt(last['r_squared'])}, {last['n_disks']} disks, r in "
+                  f"[{_fmt(last['r_min'])}, {_fmt(last['r_max'])}] m)."]
+        for k in ("hardin_breakage", "b10", "einav_breakage", "D_3d_equivalent_last"):
+            if k in g:
+                lines.append(f"- {k}: {_fmt(g[k])}")
+        lines.append("")
+    lines += ["## figures", ""] + [f"- {p.name}" for p in figures]
+    return "\n".join(lines) + "\n"
+
+
+def side_by_side(a: dict, b: dict) -> str:
+    rows = {}
+    for label, s in (("a", a), ("b", b)):
+        for k, v in _flat({"study": s.get("study", {}), "breakage": s.get("breakage", {}),
+                           "packing": s.get("packing", {})}):
+            rows.setdefault(k, {})[label] = v
+    lines = [f"# {a['name']}: {a['twin']} against {b['twin']}", "",
+             f"| measure | {a['twin']} | {b['twin']} |", "|---|---|---|"]
+    lines += [f"| {k} | {_fmt(v.get('a'))} | {_fmt(v.get('b'))} |" for k, v in rows.items()]
+    return "\n".join(lines) + "\n"
+
+
+# --- the command ------------------------------------------------------------------------------
+def analyze(paths: list[Path], out: Path, cutoff: float = grading.HARDIN_CUTOFF) -> list[Path]:
+    """Analyse ``paths`` into ``out``; returns every file written."""
+    out = Path(out)
+    runs = [open_run(p) for p in paths]
+    written: list[Path] = []
+    summaries = {}
+    for rf in runs:
+        folder = out / rf.path.stem
+        folder.mkdir(parents=True, exist_ok=True)
+        summary = summarize(rf, cutoff)
+        figures = run_figures(rf, summary, folder)
+        summary["figures"] = [p.name for p in figures]
+        summaries[rf.path] = summary
+        (folder / "summary.json").write_text(json.dumps(summary, indent=1))
+        (folder / "summary.md").write_text(markdown(summary, figures))
+        written += [folder / "summary.json", folder / "summary.md", *figures]
+    for a, b in twin_pairs(runs):
+        folder = out / f"twins_{a.path.stem}"
+        folder.mkdir(parents=True, exist_ok=True)
+        sa, sb = summaries[a.path], summaries[b.path]
+        (folder / "summary.json").write_text(json.dumps({"crushable": sa, "unbreakable": sb},
+                                                        indent=1))
+        (folder / "summary.md").write_text(side_by_side(sa, sb))
+        fig = twin_figure([main_curve(a), main_curve(b)], [a.run["twin"], b.run["twin"]],
+                          DEFORMATION[a.protocol][1], MAIN_CURVE[a.protocol][2])
+        written += [folder / "summary.json", folder / "summary.md",
+                    save_figure(fig, folder / f"{a.path.stem}_twins.png")]
+    envelope = mohr_coulomb_envelopes(runs, summaries)
+    if envelope:
+        (out / "mohr_coulomb.json").write_text(json.dumps(_clean(envelope), indent=1))
+        written.append(out / "mohr_coulomb.json")
+    return written
+
+
+def twin_pairs(runs: list[RunFile]) -> list[tuple[RunFile, RunFile]]:
+    """(crushable, unbreakable) pairs that started from the same recorded sample."""
+    by_sample: dict[str, dict[str, RunFile]] = {}
+    for rf in runs:
+        sha = rf.run.get("sample_sha256")
+        if sha and rf.run.get("twin"):
+            by_sample.setdefault(sha, {})[rf.run["twin"]] = rf
+    return [(v["crushable"], v["unbreakable"]) for v in by_sample.values()
+            if {"crushable", "unbreakable"} <= set(v)]
+
+
+def mohr_coulomb_envelopes(runs: list[RunFile], summaries: dict) -> dict:
+    """The Mohr-Coulomb envelope of the biaxial peaks, per twin variant, with two or more tests."""
+    groups: dict[str, list[dict]] = {}
+    for rf in runs:
+        if rf.protocol == "biaxial" and summaries[rf.path]["study"]:
+            groups.setdefault(rf.run.get("twin") or "single", []).append(summaries[rf.path]["study"])
+    return {variant: strength.mohr_coulomb([s["sigma3"] for s in peaks],
+                                           [s["sigma1"] for s in peaks])
+            for variant, peaks in groups.items() if len(peaks) >= 2}
