@@ -15,7 +15,7 @@ from crushsim.engine import UnstableRun
 from crushsim.protocols.consolidate import NotConsolidated
 from crushsim.protocols.construct import ConstructionError
 from crushsim.protocols.settle import NotSettled
-from crushsim.scenario import ScenarioError, dump, load
+from crushsim.scenario import ScenarioError, dump, load, with_settings
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="crushsim: 2D DEM of crushable granular materials.")
@@ -106,6 +106,34 @@ def analyze(
              "*_sample.h5 state)", 2)
     for path in written:
         typer.echo(f"wrote {path}")
+
+
+@app.command()
+def study(
+    scenario: ScenarioFile,
+    out: Annotated[Path | None, typer.Option("--out", help="folder to write into [default: "
+                                             "results/study_<run.name>]")] = None,
+    settings: Annotated[list[str] | None, typer.Option(
+        "--set", help="override a scenario key, table.key=value (TOML value), repeatable")] = None,
+) -> None:
+    """Error against run time: the timestep, loading speed, mass scaling and comminution limit
+    ladders from one recorded sample against the finest run; study.md, study.json, study.png."""
+    from crushsim.accuracy import run_study
+
+    sc = read(scenario)
+    try:
+        sc = with_settings(sc, settings or [])
+    except ScenarioError as exc:
+        fail(str(exc), 2)
+    folder = out or Path("results") / f"study_{sc.run.name}"
+    try:
+        result = run_study(sc, folder, progress=lambda m: typer.echo(m, err=True))
+    except (PackingError, NotSettled, NotConsolidated, ConstructionError, ScenarioError) as exc:
+        fail(f"{scenario}: {exc}", 2)
+    for row in result["rows"]:
+        typer.echo(f"{row['control']} {row['setting']}: {row['status']}, "
+                   f"{row['wall_seconds']:.1f} s, largest error {row.get('max_error', float('nan')):.3g}")
+    typer.echo(f"wrote {folder / 'study.md'}, {folder / 'study.json'}, {folder / 'study.png'}")
 
 
 @app.command()

@@ -39,6 +39,7 @@ from crushsim.state import (Contacts, Disks, Walls, add_body, allocate_bonds, de
 
 PARALLEL_MIN_DISKS = 2000  # measured on the B1 bed: 1 thread wins below ~1800 disks (README)
 SORT_EVERY = 20_000  # steps between spatial sorts of the disk arrays (systems of that size)
+MAX_BREAK_OVERLAP = 1.0 / 6.0  # of the radius: a breaking disk's fragments must fit (_break)
 
 
 class UnstableRun(RuntimeError):
@@ -98,10 +99,12 @@ class Simulation:
                  observe: Callable[["Simulation"], dict] | None = None,
                  contacts: Contacts | None = None, step: int = 0, t: float = 0.0,
                  dt0: float | None = None, energy: np.ndarray | None = None,
-                 e0: float | None = None, d_edits: float = 0.0, notes: dict | None = None):
+                 e0: float | None = None, d_edits: float = 0.0, notes: dict | None = None,
+                 dt_crit0: float | None = None):
         """A new system, or (``contacts``, ``step``, ``t``, ``dt0``, ``energy``, ``e0``,
         ``d_edits`` given) a saved one resumed, its energy budget carried on; ``notes`` are the
-        figures its construction stages reported."""
+        figures its construction stages reported; ``dt_crit0`` the critical timestep of the
+        initial unbroken assembly (the mass-scaling target)."""
         self.sc = sc
         self.disks = disks
         self.walls = walls
@@ -123,6 +126,7 @@ class Simulation:
         self.dt_crit = critical_timestep(disks, walls)
         self.dt = sc.numerics.dt if sc.numerics.dt is not None else sc.numerics.safety * self.dt_crit
         self.dt0 = dt0 or self.dt  # timestep of the initial assembly: converts m/step speeds
+        self.dt_crit0 = dt_crit0 or self.dt_crit  # critical timestep of the initial assembly
         self.e0: float | None = e0  # set when the first step is taken: see mechanical_energy()
         self.params = np.zeros(L.N_PARAMS)
         self.iparams = np.zeros(L.N_IPARAMS, np.int64)
@@ -347,10 +351,10 @@ class Simulation:
 
     def mass_floor(self) -> float:
         """Mass scaling: the smallest mass of a uniform disk (I = m r^2 / 2) whose critical
-        timestep is still the initial one, dt0 / safety, kg. From critical_timestep:
+        timestep is still the initial assembly's, dt_crit0, kg. From critical_timestep:
         m >= k_n dt^2 and m >= 2 k_s dt^2."""
         kn, ks = effective_stiffness(self.disks, self.walls)
-        return float(max(kn.max(), 2.0 * ks.max()) * (self.dt0 / self.sc.numerics.safety) ** 2)
+        return float(max(kn.max(), 2.0 * ks.max()) * self.dt_crit0**2)
 
     def rebuild(self) -> None:
         """Rebuild the neighbour lists now (after a wall or disk was placed by hand)."""
@@ -443,9 +447,29 @@ class Simulation:
             if d.n >= PARALLEL_MIN_DISKS and self.step - self.sorted_at >= SORT_EVERY:
                 self.sort_spatially()
 
+    def _check_fragments_fit(self) -> None:
+        """Fragments are inscribed in the parent as it stands: under an overlap of more than
+        MAX_BREAK_OVERLAP of its radius a third-size fragment would sit across the contact
+        (half its own radius or more inside the partner), which is no sound state. The overlap is
+        estimated from the largest force with the stiffest partner, a lower bound."""
+        d = self.disks
+        over = np.flatnonzero(d.util[: d.n] > 1.0)
+        k, _ = effective_stiffness(d, self.walls)
+        overlap = d.pmax[over] / k[over]
+        bad = overlap > MAX_BREAK_OVERLAP * d.radius[over]
+        if bad.any():
+            i = over[np.argmax(overlap / d.radius[over])]
+            raise UnstableRun(
+                f"unstable run: disk {int(d.ids[i])} (r = {d.radius[i]:.3g} m) meets the breakage "
+                f"criterion under an overlap of {float(d.pmax[i] / k[i]):.3g} m, more than "
+                f"{MAX_BREAK_OVERLAP:.3g} of its radius: its fragments would sit across its "
+                f"contacts (step {self.step}); set a comminution limit ([breakage] "
+                "min_radius_over_radius) or lower the loads")
+
     def _break(self) -> None:
         """Replace the overloaded disks, book energy and mass, rebuild, update dt, log events."""
         cfg = self.sc.breakage
+        self._check_fragments_fit()
         before = self.mechanical_energy()
         floor = self.mass_floor() if cfg.mass_scaling else 0.0
         # the step that found the break is complete: it belongs to the step before self.step
@@ -465,7 +489,15 @@ class Simulation:
     def _instability_message(self, code: int, i: int) -> str:
         where = f"disk {int(self.disks.ids[i])} at step {self.step}, t = {self.t:.6g} s"
         if code == L.UNSTABLE_NAN:
-            what = "a position or velocity became NaN or infinite"
+            d = self.disks
+            g = np.array([0.0, self.params[L.GY]])
+            v = d.vel[i] + (d.force[i] / d.mass[i] + g) * self.dt
+            if np.isfinite(v).all():
+                what = (f"a disk would move {float(np.hypot(*v)) * self.dt:.3g} m in one step, more "
+                        f"than half the neighbour-list skin ({0.5 * self.params[L.SKIN]:.3g} m), "
+                        "past contacts the list cannot see coming")
+            else:
+                what = "a velocity became NaN or infinite"
         else:
             what = (f"an overlap exceeded {self.sc.numerics.max_overlap_over_radius:g} of the disk "
                     "radius")

@@ -54,7 +54,8 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
         disks, walls, contacts, saved = load_state(sample)
         resume = dict(contacts=contacts, step=int(saved["step"]), t=float(saved["t"]),
                       dt0=float(saved["dt0"]), energy=saved["energy"], e0=float(saved["e0"]),
-                      d_edits=float(saved["d_edits"]), notes=saved["notes"])
+                      d_edits=float(saved["d_edits"]), notes=saved["notes"],
+                      dt_crit0=saved["dt_crit0"])
     writer = RunWriter(path, dump(sc), {"name": sc.run.name, "protocol": sc.run.protocol,
                                         "seed": sc.run.seed}, overwrite=overwrite)
     status, failure, sim = "completed", None, None
@@ -105,7 +106,7 @@ def record_sample(sc: Scenario, path: Path) -> Path:
     protocol.prepare(sim)
     save_state(path, sim.disks, sim.walls, sim.contacts, step=sim.step, t=sim.t, dt0=sim.dt0,
                scenario_toml=dump(sc), energy=sim.energy, e0=sim.e0, d_edits=sim.d_edits,
-               notes=sim.notes)
+               notes=sim.notes, dt_crit0=sim.dt_crit0)
     return path
 
 

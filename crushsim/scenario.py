@@ -589,6 +589,24 @@ def load(path: str | Path) -> Scenario:
     return loads(text, source=str(path))
 
 
+def with_settings(sc: Scenario, settings: list[str], source: str = "--set") -> Scenario:
+    """``sc`` with ``table.key=value`` settings (value in TOML syntax, e.g. ``ballast.cycles=20``
+    or ``oedometer.wall_speed="2e-7 m/step"``), checked as the file is."""
+    doc = tomllib.loads(dump(sc))
+    for item in settings:
+        key, sep, value = item.partition("=")
+        table, dot, name = key.strip().partition(".")
+        if not (sep and dot and table and name):
+            raise ScenarioError(f"{source} {item!r}: write table.key=value, e.g. ballast.cycles=20")
+        try:
+            parsed = tomllib.loads(f"v = {value.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            raise ScenarioError(f"{source} {item!r}: the value is not TOML; quote strings, e.g. "
+                                f'{table}.{name}="2e-7 m/step"') from None
+        doc.setdefault(table, {})[name] = parsed
+    return loads(tomli_w.dumps(doc), source=f"{source} {' '.join(settings)}")
+
+
 def dump(sc: Scenario) -> str:
     """Fully resolved TOML text: every default written, None tables and keys left out."""
     doc = {}

@@ -64,7 +64,10 @@ def pair_forces(lo, hi, split, pos, vel, spin, radius, mass, kn_p, ks_p, mu_p, r
             dist = math.sqrt(dx * dx + dy * dy)
             overlap = radius[i] + radius[j] - dist
             bonded = has_bonds and bn[k] > 0.0
-            if (overlap <= 0.0 and not bonded) or dist == 0.0:
+            if dist == 0.0:  # coincident centres: no normal is defined, and no sound state
+                bad = i
+                break
+            if overlap <= 0.0 and not bonded:
                 # the contact opened: the energy left in its shear spring is lost
                 if fs[k] != 0.0:
                     friction += spring_energy(fs[k], ks_p[k])
@@ -150,7 +153,9 @@ def wall_forces(wp_count, wp_disk, wp_wall, wp_fs, wp_fn, seg, wkn, wks, wmu, wb
         dy = qy - pos[i, 1]
         dist = math.sqrt(dx * dx + dy * dy)
         overlap = radius[i] - dist
-        if overlap <= 0.0 or dist == 0.0:
+        if dist == 0.0:  # the centre on the wall: no normal is defined
+            return i
+        if overlap <= 0.0:
             acc[L.D_FRICTION] += spring_energy(wp_fs[k], series(ks[i], wks[w]))
             wp_fs[k] = 0.0
             wp_fn[k] = 0.0

@@ -13,15 +13,17 @@ from crushsim.kernels.neighbours import min_image
 
 @jit
 def integrate(lo, hi, pos, vel, spin, force, torque, mass, inertia, pos_ref, gx, gy, alpha, dt,
-              acc, sample, last, period, driven=-1, drive_fx=0.0, drive_fy=0.0, drive_vx=np.nan):
+              acc, sample, last, period, driven=-1, drive_fx=0.0, drive_fy=0.0, drive_vx=np.nan,
+              max_move=np.inf):
     """Local damping and the leapfrog update of disks lo..hi-1; damping and gravity work into
     ``acc``, kinetic energy and unbalanced force into ``sample`` at the last step.
 
     The ``driven`` disk (a wheel; -1: none) also carries the force (drive_fx, drive_fy), N, and,
     unless ``drive_vx`` is NaN, has its x velocity held at drive_vx (m/s) by whatever force that
     takes; the work of both goes to W_BOUNDARY. It spins freely.
-    Returns (-1, or the disk whose velocity became NaN or infinite, left un-updated; the largest
-    squared displacement since the last neighbour-list build, m^2)."""
+    Returns (-1, or the disk whose velocity became NaN or infinite or would carry it more than
+    ``max_move`` (m) in one step, past contacts the neighbour list cannot see coming, left
+    un-updated; the largest squared displacement since the last neighbour-list build, m^2)."""
     damping = 0.0
     gravity = 0.0
     external = 0.0
@@ -66,6 +68,9 @@ def integrate(lo, hi, pos, vel, spin, force, torque, mass, inertia, pos_ref, gx,
         vy = vel[i, 1] + ay * dt
         w = spin[i] + aw * dt
         if not (math.isfinite(vx) and math.isfinite(vy) and math.isfinite(w)):
+            bad = i
+            break
+        if (vx * vx + vy * vy) * dt * dt > max_move * max_move:
             bad = i
             break
         if alpha > 0.0:
@@ -156,7 +161,8 @@ def servo(n_walls, wbody, wforce, kbody, bvel, servo_axis, servo_force, servo_vm
 
 @jit
 def boundary_work(n_walls, wbody, wforce, bvel, dt):
-    """Work the walls do on the disks as they move by bvel dt, from t to t + dt, J."""
+    """Work the walls do on the disks with the forces of this step as they move by bvel dt, J
+    (the step loop calls it with dt / 2 on each side of t: the trapezoidal rule)."""
     work = 0.0
     for w in range(n_walls):
         b = wbody[w]

@@ -118,7 +118,7 @@ def parallel_integrate(n, chunks, pos, vel, spin, force, torque, mass, inertia, 
                                       params[L.GY], params[L.ALPHA], params[L.DT], abuf[c],
                                       sbuf[c], last, params[L.PERIOD], iparams[L.DRIVEN],
                                       params[L.DRIVEN_FX], params[L.DRIVEN_FY],
-                                      params[L.DRIVEN_VX])
+                                      params[L.DRIVEN_VX], 0.5 * params[L.SKIN])
     for c in range(chunks):
         energy += abuf[c]
         sample[: L.N_SAMPLE_OWN] += sbuf[c, : L.N_SAMPLE_OWN]

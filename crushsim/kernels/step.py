@@ -5,6 +5,7 @@ Per step, in order (leapfrog / central differences, Cundall & Strack 1979):
 1. rebuild the neighbour lists if a disk has moved more than half the skin, or a disk and a
    wall together more than the skin, since the last build (history carried over);
 2. contact forces at x(t) from the disk-disk and disk-wall lists, with velocities v(t - dt/2);
+   the walls' work over the half steps either side of t (trapezoidal rule);
 3. local non-viscous damping F_c -= alpha |F_c| sign(v_c) on every force and moment component
    (F includes gravity), then v(t + dt/2) = v(t - dt/2) + F/m dt, x(t + dt) = x(t) + v dt, the
    same for the spin;
@@ -198,18 +199,20 @@ def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn
                           max_overlap, last)
         if bad >= 0:
             return step, L.UNSTABLE_OVERLAP, bad
+        # boundary work by the trapezoidal rule, exact for a linear spring: F(t) acts over half
+        # of the step before t (at the walls' velocity then) and half of the one after it
+        energy[L.W_BOUNDARY] += boundary_work(n_walls, wbody, wforce, bvel, 0.5 * dt)
         if iparams[L.SERVO_ON] == 1:
             servo(n_walls, wbody, wforce, kbody, bvel, servo_axis, servo_force, servo_vmax,
                   params[L.SERVO_GAIN], dt)
         turns = 0
         if iparams[L.CYCLIC_ON] == 1:
             turns = cycle_loading(n_walls, wbody, wforce, bvel, cycle)
-        w_boundary = boundary_work(n_walls, wbody, wforce, bvel, dt)
         # friction and dashpot losses of this step belong to the motion up to t, boundary,
         # gravity and damping work to the motion from t to t + dt: the sample sits between them
         if last:
             sample[L.N_SAMPLE_OWN :] = energy
-        energy[L.W_BOUNDARY] += w_boundary
+        energy[L.W_BOUNDARY] += boundary_work(n_walls, wbody, wforce, bvel, 0.5 * dt)
         if chunks > 1:
             bad, moved2 = parallel_integrate(n, chunks, pos, vel, spin, force, torque, mass,
                                              inertia, pos_ref, params, iparams, energy, sample,
@@ -219,7 +222,7 @@ def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn
                                     params[L.GX], params[L.GY], params[L.ALPHA], dt, energy,
                                     sample, last, period, iparams[L.DRIVEN],
                                     params[L.DRIVEN_FX], params[L.DRIVEN_FY],
-                                    params[L.DRIVEN_VX])
+                                    params[L.DRIVEN_VX], 0.5 * skin)
         if bad >= 0:
             return step, L.UNSTABLE_NAN, bad
         move_walls(n_walls, seg, wbody, bvel, bdisp, dt)

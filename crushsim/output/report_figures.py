@@ -92,3 +92,34 @@ def write_animation(snapshots, name: str, path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     frames[0].save(path, save_all=True, append_images=frames[1:], duration=FRAME_MS, loop=0)
     return path
+
+
+def work_precision_figure(rows: list[dict], title: str) -> Figure:
+    """Largest relative error of the headline figures against wall-clock time, one line per
+    control through the reference point (error 0 drawn at the axis floor), log-log."""
+    fig = Figure(figsize=(6.5, 4.8), layout="constrained")
+    ax = fig.add_subplot()
+    ref = rows[0]
+    finite = [r["max_error"] for r in rows[1:] if r.get("max_error") and math.isfinite(r["max_error"])
+              and r["max_error"] > 0]
+    floor = min(finite) / 3 if finite else 1e-3
+    for r in rows:
+        if r["control"] == "noise floor" and r.get("max_error") and math.isfinite(r["max_error"]):
+            ax.axhline(max(r["max_error"], floor), color="0.5", linestyle="--",
+                       label="noise floor (timestep changed by 0.1 %)")
+    for control in dict.fromkeys(r["control"] for r in rows[1:] if r["control"] != "noise floor"):
+        pts = [(ref["wall_seconds"], floor, "ref")] + [
+            (r["wall_seconds"], max(r["max_error"], floor), r["setting"]) for r in rows
+            if r["control"] == control and r.get("max_error") is not None
+            and math.isfinite(r["max_error"])]
+        pts.sort()
+        line = ax.loglog([p[0] for p in pts], [p[1] for p in pts], "o-", label=control)[0]
+        for x, y, label in pts[1:] if pts[0][2] == "ref" else pts:
+            ax.annotate(label, (x, y), fontsize=7, color=line.get_color(),
+                        xytext=(3, 3), textcoords="offset points")
+    ax.set_xlabel("wall-clock time of the run [s]")
+    ax.set_ylabel("largest relative error of the headline figures")
+    ax.set_title(title)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    return fig

@@ -20,7 +20,8 @@ from crushsim.state import (Contacts, Disks, Walls, contacts_from_arrays, disks_
 
 def save_state(path: Path, disks: Disks, walls: Walls, contacts: Contacts, *, step: int,
                t: float, dt0: float, scenario_toml: str, energy: np.ndarray, e0: float,
-               d_edits: float = 0.0, notes: dict | None = None) -> None:
+               d_edits: float = 0.0, notes: dict | None = None,
+               dt_crit0: float | None = None) -> None:
     """Write the state; ``energy`` (the budget's integrals), ``e0`` and ``d_edits`` let a resumed
     run carry its energy budget on from this point; ``notes`` (name: number, the figures of the
     construction stages) go to ``/state/notes`` attrs."""
@@ -30,7 +31,8 @@ def save_state(path: Path, disks: Disks, walls: Walls, contacts: Contacts, *, st
     with h5py.File(path, "w") as f:
         g = f.create_group("state")
         g.attrs.update(n=n, step=step, t=t, dt0=dt0, crushsim_version=__version__,
-                       scenario=scenario_toml, e0=e0, d_edits=d_edits)
+                       scenario=scenario_toml, e0=e0, d_edits=d_edits,
+                       dt_crit0=dt_crit0 if dt_crit0 is not None else np.nan)
         g.create_group("notes").attrs.update(notes or {})
         g.create_dataset("energy", data=energy)
         for name, a in disks.arrays().items():
@@ -57,6 +59,8 @@ def load_state(path: Path) -> tuple[Disks, Walls, Contacts, dict]:
         attrs["energy"] = g["energy"][()]
         attrs["notes"] = dict(g["notes"].attrs) if "notes" in g else {}
         attrs.setdefault("d_edits", 0.0)
+        dt_crit0 = float(attrs.get("dt_crit0", np.nan))  # states saved before it was kept
+        attrs["dt_crit0"] = dt_crit0 if np.isfinite(dt_crit0) else None
     return disks, walls, contacts, attrs
 
 
