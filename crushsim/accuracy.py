@@ -4,7 +4,8 @@ Every control a DEM user reaches for buys time with accuracy: a larger timestep 
 safety``), faster loading (the protocol's loading speed times 2, 5, 10), mass scaling
 (``[breakage] mass_scaling``) and a comminution limit (``[breakage] min_radius_over_radius``).
 From one recorded sample (``runner.record_sample``) the reference run uses the finest settings:
-safety 0.1, the file's loading speed, no mass scaling, no comminution limit; each other run
+safety 0.1, the file's loading speed, no mass scaling and the file's comminution limit; each
+other run
 changes one control from the reference, and a "noise floor" run changes the timestep by 0.1 %:
 granular assemblies are chaotic, so two runs that differ by round-off drift apart, and an error
 below the noise floor's is not a measured effect of the control. For every run the study's headline figures (HEADLINES)
@@ -43,7 +44,12 @@ SAFETIES = (0.8, 0.4, 0.2)
 REFERENCE_SAFETY = 0.1
 NOISE = 1e-3  # relative change of the timestep of the noise-floor run
 SPEED_FACTORS = (2.0, 5.0, 10.0)
-COMMINUTION = (("R/6", 1.0 / 6.0 + 1e-9), ("R/36", 1.0 / 36.0 + 1e-9))  # disks below it don't break
+# disks below the limit do not break. Finer limits than the file's are tried too, but with a break
+# force P = pi r sigma_max that does not shrink with r (sigma ~ 1/r) and a contact stiffness that
+# does not either, a fragment smaller than about 6 P / k overlaps its partner by more than a
+# sixth of its radius when it meets the criterion: such runs stop (engine.MAX_BREAK_OVERLAP).
+COMMINUTION = (("none", 0.0), ("R/36", 1.0 / 36.0 + 1e-9), ("R/6", 1.0 / 6.0 + 1e-9),
+               ("0.6 R", 0.6))
 
 
 @dataclass(frozen=True)
@@ -60,13 +66,15 @@ def _with(sc: Scenario, table: str, **changes) -> Scenario:
 def variants(sc: Scenario) -> list[Variant]:
     """The reference and one variant per rung of each control."""
     ref = _with(sc, "numerics", safety=REFERENCE_SAFETY, dt=None)
+    limit = ""
     if ref.breakage is not None:
-        ref = _with(ref, "breakage", mass_scaling=False, min_radius_over_radius=0.0)
-    out = [Variant("reference", f"safety {REFERENCE_SAFETY:g}, speed x1, no mass scaling, "
-                                "no comminution limit", ref)]
+        ref = _with(ref, "breakage", mass_scaling=False)
+        limit = f", comminution limit {ref.breakage.min_radius_over_radius:g} R"
+    out = [Variant("reference", f"safety {REFERENCE_SAFETY:g}, speed x1, no mass scaling{limit}",
+                   ref)]
     # a change too small to matter: how far a run drifts from the reference by chaos alone
-    out.append(Variant("noise floor", f"safety {REFERENCE_SAFETY * (1 - NOISE):g}",
-                       _with(ref, "numerics", safety=REFERENCE_SAFETY * (1 - NOISE))))
+    out.append(Variant("noise floor", f"safety {REFERENCE_SAFETY * (1 + NOISE):g}",
+                       _with(ref, "numerics", safety=REFERENCE_SAFETY * (1 + NOISE))))
     out += [Variant("safety", f"{s:g}", _with(ref, "numerics", safety=s)) for s in SAFETIES]
     protocol = sc.run.protocol
     speed: Speed = getattr(getattr(sc, protocol), LOADING_SPEED[protocol])
@@ -75,7 +83,7 @@ def variants(sc: Scenario) -> list[Variant]:
     if ref.breakage is not None:
         out.append(Variant("mass scaling", "on", _with(ref, "breakage", mass_scaling=True)))
         out += [Variant("comminution", label, _with(ref, "breakage", min_radius_over_radius=v))
-                for label, v in COMMINUTION]
+                for label, v in COMMINUTION if v != ref.breakage.min_radius_over_radius]
     return out
 
 

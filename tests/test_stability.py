@@ -40,6 +40,7 @@ def test_a_fixed_timestep_above_critical_stops_with_its_cause(tmp_path):
     """dt = 3 dt_crit: leapfrog is unstable beyond 2 / omega; the run must stop, say so, and
     leave its file readable."""
     text = (ROOT / "scenarios" / "oedometer.toml").read_text()
+    text = text.replace("count = 120", "count = 40").replace("width = 0.05", "width = 0.03")
     probe = loads(text)
     from crushsim.protocols import PROTOCOLS
 
