@@ -33,6 +33,8 @@ TENSION_COLOUR = "blue"  # bonded contacts may pull (fn < 0)
 MARK_COLOURS = ("tab:blue", "tab:orange", "tab:green")
 OUTLINE_WIDTH = 0.2  # pt, disk outlines of the velocity figure
 VELOCITY_DOTS_ABOVE = 20000  # disks: above this many the velocity figure draws dots, not outlines
+VELOCITY_GRID_ABOVE = 1000  # disks: above it the arrows are cell means
+VELOCITY_CELLS = 60  # cells across the sample for those
 ARROW_FRACTION = 0.05  # the largest speed is drawn as an arrow this fraction of the plot width
 DPI = 150
 
@@ -141,10 +143,22 @@ def snapshot_figure(snap: dict, title: str = "") -> Figure:
     return fig
 
 
+def _cell_means(x, y, vx, vy, cell):
+    """Mean position and velocity of the points in each square cell of side ``cell``."""
+    ix = np.floor((x - x.min()) / cell).astype(np.int64)
+    iy = np.floor((y - y.min()) / cell).astype(np.int64)
+    key = ix * (iy.max() + 1) + iy
+    _, inverse, count = np.unique(key, return_inverse=True, return_counts=True)
+    return tuple(np.bincount(inverse, weights=a) / count for a in (x, y, vx, vy))
+
+
 def velocity_figure(snap: dict, title: str = "") -> Figure:
     """Velocity field: disks as thin outlines (dots above ``VELOCITY_DOTS_ABOVE`` disks), walls,
     and arrows of (vx, vy) [m/s] at the disk centres [m]; the largest speed is drawn as an arrow
-    ``ARROW_FRACTION`` (5 %) of the plot width long."""
+    ``ARROW_FRACTION`` (5 %) of the plot width long. Above ``VELOCITY_GRID_ABOVE`` disks the
+    arrows are the mean velocity of the disks in each of ``VELOCITY_CELLS`` cells across, at
+    their mean position, and the 95th percentile of those speeds sets the scale (a rattler's
+    speed would shrink every other arrow to nothing)."""
     fig = Figure(figsize=(6.0, 6.0), layout="constrained")
     ax = fig.add_subplot()
     x = np.asarray(snap["x"], dtype=float)
@@ -159,15 +173,21 @@ def velocity_figure(snap: dict, title: str = "") -> Figure:
     else:
         _disk_collection(ax, x, y, r, facecolors="none", edgecolors="0.6", linewidths=OUTLINE_WIDTH, zorder=1)
     _draw_walls(ax, walls)
+    if x.size > VELOCITY_GRID_ABOVE:
+        x, y, vx, vy = _cell_means(x, y, vx, vy, float(np.ptp(x)) / VELOCITY_CELLS)
     if x.size:
         speed = np.hypot(vx, vy)
         vmax = float(np.nanmax(speed)) if np.isfinite(speed).any() else 0.0
+        scale_text = f"max speed {vmax:.3g} m/s"
+        if snap["x"].size > VELOCITY_GRID_ABOVE:
+            vmax = float(np.nanpercentile(speed, 95))
+            scale_text = f"cell means; 95th percentile speed {vmax:.3g} m/s"
         width = float(np.diff(ax.get_xlim())[0])
         # scale: data units of speed per data unit of arrow length.
         scale = vmax / (ARROW_FRACTION * width) if vmax > 0 and width > 0 else 1.0
         ax.quiver(x, y, vx, vy, angles="xy", scale_units="xy", scale=scale, color="black", width=0.002,
                   zorder=2)
-        title = "\n".join(filter(None, (title, f"max speed {vmax:.3g} m/s")))
+        title = "\n".join(filter(None, (title, scale_text)))
     if title:
         ax.set_title(title)
     ax.set_xlabel("x [m]")
