@@ -155,15 +155,27 @@ def run_study(sc: Scenario, out: Path, progress=lambda message: None) -> dict:
             row.update(status="unstable", message=str(exc), headlines={})
         row["wall_seconds"] = time.perf_counter() - start
         rows.append(row)
+    compare(rows)
+    (out / "study.json").write_text(json.dumps(_json(rows), indent=1))
+    (out / "study.md").write_text(markdown(sc, rows))
+    save_figure(work_precision_figure(rows, sc.run.name), out / "study.png")
+    return {"rows": rows, "sample": str(sample)}
+
+
+def compare(rows: list[dict]) -> None:
+    """Add to each row its relative errors against the reference (the first row), the largest,
+    and ``beyond_noise``: the largest ratio of an error to the noise floor's error of the same
+    figure (below 1: not told apart from chaos)."""
     reference = rows[0]["headlines"]
     for row in rows:
         row["errors"] = relative_errors(row["headlines"], reference) if row["headlines"] else {}
         finite = [e for e in row["errors"].values() if math.isfinite(e)]
         row["max_error"] = max(finite) if finite else math.nan
-    (out / "study.json").write_text(json.dumps(_json(rows), indent=1))
-    (out / "study.md").write_text(markdown(sc, rows))
-    save_figure(work_precision_figure(rows, sc.run.name), out / "study.png")
-    return {"rows": rows, "sample": str(sample)}
+    noise = next((r["errors"] for r in rows if r["control"] == "noise floor"), {})
+    for row in rows:
+        ratios = [e / noise[k] for k, e in row["errors"].items()
+                  if math.isfinite(e) and noise.get(k) and math.isfinite(noise[k])]
+        row["beyond_noise"] = max(ratios) if ratios else math.nan
 
 
 def _json(value):
@@ -180,9 +192,11 @@ def _json(value):
 
 def markdown(sc: Scenario, rows: list[dict]) -> str:
     names = list(rows[0]["headlines"])
-    head = ["control", "setting", "wall s", "energy error", "inertial number", "max error"]
+    head = ["control", "setting", "wall s", "energy error", "inertial number", "max error",
+            "x noise"]
     lines = [f"# Error against run time: {sc.run.name}", "",
-             "Relative error of each headline figure against the reference run (the first row).",
+             "Relative error of each headline figure against the reference run (the first row); "
+             "x noise: the largest ratio of an error to the noise floor's for the same figure.",
              "", "| " + " | ".join(head + names) + " |", "|" + "---|" * (len(head) + len(names))]
     for r in rows:
         if r["status"] == "unstable":
@@ -191,7 +205,7 @@ def markdown(sc: Scenario, rows: list[dict]) -> str:
         else:
             cells = [r["control"], r["setting"], f"{r['wall_seconds']:.1f}",
                      f"{r['energy_error']:.2e}", f"{r['inertial_number']:.2e}",
-                     f"{r['max_error']:.3f}"]
+                     f"{r['max_error']:.3f}", f"{r['beyond_noise']:.2f}"]
             cells += [f"{r['headlines'].get(k, math.nan):.4g} ({r['errors'].get(k, math.nan):.3f})"
                       for k in names]
         lines.append("| " + " | ".join(cells) + " |")
