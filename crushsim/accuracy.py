@@ -120,9 +120,10 @@ def headlines(path: Path) -> dict[str, float]:
 
 
 def inertial_number(path: Path) -> float:
-    """The largest inertial number of the loading stage when the protocol records it."""
+    """The median inertial number of the loading stage when the protocol records it (its
+    largest is a transient: the platen meeting the sample)."""
     h = open_run(path).last_stage
-    return float(np.nanmax(h["inertial_number"])) if "inertial_number" in h else math.nan
+    return float(np.nanmedian(h["inertial_number"])) if "inertial_number" in h else math.nan
 
 
 def relative_errors(figures: dict, reference: dict) -> dict[str, float]:
