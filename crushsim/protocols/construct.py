@@ -54,10 +54,11 @@ def overloaded(sim: Simulation) -> int:
     return int(((d.pmax[:n] > break_forces(sim)) & (coord <= model.max_coordination)).sum())
 
 
-def compact(sim: Simulation, speed: float, until, width: float, check_every: int = 100) -> dict:
+def compact(sim: Simulation, speed: float, until, width: float, check_every: int = 10) -> dict:
     """Compact with a temporary top wall across ``width``: down at ``speed`` (m/s) until
-    ``until(sim)``, back up at the same speed until it carries no force, then deleted.
-    Returns the wall's travel down and its largest force."""
+    ``until(sim)`` (checked every ``check_every`` steps), back up at the same speed until it
+    carries no force, then deleted. Returns the wall's travel down, its largest force and the
+    force ratio (``force_ratio``) it stopped at."""
     sim.add_body(PLATEN, [(0.0, 0.0, width, 0.0)], sim.sc.walls.kn, sim.sc.walls.ks,
                  sim.sc.walls.mu)
     start = place_above(sim, PLATEN, 0.5 * sim.sc.disks.radius)
@@ -69,16 +70,18 @@ def compact(sim: Simulation, speed: float, until, width: float, check_every: int
         peak[0] = max(peak[0], float(s.walls.body_force(PLATEN)[1]))
         return until(s)
 
-    budget = int(start / (speed * sim.dt0)) + 1
+    budget = int(start / (speed * sim.dt0)) * 50 + 1  # room for breakage to shrink dt
     if not sim.run(budget, until=reached, check_every=check_every):
         raise ConstructionError(
             f"the compaction wall travelled the whole sample height ({start:.3g} m) without "
             "reaching its stop condition; lower compact_to or compact_breaks")
     bottom = float(sim.walls.segments(PLATEN)[0, 1])
+    ratio = force_ratio(sim)
     sim.walls.vel[b] = (0.0, speed)
     sim.run(budget, until=lambda s: s.walls.body_force(PLATEN)[1] <= 0.0, check_every=10)
     sim.remove_body(PLATEN)
-    return {"compaction_travel": start - bottom, "compaction_peak_force": peak[0]}
+    return {"compaction_travel": start - bottom, "compaction_peak_force": peak[0],
+            "compaction_force_ratio": ratio}
 
 
 def surface_height(sim: Simulation, x0: float, x1: float, bin_width: float | None = None) -> float:

@@ -86,8 +86,7 @@ def prepare(sim: Simulation) -> None:
     sim.observe = lambda s: observe(test, s)
     settle(sim)
     sim.notes.update(compact(sim, cfg.compact_speed.per_second(sim.dt0),
-                             lambda s: overloaded(s) >= cfg.compact_breaks, sc.box.width,
-                             check_every=10))
+                             lambda s: overloaded(s) >= cfg.compact_breaks, sc.box.width))
     settle(sim)
     sim.notes.update(layer_report(sim, sc.box.width, sc.gravity.g if sc.gravity else 0.0))
     sim.notes["base_surface"] = sim.notes["layer_thickness"]
