@@ -47,12 +47,20 @@ def face_colours(fig):
 
 def test_marked_disks_coloured_by_mark():
     snap = four_disks()
+    snap["generation"] = np.zeros(4, dtype=np.int64)
     snap["marked"] = np.array([0, 1, 2, 4])  # 4 cycles back to blue
     colours = face_colours(snapshot_figure(snap))
     assert colours == [to_rgba(GENERATION_COLOURS[0]), to_rgba("tab:blue"), to_rgba("tab:orange"),
                        to_rgba("tab:blue")]
     snap["marked"] = np.array([3, 0, 0, 0])
     assert face_colours(snapshot_figure(snap))[0] == to_rgba("tab:green")
+
+
+def test_fragments_keep_generation_colours_inside_a_mark():
+    snap = four_disks()  # generations 0, 1, 2, 3
+    snap["marked"] = np.array([1, 1, 2, 1])
+    colours = face_colours(snapshot_figure(snap))
+    assert colours == [to_rgba("tab:blue")] + [to_rgba(c) for c in GENERATION_COLOURS[1:]]
 
 
 def test_unmarked_disks_keep_generation_colours():

@@ -66,11 +66,13 @@ def _generation_colours(generation: np.ndarray) -> list:
 
 
 def _disk_colours(snap: dict, n: int) -> list:
-    """Generation grey scale; disks with ``marked > 0`` take ``MARK_COLOURS[(marked - 1) % 3]``."""
-    colours = _generation_colours(snap.get("generation", np.zeros(n, dtype=np.int64)))
+    """Generation grey scale; original disks (generation 0) with ``marked > 0`` take
+    ``MARK_COLOURS[(marked - 1) % 3]``, so fragments stay visible inside a marked strip or grid."""
+    generation = np.asarray(snap.get("generation", np.zeros(n, dtype=np.int64)))
+    colours = _generation_colours(generation)
     if "marked" in snap:
         marked = np.asarray(snap["marked"], dtype=np.int64)
-        for k in np.flatnonzero(marked > 0):
+        for k in np.flatnonzero((marked > 0) & (generation == 0)):
             colours[k] = MARK_COLOURS[(marked[k] - 1) % len(MARK_COLOURS)]
     return colours
 
