@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from crushsim.analysis import grading
-from crushsim.analysis.report import open_run, study_summary
+from crushsim.analysis.report import material_radii, open_run, study_summary
 from crushsim.engine import UnstableRun
 from crushsim.output.hdf5 import read_snapshot, read_table
 from crushsim.output.plots import save_figure
@@ -115,7 +115,8 @@ def headlines(path: Path) -> dict[str, float]:
         settlement = study["surface_settlement"]
         out["surface_settlement"] = float(settlement[-1]) if len(settlement) else math.nan
     if rf.scenario.breakage is not None and rf.snapshots:
-        out["final_fractal_dimension"] = grading.fractal_fit(read_snapshot(path, -1)["r"]).D
+        out["final_fractal_dimension"] = grading.fractal_fit(
+            material_radii(read_snapshot(path, -1))).D
     return out
 
 
