@@ -113,7 +113,8 @@ def snapshot_figure(snap: dict, title: str = "") -> Figure:
     (``MARK_COLOURS``: 1 blue, 2 orange, 3 green, larger values cycle) instead of by generation.
     Chains are lines between the centres of each disk-disk contact with ``fn != 0``, red for
     compression (fn > 0), blue for tension (fn < 0, bonded contacts), of width
-    ``CHAIN_MAX_WIDTH * |fn| / max|fn|``. Wall contacts are not drawn.
+    ``CHAIN_MAX_WIDTH * |fn| / max|fn|``. Wall contacts are not drawn, nor contacts across a
+    periodic boundary (their centres are further apart than their radii allow).
     """
     fig = Figure(figsize=(6.0, 6.0), layout="constrained")
     ax = fig.add_subplot()
@@ -130,7 +131,8 @@ def snapshot_figure(snap: dict, title: str = "") -> Figure:
         i = np.asarray(snap["pair_i"], dtype=np.int64)
         j = np.asarray(snap["pair_j"], dtype=np.int64)
         fn = np.asarray(snap["fn"], dtype=float)
-        loaded = fn != 0
+        reach = 1.5 * (r[i] + r[j])  # a pair whose centres are further apart meets across a period
+        loaded = (fn != 0) & (np.hypot(x[j] - x[i], y[j] - y[i]) < reach)
         if loaded.any():
             i, j, fn = i[loaded], j[loaded], fn[loaded]
             segments = np.stack([np.column_stack([x[i], y[i]]), np.column_stack([x[j], y[j]])], axis=1)
