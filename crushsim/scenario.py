@@ -565,6 +565,41 @@ def _check(sc: Scenario) -> None:
     if proto == "oedometer" and sc.oedometer.stop_force is None and sc.oedometer.stop_strain is None:
         raise _Problem("[oedometer] has no stop condition: give stop_force (N) or "
                        "stop_strain (axial strain in (0, 1)), or both")
+    _check_structures(sc)
+
+
+def _check_structures(sc: Scenario) -> None:
+    """The field studies' structures must fit their box."""
+    w, h = sc.box.width, sc.box.height
+    if sc.pile is not None and sc.pile.width >= w:
+        raise _Problem(f"[pile] width = {sc.pile.width!r}: the pile must be narrower than "
+                       f"[box] width = {w:g} m")
+    if sc.footing is not None:
+        f = sc.footing
+        if f.width >= w:
+            raise _Problem(f"[footing] width = {f.width!r}: the footing must be narrower than "
+                           f"[box] width = {w:g} m")
+        if f.embedment >= h:
+            raise _Problem(f"[footing] embedment = {f.embedment!r}: must be less than [box] "
+                           f"height = {h:g} m")
+    if sc.ballast is not None:
+        b = sc.ballast
+        span = 2 * b.sleeper_margin + 3 * b.sleeper_width + 2 * b.sleeper_gap
+        if span > w * (1 + 1e-9):
+            raise _Problem(f"[ballast] sleepers: 2 sleeper_margin + 3 sleeper_width + 2 sleeper_gap"
+                           f" = {span:g} m is wider than [box] width = {w:g} m; narrow them or "
+                           "widen the box")
+        if b.bed >= h:
+            raise _Problem(f"[ballast] bed = {b.bed!r}: must be less than [box] height = {h:g} m")
+    if sc.pavement is not None:
+        p = sc.pavement
+        if 2 * (p.wheel_margin + p.wheel_radius) >= w:
+            raise _Problem(f"[pavement] wheel_margin = {p.wheel_margin!r}: the wheel (radius "
+                           f"{p.wheel_radius:g} m) has no room to roll between margins of that "
+                           f"size in [box] width = {w:g} m; lower wheel_margin")
+        if 2 * p.asphalt_radius > w:
+            raise _Problem(f"[pavement] asphalt_radius = {p.asphalt_radius!r}: a row needs at "
+                           f"least one disk across [box] width = {w:g} m")
 
 
 def loads(text: str, source: str = "<string>") -> Scenario:

@@ -58,6 +58,14 @@ BAD_EXPECTED = {
     "key_outside_table.toml": ["seed = 3", "outside any table", "[run]"],
     "negative_seed.toml": ["[run] seed = -1: must be >= 0"],
     "table_as_value.toml": ["gravity = 9.8", "[gravity] must be a table"],
+    "pile_wider_than_box.toml": ["[pile] width = 0.3", "narrower than [box] width = 0.2 m"],
+    "footing_deeper_than_box.toml": ["[footing] embedment = 0.6", "[box] height = 0.5 m"],
+    "sleepers_wider_than_box.toml": ["[ballast] sleepers", "= 2.1 m", "[box] width = 1.5 m"],
+    "wheel_no_room.toml": ["[pavement] wheel_margin = 0.12", "lower wheel_margin"],
+    "tip_angle_90.toml": ["[pile] tip_angle = 90.0: must be in (0, 90)"],
+    "cycles_zero.toml": ["[ballast] cycles = 0: must be >= 1"],
+    "wheel_speed_unit.toml": ["[pavement] wheel_speed = '36 km/h'", "m/step, m/s"],
+    "compact_to_above_one.toml": ["[footing] compact_to = 1.2: must be in (0, 1]"],
 }
 
 

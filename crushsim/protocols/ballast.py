@@ -66,14 +66,12 @@ def observe(test: Cycles, sim: Simulation) -> dict[str, float]:
     return row
 
 
-def sleeper_segments(cfg, width: float) -> list:
+def sleeper_segments(cfg) -> list:
+    """The three sleepers' rectangles (the scenario check made sure they fit the box)."""
     segments = []
     for k in range(3):
         x0 = cfg.sleeper_margin + k * (cfg.sleeper_width + cfg.sleeper_gap)
         segments += rectangle(x0, cfg.bed, x0 + cfg.sleeper_width, cfg.bed + cfg.sleeper_height)
-    right = segments[-4][2]
-    if right > width - cfg.sleeper_margin + 1e-9:
-        raise ValueError(f"the sleepers reach x = {right:g} m, beyond the box")
     return segments
 
 
@@ -85,7 +83,7 @@ def prepare(sim: Simulation) -> None:
     sim.notes.update(compact_to_force(sim, cfg.compact_speed.per_second(sim.dt0), cfg.compact_to))
     settle(sim)
     sim.notes.update(layer_report(sim, sc.box.width, sc.gravity.g if sc.gravity else 0.0))
-    sim.notes["embedding_deleted"] = embed(sim, SLEEPERS, sleeper_segments(cfg, sc.box.width))
+    sim.notes["embedding_deleted"] = embed(sim, SLEEPERS, sleeper_segments(cfg))
     settle(sim)
     # seat: down until the largest contact force is seat_to of the break force, back up
     w = sim.walls
