@@ -10,7 +10,6 @@ from crushsim.analysis.strength import (
     mohr_coulomb,
     n_gamma,
     peak_and_residual,
-    per_cycle,
     yield_point,
 )
 
@@ -118,11 +117,3 @@ def test_yield_point_recovers_the_break_of_a_bilinear_curve(noise):
 def test_yield_point_needs_six_points():
     out = yield_point([1e4, 1e5, 1e6, 1e7, 1e8], [0.8, 0.79, 0.7, 0.5, 0.3])
     assert math.isnan(out["stress"]) and math.isnan(out["void_ratio"])
-
-
-def test_per_cycle_takes_the_last_value_of_each_cycle():
-    cycle = [0, 0, 1, 1, 1, 2, np.nan, 3, 3]
-    value = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 99.0, 7.0, 8.0]
-    cycles, last = per_cycle(cycle, value)
-    np.testing.assert_array_equal(cycles, [0, 1, 2, 3])
-    np.testing.assert_array_equal(last, [2.0, 5.0, 6.0, 8.0])

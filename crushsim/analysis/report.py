@@ -155,8 +155,9 @@ def breakage_summary(rf: RunFile) -> dict:
 
 
 def packing_summary(rf: RunFile) -> dict:
-    """Porosity and void ratio of the last snapshot (the layer up to its mean surface, whole and
-    by lower and upper half, exact areas) and coordination with and without rattlers."""
+    """Porosity and void ratio of the last snapshot (the layer from y = 0 up to its surface, the
+    median top of its highest 5 % of disks, whole and by lower and upper half, exact areas; a
+    structure inside the layer counts as void) and coordination with and without rattlers."""
     if rf.snapshots == 0:
         return {}
     snap = read_snapshot(rf.path, -1)

@@ -155,15 +155,3 @@ def yield_point(stress, void_ratio) -> dict[str, float]:
     xb = float(np.clip(xb, xc[split - 1], xc[split]))
     eb = 0.5 * (np.polyval(left, xb) + np.polyval(right, xb))
     return {"stress": float(10.0 ** (xb + x0)), "void_ratio": float(eb + y0)}
-
-
-def per_cycle(cycle, value) -> tuple[np.ndarray, np.ndarray]:
-    """Per-cycle values of a history column recorded along cycles: the distinct cycle numbers
-    ascending and, for each, ``value`` at the last row recorded with that cycle. Rows with a
-    NaN cycle are skipped."""
-    c, v = _column(cycle), np.asarray(value).ravel()
-    if c.size != v.size:
-        raise ValueError("cycle and value must be of equal length")
-    rows = np.flatnonzero(np.isfinite(c))
-    cycles, first_from_end = np.unique(c[rows][::-1], return_index=True)
-    return cycles, v[rows[rows.size - 1 - first_from_end]]
