@@ -1,5 +1,5 @@
 """Strength measures from test histories: peak and residual values, Mohr-Coulomb parameters,
-bearing capacity, the compression yield point and per-cycle values (SI units: stresses and
+bearing capacity and the compression yield point (SI units: stresses and
 pressures in Pa, lengths in m, unit weights in N/m^3; compression positive).
 
 Pure functions of history columns; no file access.
