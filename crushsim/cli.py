@@ -56,7 +56,7 @@ def run(
         help="start from this recorded sample (a *_sample.h5 file) instead of a new one")] = None,
 ) -> None:
     """Run a scenario: HDF5 history and snapshots, then PNG figures."""
-    from crushsim.runner import run_scenario, run_twins  # numba compiles on first use
+    from crushsim.runner import RunInterrupted, run_scenario, run_twins  # numba compiles on use
 
     sc = read(scenario)
     path = output or Path("results") / f"{sc.run.name}.h5"
@@ -71,6 +71,8 @@ def run(
         fail(f"{scenario}: {exc}", 2)
     except UnstableRun as exc:
         fail(f"{scenario}: {exc}; the file {path} holds the run up to that point", 3)
+    except RunInterrupted as exc:
+        fail(f"{scenario}: {exc}", 130)
     except OSError as exc:  # e.g. the output file is open in another process
         fail(f"{scenario}: cannot write {path}: {exc}; close whatever holds it or pick another "
              "--output", 2)
@@ -119,6 +121,7 @@ def study(
     """Error against run time: the timestep, loading speed, mass scaling and comminution limit
     ladders from one recorded sample against the finest run; study.md, study.json, study.png."""
     from crushsim.accuracy import run_study
+    from crushsim.runner import RunInterrupted
 
     sc = read(scenario)
     try:
@@ -130,6 +133,8 @@ def study(
         result = run_study(sc, folder, progress=lambda m: typer.echo(m, err=True))
     except (PackingError, NotSettled, NotConsolidated, ConstructionError, ScenarioError) as exc:
         fail(f"{scenario}: {exc}", 2)
+    except RunInterrupted as exc:
+        fail(f"{scenario}: {exc}", 130)
     for row in result["rows"]:
         typer.echo(f"{row['control']} {row['setting']}: {row['status']}, "
                    f"{row['wall_seconds']:.1f} s, largest error {row.get('max_error', float('nan')):.3g}")

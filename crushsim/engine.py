@@ -50,6 +50,28 @@ class StepLimit(Exception):
     """The run reached the step limit set for it (``Simulation.step_limit``)."""
 
 
+class Interrupted(Exception):
+    """A stop was asked for from outside (a signal: ``request_stop``); raised between chunks, so
+    the state is always that of a whole step."""
+
+
+_stop_requests: list[str] = []  # process-wide, as signals are
+
+
+def request_stop(reason: str) -> None:
+    """Ask every running Simulation to stop at its next chunk boundary (safe in a signal
+    handler: it only appends to a list)."""
+    _stop_requests.append(reason)
+
+
+def clear_stop_requests() -> None:
+    _stop_requests.clear()
+
+
+def stop_pending() -> bool:
+    return bool(_stop_requests)
+
+
 @dataclass(frozen=True)
 class Every:
     """A writer trigger: due at every multiple of ``interval`` steps."""
@@ -385,6 +407,8 @@ class Simulation(Editing):
         check = Every(check_every or self.history_every.interval)
         target = self.step + max_steps
         while self.step < target:
+            if _stop_requests:
+                raise Interrupted(_stop_requests[-1])
             if self.step_limit is not None and self.step >= self.step_limit:
                 raise StepLimit(f"step limit {self.step_limit} reached")
             n = min(target - self.step, self._steps_to_limit(),

@@ -9,17 +9,52 @@ to ``<name>_sample.h5``; each twin's ``/run`` attrs name the sample file and its
 """
 
 import dataclasses
+import signal
+import threading
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-from crushsim.engine import Simulation, StepLimit, UnstableRun
+from crushsim.engine import (Interrupted, Simulation, StepLimit, UnstableRun, clear_stop_requests,
+                             request_stop, stop_pending)
 from crushsim.output.hdf5 import RunWriter
 from crushsim.output.plots import plot_run
 from crushsim.output.states import file_digest, load_state, save_state
 from crushsim.output.xdmf import write_xdmf
 from crushsim.protocols import PROTOCOLS
 from crushsim.scenario import Scenario, ScenarioError, dump
+
+
+class RunInterrupted(RuntimeError):
+    """Ctrl-C or SIGTERM ended the run; its file was closed with all it had."""
+
+
+def _ask_to_stop(signum, frame):
+    """The first SIGINT or SIGTERM asks the run to stop at its next chunk boundary (a handler that
+    raised would do so anywhere, even inside a finalizer that swallows it); a second one raises
+    KeyboardInterrupt at once."""
+    name = signal.Signals(signum).name
+    if stop_pending():
+        raise KeyboardInterrupt(name)
+    request_stop(name)
+
+
+@contextmanager
+def stop_on_signals():
+    """While a run goes, SIGINT (Ctrl-C) and SIGTERM (a scheduler's or `kill`'s) end it cleanly:
+    the step loop stops at its next chunk boundary, at most a history interval later."""
+    clear_stop_requests()
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {s: signal.signal(s, _ask_to_stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+        clear_stop_requests()
 
 
 @dataclass(frozen=True)
@@ -44,7 +79,8 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
                  max_steps: int | None = None, sample: Path | None = None,
                  attrs: dict | None = None) -> RunSummary:
     """Run ``sc`` writing ``path``, from scratch or from a recorded ``sample``; ``max_steps``
-    caps the total steps (smoke runs). Raises UnstableRun after closing the file."""
+    caps the total steps (smoke runs). Raises UnstableRun or RunInterrupted (Ctrl-C, SIGTERM)
+    after closing the file."""
     protocol = PROTOCOLS[sc.run.protocol]
     start = time.perf_counter()
     if sample is None:
@@ -61,16 +97,19 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
     status, failure, sim = "completed", None, None
     first_step = resume.get("step", 0)
     try:
-        sim = Simulation(sc, disks, walls, writer=writer, **resume)
-        sim.step_limit = None if max_steps is None else first_step + max_steps
-        (protocol.run if sample is None else protocol.load)(sim)
+        with stop_on_signals():
+            sim = Simulation(sc, disks, walls, writer=writer, **resume)
+            sim.step_limit = None if max_steps is None else first_step + max_steps
+            (protocol.run if sample is None else protocol.load)(sim)
     except StepLimit:
         status = "step limit reached"
     except UnstableRun as exc:
         status, failure = "unstable", exc
-    except KeyboardInterrupt:
+    except (Interrupted, KeyboardInterrupt) as exc:
         status = "interrupted"
-        raise
+        where = f"at step {sim.step}, t = {sim.t:.6g} s" if sim is not None else "at the start"
+        failure = RunInterrupted(f"interrupted by {exc or 'SIGINT'} {where}; {path} holds the "
+                                 "run up to there")
     finally:
         if sim is not None:
             if sim.step > first_step and not sim.history_every.due(sim.step):
@@ -87,7 +126,7 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
                 message=str(failure) if failure else "", **sim.notes, **(attrs or {}))
         writer.close()
         write_xdmf(path)  # lets ParaView open the snapshots
-    figures = tuple(plot_run(path, path.parent)) if plots else ()
+    figures = tuple(plot_run(path, path.parent)) if plots and status != "interrupted" else ()
     if failure is not None:
         raise failure
     return RunSummary(path=path, status=status, steps=sim.step - first_step, n_disks=sim.disks.n,
@@ -103,7 +142,12 @@ def record_sample(sc: Scenario, path: Path) -> Path:
     disks, walls = protocol.build(unbroken)
     sim = Simulation(unbroken, disks, walls)
     sim.strength_model = sc.breakage  # construction stages compare forces with this strength
-    protocol.prepare(sim)
+    try:
+        with stop_on_signals():
+            protocol.prepare(sim)
+    except (Interrupted, KeyboardInterrupt) as exc:
+        raise RunInterrupted(f"interrupted by {exc or 'SIGINT'} while recording the sample "
+                             f"{path} (step {sim.step}); nothing was saved") from None
     save_state(path, sim.disks, sim.walls, sim.contacts, step=sim.step, t=sim.t, dt0=sim.dt0,
                scenario_toml=dump(sc), energy=sim.energy, e0=sim.e0, d_edits=sim.d_edits,
                notes=sim.notes, dt_crit0=sim.dt_crit0)
