@@ -565,6 +565,9 @@ def _check(sc: Scenario) -> None:
     if proto == "oedometer" and sc.oedometer.stop_force is None and sc.oedometer.stop_strain is None:
         raise _Problem("[oedometer] has no stop condition: give stop_force (N) or "
                        "stop_strain (axial strain in (0, 1)), or both")
+    if proto == "ring_shear" and sc.periodic is None:
+        raise _Problem("run.protocol = 'ring_shear' needs a [periodic] table (the strip is "
+                       "periodic in x); add [periodic]")
     _check_structures(sc)
 
 
@@ -619,8 +622,12 @@ def load(path: str | Path) -> Scenario:
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise ScenarioError(f"{path}: cannot read scenario file: {e}") from None
+    except UnicodeDecodeError as e:
+        raise ScenarioError(f"{path}: not UTF-8 text (byte {e.object[e.start]:#04x} at offset "
+                            f"{e.start}); save the scenario file as UTF-8") from None
+    except OSError as e:
+        raise ScenarioError(f"{path}: cannot read scenario file: {e.strerror or e}; check the "
+                            "path") from None
     return loads(text, source=str(path))
 
 

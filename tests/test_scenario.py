@@ -66,6 +66,20 @@ BAD_EXPECTED = {
     "cycles_zero.toml": ["[ballast] cycles = 0: must be >= 1"],
     "wheel_speed_unit.toml": ["[pavement] wheel_speed = '36 km/h'", "m/step, m/s"],
     "compact_to_above_one.toml": ["[footing] compact_to = 1.2: must be in (0, 1]"],
+    "zero_box_width.toml": ["[box] width = 0.0: must be > 0"],
+    "zero_count.toml": ["[disks] count = 0: must be >= 1"],
+    "negative_density.toml": ["[disks] density = -2500.0: must be > 0"],
+    "negative_friction.toml": ["[walls] mu = -0.1: must be >= 0"],
+    "fixed_dt_negative.toml": ["[numerics] dt = -1e-06: must be > 0"],
+    "zero_skin.toml": ["[numerics] skin_over_radius = 0.0: must be > 0"],
+    "history_every_zero.toml": ["[output] history_every = 0: must be >= 1"],
+    "bool_for_integer.toml": ["[disks] count = true: expected an integer"],
+    "array_for_number.toml": ["[disks] radius = [0.003, 0.004]: expected a number"],
+    "ring_shear_without_periodic.toml": ["'ring_shear' needs a [periodic] table", "add [periodic]"],
+    "weibull_zero.toml": ["[breakage] weibull_modulus = 0.0: must be > 0"],
+    "empty_file.toml": ["missing table [run]"],
+    "not_utf8.toml": ["not UTF-8 text (byte 0xe9", "save the scenario file as UTF-8"],
+    "unknown_protocol_study.toml": ["[run] protocol = 'triaxial': must be one of", "'pile'"],
 }
 
 
@@ -194,7 +208,7 @@ def test_speed_per_second_needs_dt0():
 
 def test_bad_files_all_listed():
     assert sorted(p.name for p in BAD_DIR.glob("*.toml")) == sorted(BAD_EXPECTED)
-    assert len(BAD_EXPECTED) >= 12
+    assert len(BAD_EXPECTED) >= 40
 
 
 @pytest.mark.parametrize("name", sorted(BAD_EXPECTED))
