@@ -71,3 +71,24 @@ def test_the_same_scenario_and_seed_give_identical_datasets(tmp_path):
         k: v for k, v in rb.items() if k not in timing}
     assert read_attrs(a, "scenario")["seed"] == sc.run.seed
     assert "crushsim_version" in read_attrs(a, "scenario")
+
+
+@pytest.mark.parametrize("after", [1.3, 3.7])
+def test_a_killed_run_leaves_a_readable_consistent_file(after, tmp_path):
+    """SIGKILL gives no chance to clean up: the file must still open, its history columns of one
+    length with the steps increasing, up to its last flush (at most about a second back)."""
+    out = tmp_path / "oedo.h5"
+    command = [sys.executable, "-m", "crushsim", "run", str(ROOT / "scenarios" / "oedometer.toml"),
+               "-o", str(out), "--no-plots"]
+    proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            env={**os.environ, "NUMBA_NUM_THREADS": "1"})
+    deadline = time.time() + 120
+    while not out.exists() and time.time() < deadline:
+        time.sleep(0.05)
+    time.sleep(after)
+    proc.kill()
+    proc.wait(timeout=60)
+    history = read_history(out)
+    lengths = {len(v) for v in history.values()}
+    assert len(lengths) == 1 and lengths.pop() > 0
+    assert np.all(np.diff(history["step"]) > 0)
