@@ -54,34 +54,56 @@ def run(
         help="run the crushable scenario and its unbreakable twin from one recorded sample")] = False,
     sample: Annotated[Path | None, typer.Option(
         help="start from this recorded sample (a *_sample.h5 file) instead of a new one")] = None,
+    quiet: Annotated[bool, typer.Option(help="no progress line (the log file is still written)")
+                     ] = False,
 ) -> None:
-    """Run a scenario: HDF5 history and snapshots, then PNG figures."""
-    from crushsim.runner import RunInterrupted, run_scenario, run_twins  # numba compiles on use
+    """Run a scenario: HDF5 history and snapshots, then PNG figures; a progress line on the
+    terminal and a log <output>.log beside the output."""
+    from crushsim.progress import Reporter
 
     sc = read(scenario)
     path = output or Path("results") / f"{sc.run.name}.h5"
-    try:
-        if twins:
-            summaries = run_twins(sc, path, overwrite=overwrite, plots=plots, max_steps=max_steps)
-        else:
-            summaries = [run_scenario(sc, path, overwrite=overwrite, plots=plots,
-                                      max_steps=max_steps, sample=sample)]
-    except (FileExistsError, PackingError, NotSettled, NotConsolidated, ConstructionError,
-            ScenarioError) as exc:
-        fail(f"{scenario}: {exc}", 2)
-    except UnstableRun as exc:
-        fail(f"{scenario}: {exc}; the file {path} holds the run up to that point", 3)
-    except RunInterrupted as exc:
-        fail(f"{scenario}: {exc}", 130)
-    except OSError as exc:  # e.g. the output file is open in another process
-        fail(f"{scenario}: cannot write {path}: {exc}; close whatever holds it or pick another "
-             "--output", 2)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with Reporter(path.with_suffix(".log"), quiet=quiet) as report:
+        report.write(f"crushsim {__version__}: {scenario} -> {path} (seed {sc.run.seed}"
+                     f"{', twins' if twins else ''})")
+        summaries = _run(sc, scenario, path, report, overwrite=overwrite, plots=plots,
+                         max_steps=max_steps, twins=twins, sample=sample)
+        for s in summaries:
+            report.write(f"{s.path}: {s.status}, {s.steps} steps, {s.wall_seconds:.1f} s")
     for s in summaries:
         typer.echo(f"{s.path}: {s.status}: {s.steps} steps, {s.n_disks} disks, {s.n_broken} "
                    f"breaks, {s.wall_seconds:.1f} s ({s.particle_steps_per_second:.3g} "
                    f"particle-steps/s in the kernel), energy closure error {s.energy_error:.2e}")
         for fig in s.figures:
             typer.echo(f"wrote {fig}")
+
+
+def _run(sc, scenario: Path, path: Path, report, *, overwrite, plots, max_steps, twins, sample):
+    """The run or twins behind ``run``; every failure is one line (logged, then exit status)."""
+    from crushsim.runner import RunInterrupted, run_scenario, run_twins  # numba compiles on use
+
+    def stop(message: str, code: int) -> None:
+        report.write(f"error: {message}")
+        report.__exit__(None, None, None)
+        fail(message, code)
+
+    try:
+        if twins:
+            return run_twins(sc, path, overwrite=overwrite, plots=plots, max_steps=max_steps,
+                             progress=report)
+        return [run_scenario(sc, path, overwrite=overwrite, plots=plots, max_steps=max_steps,
+                             sample=sample, progress=report)]
+    except (FileExistsError, PackingError, NotSettled, NotConsolidated, ConstructionError,
+            ScenarioError) as exc:
+        stop(f"{scenario}: {exc}", 2)
+    except UnstableRun as exc:
+        stop(f"{scenario}: {exc}; the file {path} holds the run up to that point", 3)
+    except RunInterrupted as exc:
+        stop(f"{scenario}: {exc}", 130)
+    except OSError as exc:  # e.g. the output file is open in another process
+        stop(f"{scenario}: cannot write {path}: {exc}; close whatever holds it or pick another "
+             "--output", 2)
 
 
 @app.command()

@@ -50,6 +50,11 @@ class Editing:
         self.params[L.DRIVEN_FX] = self.params[L.DRIVEN_FY] = 0.0
         self.params[L.DRIVEN_VX] = np.nan
 
+    def begin_stage(self, name: str, fraction=None) -> None:
+        """Name the stage under way (progress display, log) and how far along it is."""
+        self.stage = name
+        self.fraction = fraction
+
     @contextmanager
     def edit(self):
         """A construction step by hand (disks or walls added, deleted or placed): the neighbour

@@ -164,6 +164,11 @@ class Simulation(Editing):
         self.driven_id: int | None = None  # id of the driven disk (the wheel)
         self.turns = 0  # reversals of cyclic loading so far
         self.on_turn: Callable[["Simulation"], None] | None = None  # called after each reversal
+        # progress: ``progress(sim)`` after every chunk; protocols name the stage under way and,
+        # where its end is known, how far along it is (``fraction(sim)`` in [0, 1])
+        self.progress: Callable[["Simulation"], None] | None = None
+        self.stage = ""
+        self.fraction: Callable[["Simulation"], float] | None = None
         # the strength law construction stages compare forces with: the scenario's, or (set by
         # the caller) the crushable twin's while its shared sample is made with breakage off
         self.strength_model = sc.breakage
@@ -415,6 +420,8 @@ class Simulation(Editing):
                     self.history_every.steps_to_next(self.step),
                     self.snapshot_every.steps_to_next(self.step), check.steps_to_next(self.step))
             self._advance(n)
+            if self.progress is not None:
+                self.progress(self)
             if self.history_every.due(self.step):
                 self.record()
             if self.snapshot_every.due(self.step):

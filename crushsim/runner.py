@@ -77,10 +77,10 @@ class RunSummary:
 
 def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool = True,
                  max_steps: int | None = None, sample: Path | None = None,
-                 attrs: dict | None = None) -> RunSummary:
+                 attrs: dict | None = None, progress=None) -> RunSummary:
     """Run ``sc`` writing ``path``, from scratch or from a recorded ``sample``; ``max_steps``
-    caps the total steps (smoke runs). Raises UnstableRun or RunInterrupted (Ctrl-C, SIGTERM)
-    after closing the file."""
+    caps the total steps (smoke runs); ``progress(sim)`` is called after every chunk. Raises
+    UnstableRun or RunInterrupted (Ctrl-C, SIGTERM) after closing the file."""
     protocol = PROTOCOLS[sc.run.protocol]
     start = time.perf_counter()
     if sample is None:
@@ -99,6 +99,7 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
     try:
         with stop_on_signals():
             sim = Simulation(sc, disks, walls, writer=writer, **resume)
+            sim.progress = progress
             sim.step_limit = None if max_steps is None else first_step + max_steps
             (protocol.run if sample is None else protocol.load)(sim)
     except StepLimit:
@@ -135,13 +136,14 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
                       figures=figures)
 
 
-def record_sample(sc: Scenario, path: Path) -> Path:
+def record_sample(sc: Scenario, path: Path, progress=None) -> Path:
     """Build and ``prepare`` the scenario with breakage off; save the state to ``path``."""
     protocol = PROTOCOLS[sc.run.protocol]
     unbroken = dataclasses.replace(sc, breakage=None)
     disks, walls = protocol.build(unbroken)
     sim = Simulation(unbroken, disks, walls)
     sim.strength_model = sc.breakage  # construction stages compare forces with this strength
+    sim.progress = progress
     try:
         with stop_on_signals():
             protocol.prepare(sim)
@@ -155,7 +157,7 @@ def record_sample(sc: Scenario, path: Path) -> Path:
 
 
 def run_twins(sc: Scenario, path: Path, overwrite: bool = False, plots: bool = True,
-              max_steps: int | None = None) -> list[RunSummary]:
+              max_steps: int | None = None, progress=None) -> list[RunSummary]:
     """The crushable run (``path``) and its unbreakable twin (``<stem>_unbreakable.h5``) from
     one recorded sample (``<stem>_sample.h5``)."""
     if sc.breakage is None:
@@ -165,12 +167,12 @@ def run_twins(sc: Scenario, path: Path, overwrite: bool = False, plots: bool = T
     for p in (path, twin):
         if p.exists() and not overwrite:
             raise FileExistsError(f"{p} already exists; pass --overwrite to replace it")
-    sample = record_sample(sc, path.with_name(f"{path.stem}_sample{path.suffix}"))
+    sample = record_sample(sc, path.with_name(f"{path.stem}_sample{path.suffix}"), progress)
     shared = {"sample": str(sample), "sample_sha256": file_digest(sample)}
     out = []
     for variant, scenario, target in (("crushable", sc, path),
                                       ("unbreakable", dataclasses.replace(sc, breakage=None), twin)):
         out.append(run_scenario(scenario, target, overwrite=overwrite, plots=plots,
                                 max_steps=max_steps, sample=sample,
-                                attrs={**shared, "twin": variant}))
+                                attrs={**shared, "twin": variant}, progress=progress))
     return out

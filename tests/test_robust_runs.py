@@ -92,3 +92,23 @@ def test_a_killed_run_leaves_a_readable_consistent_file(after, tmp_path):
     lengths = {len(v) for v in history.values()}
     assert len(lengths) == 1 and lengths.pop() > 0
     assert np.all(np.diff(history["step"]) > 0)
+
+
+def test_a_run_logs_its_stages_beside_the_output(tmp_path):
+    from typer.testing import CliRunner
+
+    from crushsim.cli import app
+
+    text = (ROOT / "scenarios" / "oedometer.toml").read_text()
+    text = text.replace("count = 120", "count = 30").replace("width = 0.05", "width = 0.03")
+    scenario = tmp_path / "small.toml"
+    scenario.write_text(text.replace("stop_force = 5e4", "stop_force = 2e3")
+                        + "\n[settle]\nratio = 1e-2\n")
+    out = tmp_path / "small.h5"
+    result = CliRunner().invoke(app, ["run", str(scenario), "-o", str(out), "--no-plots"])
+    assert result.exit_code == 0, result.output
+    log = out.with_suffix(".log").read_text().splitlines()
+    assert "crushsim" in log[0] and str(out) in log[0] and "seed 1" in log[0]
+    stages = [line.split("stage ")[1].split(" begins")[0] for line in log if " stage " in line]
+    assert stages == ["settle", "compression"]
+    assert log[-1].endswith("s") and f"{out}: completed" in log[-1]

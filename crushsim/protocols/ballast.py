@@ -122,6 +122,7 @@ def load(sim: Simulation) -> None:
     speed = cfg.cycle_speed.per_second(sim.dt0)
     sim.set_cycle(SLEEPERS, (0.0, -1.0), speed, cfg.cycle_force, 0.0)
     sim.snapshot()
+    sim.begin_stage("load cycles", lambda s: test.completed / cfg.cycles)
     stroke = int(0.1 * cfg.bed / (speed * sim.dt0))  # a generous bound on one way of a cycle
     if not sim.run(2 * stroke * cfg.cycles * 50, until=lambda s: test.completed >= cfg.cycles):
         raise ConstructionError(f"{cfg.cycles} load cycles did not complete; lower cycle_force")

@@ -151,6 +151,8 @@ def load(sim: Simulation) -> None:
     speed = cfg.axial_speed.per_second(sim.dt0)
     sim.walls.vel[sim.walls.body_index("top")] = (0.0, -speed)
     sim.snapshot()
+    sim.begin_stage("axial loading",
+                    lambda s: (top - box_extent(s)[2]) / top / cfg.axial_strain)
 
     def done(s: Simulation) -> bool:
         hold(s, sigma3, ("left", "right"))

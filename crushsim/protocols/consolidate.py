@@ -12,6 +12,7 @@ def consolidate(sim: Simulation, body: str, force: float, tolerance: float,
     """Run until the servo force on ``body`` stays within ``tolerance`` of ``force`` for
     ``checks`` successive history samples."""
     held = [0]
+    sim.begin_stage(f"consolidate to {force:g} N")
 
     def steady(s: Simulation) -> bool:
         ok = abs(s.servo_force(body) / force - 1.0) < tolerance

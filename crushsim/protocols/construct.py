@@ -64,6 +64,7 @@ def compact(sim: Simulation, speed: float, until, width: float, check_every: int
     start = place_above(sim, PLATEN, 0.5 * sim.sc.disks.radius)
     b = sim.walls.body_index(PLATEN)
     sim.walls.vel[b] = (0.0, -speed)
+    sim.begin_stage("compaction")
     peak = [0.0]
 
     def reached(s: Simulation) -> bool:

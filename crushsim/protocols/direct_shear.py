@@ -114,6 +114,7 @@ def load(sim: Simulation) -> None:
     start = float(walls.disp[walls.body_index("upper"), 0])
     sim.snapshot()
     upper = walls.body_index("upper")
+    sim.begin_stage("shear", lambda s: (s.walls.disp[upper, 0] - start) / cfg.shear_distance)
     steps = int(cfg.shear_distance / (speed * sim.dt0)) * 50 + 1  # room for dt to shrink
     sim.run(steps, until=lambda s: s.walls.disp[upper, 0] - start >= cfg.shear_distance)
 

@@ -85,6 +85,7 @@ def load(sim: Simulation) -> None:
     speed = cfg.speed.per_second(sim.dt0)
     w.vel[b] = (0.0, -speed)
     sim.snapshot()
+    sim.begin_stage("loading", lambda s: (start - s.walls.disp[b, 1]) / cfg.settlement)
     steps = int(cfg.settlement / (speed * sim.dt0)) * 50 + 1  # room for dt to shrink
     sim.run(steps, until=lambda s: start - s.walls.disp[b, 1] >= cfg.settlement)
 

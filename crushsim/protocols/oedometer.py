@@ -97,6 +97,10 @@ def load(sim: Simulation) -> None:
     test = Oedometer(width=sc.box.width, stage=1, height0=place_at, strain_rate=speed / place_at)
     sim.observe = lambda s: observe(test, s)
     sim.snapshot()
+    sim.begin_stage("compression", lambda s: max(
+        s.walls.body_force("top")[1] / cfg.stop_force if cfg.stop_force else 0.0,
+        (place_at - s.walls.segments("top")[0, 1]) / place_at / cfg.stop_strain
+        if cfg.stop_strain else 0.0))
 
     def done(s: Simulation) -> bool:
         row = observe(test, s)

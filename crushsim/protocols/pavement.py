@@ -158,6 +158,7 @@ def load(sim: Simulation) -> None:
                                    crushable=False)[0])
     sim.observe = lambda s: observe(test, s)
     sim.snapshot()
+    sim.begin_stage("wheel passes", lambda s: test.current / (cfg.passes + 1))
     for p in range(cfg.passes + 1):
         test.current = p
         row = wheel_pass(sim, test, cfg.seating_force if p == 0 else cfg.wheel_force)

@@ -93,6 +93,8 @@ def load(sim: Simulation) -> None:
     speed = cfg.speed.per_second(sim.dt0)
     sim.walls.vel[sim.walls.body_index(PILE)] = (0.0, -speed)
     sim.snapshot()
+    sim.begin_stage("driving", lambda s: (tip0 - s.walls.segments(PILE)[0, 1]) /
+                    (tip0 - surface + cfg.penetration))
     travel = tip0 - surface + cfg.penetration
     steps = int(travel / (speed * sim.dt0)) * 50 + 1  # room for dt to shrink
     sim.run(steps, until=lambda s: surface - s.walls.segments(PILE)[0, 1] >= cfg.penetration)

@@ -119,6 +119,7 @@ def load(sim: Simulation) -> None:
     walls.vel[top, 0] = speed
     start = float(walls.disp[top, 0])
     sim.snapshot()
+    sim.begin_stage("shear", lambda s: (s.walls.disp[top, 0] - start) / cfg.shear_distance)
     steps = int(cfg.shear_distance / (speed * sim.dt0)) * 50 + 1  # room for dt to shrink
     sim.run(steps, until=lambda s: s.walls.disp[top, 0] - start >= cfg.shear_distance)
 

@@ -19,6 +19,7 @@ QUIET_CHECKS = 3
 def settle(sim: Simulation) -> int:
     """Run until quiescent; returns the number of steps taken."""
     cfg = sim.sc.settle
+    sim.begin_stage("settle")
     start = sim.step
     streak = [0]
 

@@ -1,0 +1,75 @@
+"""The progress line of a run on the terminal (rich) and its log file beside the output.
+
+``Reporter(sim)`` is a ``Simulation.progress`` callback: on a terminal (not with ``--quiet``,
+nor when stderr is a pipe or file) it redraws, at most ``REFRESH`` times a second, one line: the stage, a bar with percent and ETA where the stage knows how far along it
+is (``Simulation.fraction``), the step, steps per second (the running average of the stage),
+dt and dt / dt_crit, and the breaks so far. Each stage change is a line in the log.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeRemainingColumn
+
+REFRESH = 4.0  # redraws a second at most
+
+
+class Reporter:
+    def __init__(self, log: Path | None, quiet: bool = False):
+        self.log = open(log, "a", encoding="utf-8") if log else None
+        console = Console(stderr=True)
+        # no bar when asked, or when stderr is not a terminal (a pipe, a batch job's log)
+        self.bar = None if quiet or not console.is_terminal else Progress(
+            TextColumn("{task.description}"), BarColumn(), TaskProgressColumn(),
+            TimeRemainingColumn(), TextColumn("{task.fields[info]}"), console=console,
+            transient=False)
+        self.task = None
+        self.stage = None
+        self.last = 0.0
+        self.stage_start = (0.0, 0)  # wall time and step when the stage began
+
+    def write(self, line: str) -> None:
+        """One line into the log, with the wall-clock time."""
+        if self.log:
+            self.log.write(f"{time.strftime('%Y-%m-%d %H:%M:%S')} {line}\n")
+            self.log.flush()
+
+    def __call__(self, sim) -> None:
+        now = time.perf_counter()
+        if sim.stage != self.stage:
+            self.stage = sim.stage
+            self.stage_start = (now, sim.step)
+            self.write(f"stage {sim.stage or '(unnamed)'} begins at step {sim.step}, "
+                       f"t = {sim.t:.6g} s, {sim.disks.n} disks, {sim.n_broken} breaks")
+            if self.bar is not None:
+                if self.task is not None:
+                    self.bar.stop_task(self.task)
+                self.task = self.bar.add_task(sim.stage or "run", total=None, info="")
+        elif now - self.last < 1.0 / REFRESH:
+            return
+        self.last = now
+        if self.bar is None:
+            return
+        wall, step0 = self.stage_start
+        rate = (sim.step - step0) / (now - wall) if now > wall else 0.0
+        info = (f"step {sim.step}  {rate:.3g} steps/s  dt {sim.dt:.3g} s = "
+                f"{sim.dt / sim.dt_crit:.2g} dt_crit  {sim.n_broken} breaks")
+        done = None
+        if sim.fraction is not None:
+            done = 100.0 * min(max(float(sim.fraction(sim)), 0.0), 1.0)
+        self.bar.update(self.task, total=100.0 if done is not None else None,
+                        completed=done or 0.0, info=info)
+
+    def __enter__(self) -> Reporter:
+        if self.bar is not None:
+            self.bar.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.bar is not None:
+            self.bar.stop()
+        if self.log:
+            self.log.close()
