@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from crushsim.analysis import grading
-from crushsim.analysis.report import material_radii, open_run, study_summary
+from crushsim.analysis.report import json_safe, material_radii, open_run, study_summary
 from crushsim.engine import UnstableRun
 from crushsim.output.hdf5 import read_snapshot, read_table
 from crushsim.output.plots import save_figure
@@ -158,7 +158,7 @@ def run_study(sc: Scenario, out: Path, progress=lambda message: None) -> dict:
         row["wall_seconds"] = time.perf_counter() - start
         rows.append(row)
     compare(rows)
-    (out / "study.json").write_text(json.dumps(_json(rows), indent=1))
+    (out / "study.json").write_text(json.dumps(json_safe(rows), indent=1))
     (out / "study.md").write_text(markdown(sc, rows))
     save_figure(work_precision_figure(rows, sc.run.name), out / "study.png")
     return {"rows": rows, "sample": str(sample)}
@@ -178,18 +178,6 @@ def compare(rows: list[dict]) -> None:
         ratios = [e / noise[k] for k, e in row["errors"].items()
                   if math.isfinite(e) and noise.get(k) and math.isfinite(noise[k])]
         row["beyond_noise"] = max(ratios) if ratios else math.nan
-
-
-def _json(value):
-    if isinstance(value, dict):
-        return {k: _json(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_json(v) for v in value]
-    if isinstance(value, (float, np.floating)):
-        return float(value) if math.isfinite(value) else None
-    if isinstance(value, np.integer):
-        return int(value)
-    return value
 
 
 def markdown(sc: Scenario, rows: list[dict]) -> str:

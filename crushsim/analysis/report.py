@@ -87,12 +87,12 @@ def open_run(path: Path) -> RunFile:
                    snapshots=snapshot_count(path))
 
 
-def _clean(value):
+def json_safe(value):
     """JSON-safe: numpy scalars to Python, NaN and inf to None."""
     if isinstance(value, dict):
-        return {k: _clean(v) for k, v in value.items()}
+        return {k: json_safe(v) for k, v in value.items()}
     if isinstance(value, (list, tuple, np.ndarray)):
-        return [_clean(v) for v in value]
+        return [json_safe(v) for v in value]
     if isinstance(value, (np.integer,)):
         return int(value)
     if isinstance(value, (float, np.floating)):
@@ -228,7 +228,7 @@ def study_summary(rf: RunFile) -> dict:
 def summarize(rf: RunFile, cutoff: float) -> dict:
     run = rf.run
     kernel = run.get("kernel_seconds", 0.0)
-    return _clean({
+    return json_safe({
         "file": str(rf.path), "name": rf.scenario.run.name, "protocol": rf.protocol,
         "twin": run.get("twin", ""), "status": run.get("status"), "steps": run.get("steps"),
         "n_disks": run.get("n_disks"), "wall_seconds": run.get("wall_seconds"),
@@ -377,7 +377,7 @@ def analyze(paths: list[Path], out: Path, cutoff: float = grading.HARDIN_CUTOFF)
                     save_figure(fig, folder / f"{a.path.stem}_twins.png")]
     envelope = mohr_coulomb_envelopes(runs, summaries)
     if envelope:
-        (out / "mohr_coulomb.json").write_text(json.dumps(_clean(envelope), indent=1))
+        (out / "mohr_coulomb.json").write_text(json.dumps(json_safe(envelope), indent=1))
         written.append(out / "mohr_coulomb.json")
     return written
 
