@@ -30,12 +30,20 @@ class ConstructionError(RuntimeError):
 
 
 def break_forces(sim: Simulation) -> np.ndarray:
-    """The break force P = pi r L sigma_max of every live disk, N (inf where not crushable)."""
+    """The break force P = pi r L sigma_max of every live disk, N (inf where not crushable).
+    Kept while the disks stay the same ones in the same rows: the stop checks call it every few
+    steps, and Weibull strengths cost a generator a disk."""
     d = sim.disks
     n = d.n
+    key = (n, sim.sorted_at, sim.n_broken, int(d.ids[:n].sum()))
+    cached = getattr(sim, "_break_forces", None)
+    if cached is not None and cached[0] == key:
+        return cached[1]
     model = sim.strength_model or Breakage()
     sigma = strengths(model, sim.sc.run.seed, d.radius[:n], d.ids[:n])
-    return np.where(d.crushable[:n] == 1, np.pi * d.radius[:n] * THICKNESS * sigma, np.inf)
+    forces = np.where(d.crushable[:n] == 1, np.pi * d.radius[:n] * THICKNESS * sigma, np.inf)
+    sim._break_forces = (key, forces)
+    return forces
 
 
 def force_ratio(sim: Simulation) -> float:
