@@ -167,6 +167,7 @@ class Simulation(Editing):
         # progress: ``progress(sim)`` after every chunk; protocols name the stage under way and,
         # where its end is known, how far along it is (``fraction(sim)`` in [0, 1])
         self.progress: Callable[["Simulation"], None] | None = None
+        self.records_bonds = False  # history has bond columns (set by a protocol that bonds)
         self.stage = ""
         self.fraction: Callable[["Simulation"], float] | None = None
         # the strength law construction stages compare forces with: the scenario's, or (set by
@@ -479,7 +480,7 @@ class Simulation(Editing):
             row.update({f"n_gen{g}": float((gen == g).sum()) for g in range(3)})
             row.update({"n_gen3plus": float((gen >= 3).sum()), "n_broken": float(self.n_broken),
                         "mass_removed": self.mass_removed, "mass_added": self.mass_added})
-        if self.contacts.bonded:
+        if self.contacts.bonded or self.records_bonds:
             row["n_bonds"] = float(self.n_bonds)
             row["bonds_lost"] = float(self.iparams[L.BONDS_LOST])
         if self.observe is not None:

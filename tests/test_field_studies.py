@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from crushsim.output.hdf5 import read_attrs, read_history
-from crushsim.runner import run_twins
+from crushsim.runner import run_scenario, run_twins
 from crushsim.scenario import loads
 
 ROOT = Path(__file__).parent.parent
@@ -138,3 +138,15 @@ def test_pavement_passes(studies):
         assert h["wheel_x"].max() >= sc.box.width - cfg.wheel_margin - cfg.wheel_radius
         rolling = h["wheel_load"] > 0.9 * cfg.wheel_force
         assert rolling.any()  # the asphalt carries the wheel's force
+
+
+@pytest.mark.parametrize("name", sorted(SHRINK))
+def test_a_single_crushable_run_goes_through_every_stage(name, tmp_path):
+    """Without --twins the construction stages write history too: its columns stay the same
+    from the first row to the last."""
+    sc = shrunk(name)
+    summary = run_scenario(sc, tmp_path / f"{name}.h5", plots=False)
+    assert summary.status == "completed"
+    history = read_history(summary.path)
+    assert len({len(v) for v in history.values()}) == 1
+    assert set(history["stage"]) == {0.0, 1.0}

@@ -25,7 +25,7 @@ import numpy as np
 from crushsim.build.walls import rectangle
 from crushsim.engine import Simulation
 from crushsim.protocols.construct import (ConstructionError, compact_to_force, container, embed,
-                                          force_ratio, layer_report)
+                                          force_ratio, layer_report, trim_sides)
 from crushsim.protocols.settle import settle
 from crushsim.scenario import Scenario
 
@@ -55,7 +55,8 @@ def base_level(sim: Simulation) -> float:
 def observe(test: Cycles, sim: Simulation) -> dict[str, float]:
     w = sim.walls
     row = {"stage": float(test.stage), "cycle": float(test.completed + 1), "sleeper_disp": np.nan,
-           "sleeper_force": np.nan, "permanent_deformation": test.permanent}
+           "sleeper_force": np.nan, "permanent_deformation": test.permanent,
+           **{f"sleeper_force_{k + 1}": np.nan for k in range(3)}}
     if SLEEPERS in w.body_names:
         forces = w.force[w.body == w.body_index(SLEEPERS), 1].reshape(-1, SEGMENTS_PER_SLEEPER)
         each = forces.sum(axis=1)
@@ -80,6 +81,7 @@ def prepare(sim: Simulation) -> None:
     test = Cycles(reference=np.nan)
     sim.observe = lambda s: observe(test, s)
     settle(sim)
+    trim_sides(sim)
     sim.notes.update(compact_to_force(sim, cfg.compact_speed.per_second(sim.dt0), cfg.compact_to))
     settle(sim)
     sim.notes.update(layer_report(sim, sc.box.width, sc.gravity.g if sc.gravity else 0.0))
