@@ -25,7 +25,7 @@ import numpy as np
 from crushsim.build.walls import rectangle
 from crushsim.engine import Simulation
 from crushsim.protocols.construct import (ConstructionError, compact_to_force, container, embed,
-                                          force_ratio, layer_report, trim_sides)
+                                          force_ratio, layer_report)
 from crushsim.protocols.settle import settle
 from crushsim.scenario import Scenario
 
@@ -81,7 +81,6 @@ def prepare(sim: Simulation) -> None:
     test = Cycles(reference=np.nan)
     sim.observe = lambda s: observe(test, s)
     settle(sim)
-    trim_sides(sim)
     sim.notes.update(compact_to_force(sim, cfg.compact_speed.per_second(sim.dt0), cfg.compact_to))
     settle(sim)
     sim.notes.update(layer_report(sim, sc.box.width, sc.gravity.g if sc.gravity else 0.0))

@@ -169,15 +169,6 @@ def container(sc) -> tuple:
     return disks, walls
 
 
-def trim_sides(sim: Simulation) -> None:
-    """Cut the side walls, drawn as tall as the generation region, to the box height (or just
-    above a settled bed that stands higher)."""
-    walls = sim.walls
-    top = max(sim.sc.box.height, sim.disks.highest_point() + 2 * sim.sc.disks.radius)
-    for side in ("left", "right"):
-        walls.seg[walls.body == walls.body_index(side), 3] = top
-
-
 def compact_to_force(sim: Simulation, speed: float, fraction: float) -> dict:
     """``compact`` until the largest contact force is ``fraction`` of the break force."""
     return compact(sim, speed, lambda s: force_ratio(s) >= fraction, sim.sc.box.width)

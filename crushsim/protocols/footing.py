@@ -21,7 +21,7 @@ import numpy as np
 from crushsim.build.walls import rectangle
 from crushsim.engine import Simulation
 from crushsim.protocols.construct import (compact_to_force, container, embed, layer_report,
-                                          surface_height, trim_sides)
+                                          surface_height)
 from crushsim.protocols.settle import settle
 from crushsim.scenario import Scenario
 
@@ -59,7 +59,6 @@ def prepare(sim: Simulation) -> None:
     test = Loading(width=cfg.width)
     sim.observe = lambda s: observe(test, s)
     settle(sim)
-    trim_sides(sim)
     sim.set_friction(0.0)
     sim.notes.update(compact_to_force(sim, cfg.compact_speed.per_second(sim.dt0), cfg.compact_to))
     sim.notes.update(layer_report(sim, sc.box.width, sc.gravity.g if sc.gravity else 0.0))

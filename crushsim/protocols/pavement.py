@@ -26,8 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from crushsim.engine import Simulation
-from crushsim.protocols.construct import (compact, container, layer_report, overloaded,
-                                          trim_sides)
+from crushsim.protocols.construct import compact, container, layer_report, overloaded
 from crushsim.protocols.settle import settle
 from crushsim.scenario import Scenario
 from crushsim.state import forget_contacts
@@ -87,7 +86,6 @@ def prepare(sim: Simulation) -> None:
     sim.observe = lambda s: observe(test, s)
     sim.records_bonds = True  # the history's columns are fixed from the first row
     settle(sim)
-    trim_sides(sim)
     sim.notes.update(compact(sim, cfg.compact_speed.per_second(sim.dt0),
                              lambda s: overloaded(s) >= cfg.compact_breaks, sc.box.width))
     settle(sim)

@@ -22,7 +22,7 @@ import numpy as np
 from crushsim.build.walls import pile as pile_segments
 from crushsim.engine import Simulation
 from crushsim.protocols.construct import (compact_to_force, container, layer_report,
-                                          surface_height, trim_sides)
+                                          surface_height)
 from crushsim.protocols.settle import settle
 from crushsim.scenario import Scenario
 
@@ -67,7 +67,6 @@ def prepare(sim: Simulation) -> None:
     test = Driving()
     sim.observe = lambda s: observe(test, s)
     settle(sim)
-    trim_sides(sim)
     speed = cfg.compact_speed.per_second(sim.dt0)
     first = compact_to_force(sim, speed, cfg.compact_to)
     sim.set_friction(0.0)
