@@ -90,7 +90,7 @@ def variants(sc: Scenario) -> list[Variant]:
 def headlines(path: Path) -> dict[str, float]:
     """The study's headline figures of one run file."""
     rf = open_run(path)
-    study, h = study_summary(rf), rf.last_stage
+    study = study_summary(rf)
     out: dict[str, float] = {}
     p = rf.protocol
     events = read_table(path, "events/breakage")

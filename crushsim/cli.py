@@ -85,8 +85,7 @@ def _run(sc, scenario: Path, path: Path, report, *, overwrite, plots, max_steps,
 
     def stop(message: str, code: int) -> None:
         report.write(f"error: {message}")
-        report.__exit__(None, None, None)
-        fail(message, code)
+        fail(message, code)  # the Reporter's with-block in run() closes the bar and the log
 
     try:
         if twins:

@@ -303,7 +303,6 @@ def permute_disks(d: Disks, c: Contacts, order: np.ndarray, relabel) -> None:
 def delete_disks(d: Disks, c: Contacts, gone: np.ndarray, relabel) -> None:
     """Remove the live disks where ``gone`` (bool, (n,)) holds; the others keep their order, their
     contacts' shear history and their bonds; the pairs of removed disks go with them."""
-    n = d.n
     keep = np.flatnonzero(~gone)
     m = len(keep)
     permute_disks(d, c, np.concatenate([keep, np.flatnonzero(gone)]), relabel)

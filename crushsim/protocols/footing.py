@@ -74,7 +74,7 @@ def prepare(sim: Simulation) -> None:
 
 
 def load(sim: Simulation) -> None:
-    sc, cfg = sim.sc, sim.sc.footing
+    cfg = sim.sc.footing
     test = Loading(width=cfg.width, stage=1)
     sim.observe = lambda s: observe(test, s)
     d = sim.disks
