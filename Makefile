@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 # numba's compiled kernels are cached here and reused by every later process
 export NUMBA_CACHE_DIR := $(CURDIR)/.numba_cache
 
-.PHONY: run test validate clean
+.PHONY: run test validate clean all report
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -35,3 +35,37 @@ bench-lammps: $(STAMP)  ## the same cases side by side with LAMMPS (installed fr
 	command -v lmp >/dev/null && command -v mpirun >/dev/null || \
 	  (apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y lammps openmpi-bin)
 	$(VENV)/bin/crushsim bench --lammps --json results/bench/bench-lammps.json
+
+# --- every study, crushable and unbreakable: `make -j2 all` runs two at a time -------------------
+# Each scenario's sample is recorded once; its two twins are separate targets that start from it.
+# A stamp in $(RESULTS)/.done marks a finished run, so an interrupted `make all` picks up where
+# it stopped, and a changed scenario file reruns its study.
+RESULTS ?= results/all
+# numba threads per run: -j jobs times THREADS should not exceed the cores
+THREADS ?= 1
+# the longest first, so that `make -j` does not leave them for last
+LONGEST := pile footing ballast pavement ring_shear_150kN ring_shear
+STUDIES := $(LONGEST) $(filter-out $(LONGEST),$(basename $(notdir $(wildcard scenarios/*.toml))))
+# a scenario that starts from another's sample (its file says so)
+SAMPLE_OF_ring_shear_150kN := ring_shear
+CRUSHSIM := NUMBA_NUM_THREADS=$(THREADS) $(VENV)/bin/crushsim
+
+all: $(foreach s,$(STUDIES),$(RESULTS)/.done/$(s).crushable $(RESULTS)/.done/$(s).unbreakable)
+
+$(RESULTS)/%_sample.h5: scenarios/%.toml $(STAMP)
+	$(CRUSHSIM) sample $< --output $@ --overwrite --quiet
+
+.SECONDEXPANSION:
+$(RESULTS)/.done/%.crushable: scenarios/%.toml $(RESULTS)/$$(or $$(SAMPLE_OF_$$*),$$*)_sample.h5
+	$(CRUSHSIM) run $< --sample $(word 2,$^) --output $(RESULTS)/$*.h5 --overwrite --quiet
+	mkdir -p $(@D) && touch $@
+
+$(RESULTS)/.done/%.unbreakable: scenarios/%.toml $(RESULTS)/$$(or $$(SAMPLE_OF_$$*),$$*)_sample.h5
+	$(CRUSHSIM) run $< --unbreakable --sample $(word 2,$^) \
+	  --output $(RESULTS)/$*_unbreakable.h5 --overwrite --quiet
+	mkdir -p $(@D) && touch $@
+
+.PRECIOUS: $(RESULTS)/%_sample.h5
+
+report: $(STAMP)  ## the eight studies in one document, from whatever runs $(RESULTS) holds
+	$(VENV)/bin/crushsim report $(RESULTS)

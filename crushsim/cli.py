@@ -4,6 +4,7 @@ Exit status: 0 done, 2 bad input (scenario, file exists, geometry), 3 unstable r
 Errors are one line on stderr, never a traceback.
 """
 
+import dataclasses
 from pathlib import Path
 from typing import Annotated
 
@@ -54,6 +55,8 @@ def run(
         help="run the crushable scenario and its unbreakable twin from one recorded sample")] = False,
     sample: Annotated[Path | None, typer.Option(
         help="start from this recorded sample (a *_sample.h5 file) instead of a new one")] = None,
+    unbreakable: Annotated[bool, typer.Option(
+        help="run the scenario with its [breakage] table left out (the unbreakable twin)")] = False,
     quiet: Annotated[bool, typer.Option(help="no progress line (the log file is still written)")
                      ] = False,
 ) -> None:
@@ -62,6 +65,13 @@ def run(
     from crushsim.progress import Reporter
 
     sc = read(scenario)
+    if unbreakable and twins:
+        fail("--unbreakable and --twins contradict each other: --twins runs both twins; give "
+             "one of them", 2)
+    if unbreakable:
+        sc = dataclasses.replace(sc, breakage=None)
+    if sample is not None and not sample.is_file():
+        fail(f"--sample {sample}: no such file; record one with `crushsim sample {scenario}`", 2)
     path = output or Path("results") / f"{sc.run.name}.h5"
     path.parent.mkdir(parents=True, exist_ok=True)
     with Reporter(path.with_suffix(".log"), quiet=quiet) as report:
@@ -103,6 +113,42 @@ def _run(sc, scenario: Path, path: Path, report, *, overwrite, plots, max_steps,
     except OSError as exc:  # e.g. the output file is open in another process
         stop(f"{scenario}: cannot write {path}: {exc}; close whatever holds it or pick another "
              "--output", 2)
+
+
+@app.command()
+def sample(
+    scenario: ScenarioFile,
+    output: Annotated[Path | None, typer.Option("--output", "-o", help="state file to write "
+                      "[default: results/<run.name>_sample.h5]")] = None,
+    overwrite: Annotated[bool, typer.Option(help="replace an existing sample file")] = False,
+    quiet: Annotated[bool, typer.Option(help="no progress line (the log file is still written)")
+                     ] = False,
+) -> None:
+    """Record the sample both twins start from (the protocol's preparation, breakage off), so
+    that `run --sample` and `run --unbreakable --sample` can run the twins as separate jobs."""
+    from crushsim.progress import Reporter
+    from crushsim.runner import RunInterrupted, record_sample
+
+    sc = read(scenario)
+    path = output or Path("results") / f"{sc.run.name}_sample.h5"
+    if path.exists() and not overwrite:
+        fail(f"{path} already exists; pass --overwrite to replace it", 2)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with Reporter(path.with_suffix(".log"), quiet=quiet) as report:
+        report.write(f"crushsim {__version__}: {scenario} -> {path} (seed {sc.run.seed}, sample)")
+        try:
+            record_sample(sc, path, progress=report)
+        except (PackingError, NotSettled, NotConsolidated, ConstructionError,
+                ScenarioError) as exc:
+            report.write(f"error: {scenario}: {exc}")
+            fail(f"{scenario}: {exc}", 2)
+        except UnstableRun as exc:
+            report.write(f"error: {scenario}: {exc}")
+            fail(f"{scenario}: {exc}", 3)
+        except RunInterrupted as exc:
+            report.write(f"error: {scenario}: {exc}")
+            fail(f"{scenario}: {exc}", 130)
+    typer.echo(f"wrote {path}")
 
 
 @app.command()

@@ -87,6 +87,7 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
         disks, walls = protocol.build(sc)
         resume = {}
     else:
+        attrs = {**twin_attrs(sc, sample), **(attrs or {})}
         disks, walls, contacts, saved = load_state(sample)
         resume = dict(contacts=contacts, step=int(saved["step"]), t=float(saved["t"]),
                       dt0=float(saved["dt0"]), energy=saved["energy"], e0=float(saved["e0"]),
@@ -156,6 +157,13 @@ def record_sample(sc: Scenario, path: Path, progress=None) -> Path:
     return path
 
 
+def twin_attrs(sc: Scenario, sample: Path) -> dict:
+    """What a run from a recorded sample says of it in ``/run`` attrs: the sample file, its
+    SHA-256 (by which ``analyze`` pairs twins) and which twin it is."""
+    return {"sample": str(sample), "sample_sha256": file_digest(sample),
+            "twin": "crushable" if sc.breakage is not None else "unbreakable"}
+
+
 def run_twins(sc: Scenario, path: Path, overwrite: bool = False, plots: bool = True,
               max_steps: int | None = None, progress=None) -> list[RunSummary]:
     """The crushable run (``path``) and its unbreakable twin (``<stem>_unbreakable.h5``) from
@@ -168,11 +176,6 @@ def run_twins(sc: Scenario, path: Path, overwrite: bool = False, plots: bool = T
         if p.exists() and not overwrite:
             raise FileExistsError(f"{p} already exists; pass --overwrite to replace it")
     sample = record_sample(sc, path.with_name(f"{path.stem}_sample{path.suffix}"), progress)
-    shared = {"sample": str(sample), "sample_sha256": file_digest(sample)}
-    out = []
-    for variant, scenario, target in (("crushable", sc, path),
-                                      ("unbreakable", dataclasses.replace(sc, breakage=None), twin)):
-        out.append(run_scenario(scenario, target, overwrite=overwrite, plots=plots,
-                                max_steps=max_steps, sample=sample,
-                                attrs={**shared, "twin": variant}, progress=progress))
-    return out
+    return [run_scenario(scenario, target, overwrite=overwrite, plots=plots, max_steps=max_steps,
+                         sample=sample, progress=progress)
+            for scenario, target in ((sc, path), (dataclasses.replace(sc, breakage=None), twin))]

@@ -7,6 +7,7 @@ crushsim_version; ``/state/notes`` attrs the construction figures.
 """
 
 import hashlib
+import os
 from dataclasses import fields
 from pathlib import Path
 
@@ -28,7 +29,8 @@ def save_state(path: Path, disks: Disks, walls: Walls, contacts: Contacts, *, st
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     n = disks.n
-    with h5py.File(path, "w") as f:
+    partial = path.with_name(path.name + ".partial")  # renamed when complete: never half a file
+    with h5py.File(partial, "w") as f:
         g = f.create_group("state")
         g.attrs.update(n=n, step=step, t=t, dt0=dt0, crushsim_version=__version__,
                        scenario=scenario_toml, e0=e0, d_edits=d_edits,
@@ -44,6 +46,7 @@ def save_state(path: Path, disks: Disks, walls: Walls, contacts: Contacts, *, st
         for fld in fields(Contacts):
             a = getattr(contacts, fld.name)
             g.create_dataset(f"contacts/{fld.name}", data=a[: n + 1] if fld.name == "rowptr" else a)
+    os.replace(partial, path)
 
 
 def load_state(path: Path) -> tuple[Disks, Walls, Contacts, dict]:
