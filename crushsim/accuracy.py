@@ -149,7 +149,8 @@ def run_study(sc: Scenario, out: Path, progress=lambda message: None) -> dict:
         start = time.perf_counter()
         row = {"control": v.control, "setting": v.setting, "file": str(path)}
         try:
-            summary = run_scenario(v.scenario, path, overwrite=True, plots=False, sample=sample)
+            summary = run_scenario(v.scenario, path, overwrite=True, plots=False, sample=sample,
+                                   checkpoints=False)  # (writing them would blur the timings)
             row.update(status=summary.status, energy_error=summary.energy_error,
                        steps=summary.steps, headlines=headlines(path),
                        inertial_number=inertial_number(path))

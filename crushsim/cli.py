@@ -55,6 +55,9 @@ def run(
         help="run the crushable scenario and its unbreakable twin from one recorded sample")] = False,
     sample: Annotated[Path | None, typer.Option(
         help="start from this recorded sample (a *_sample.h5 file) instead of a new one")] = None,
+    resume: Annotated[bool, typer.Option(
+        help="go on from the last checkpoint of an interrupted or killed run (one finished is "
+             "left as it is, one not begun is begun)")] = False,
     unbreakable: Annotated[bool, typer.Option(
         help="run the scenario with its [breakage] table left out (the unbreakable twin)")] = False,
     quiet: Annotated[bool, typer.Option(help="no progress line (the log file is still written)")
@@ -65,6 +68,9 @@ def run(
     from crushsim.progress import Reporter
 
     sc = read(scenario)
+    if resume and overwrite:
+        fail("--resume and --overwrite contradict each other: --resume goes on with the file, "
+             "--overwrite starts it again; give one of them", 2)
     if unbreakable and twins:
         fail("--unbreakable and --twins contradict each other: --twins runs both twins; give "
              "one of them", 2)
@@ -78,7 +84,7 @@ def run(
         report.write(f"crushsim {__version__}: {scenario} -> {path} (seed {sc.run.seed}"
                      f"{', twins' if twins else ''})")
         summaries = _run(sc, scenario, path, report, overwrite=overwrite, plots=plots,
-                         max_steps=max_steps, twins=twins, sample=sample)
+                         max_steps=max_steps, twins=twins, sample=sample, resume=resume)
         for s in summaries:
             report.write(f"{s.path}: {s.status}, {s.steps} steps, {s.wall_seconds:.1f} s")
     for s in summaries:
@@ -89,8 +95,10 @@ def run(
             typer.echo(f"wrote {fig}")
 
 
-def _run(sc, scenario: Path, path: Path, report, *, overwrite, plots, max_steps, twins, sample):
+def _run(sc, scenario: Path, path: Path, report, *, overwrite, plots, max_steps, twins, sample,
+         resume):
     """The run or twins behind ``run``; every failure is one line (logged, then exit status)."""
+    from crushsim.checkpoints import ResumeError
     from crushsim.runner import RunInterrupted, run_scenario, run_twins  # numba compiles on use
 
     def stop(message: str, code: int) -> None:
@@ -100,11 +108,11 @@ def _run(sc, scenario: Path, path: Path, report, *, overwrite, plots, max_steps,
     try:
         if twins:
             return run_twins(sc, path, overwrite=overwrite, plots=plots, max_steps=max_steps,
-                             progress=report)
+                             progress=report, resume=resume)
         return [run_scenario(sc, path, overwrite=overwrite, plots=plots, max_steps=max_steps,
-                             sample=sample, progress=report)]
+                             sample=sample, progress=report, resume=resume)]
     except (FileExistsError, PackingError, NotSettled, NotConsolidated, ConstructionError,
-            ScenarioError) as exc:
+            ScenarioError, ResumeError) as exc:
         stop(f"{scenario}: {exc}", 2)
     except UnstableRun as exc:
         stop(f"{scenario}: {exc}; the file {path} holds the run up to that point", 3)

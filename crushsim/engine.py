@@ -20,7 +20,7 @@ the system); it measures the time-integration error of the run.
 """
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Callable
 
 import numba
@@ -40,6 +40,13 @@ from crushsim.state import (Contacts, Disks, Walls, grow_pairs, grow_wall_pairs,
 PARALLEL_MIN_DISKS = 2000  # measured on the B1 bed: 1 thread wins below ~1800 disks (README)
 SORT_EVERY = 20_000  # steps between spatial sorts of the disk arrays (systems of that size)
 MAX_BREAK_OVERLAP = 1.0 / 6.0  # of the radius: a breaking disk's fragments must fit (_break)
+
+
+#: the scalar attributes of a Simulation that its state_dict carries (besides e0, driven_id and
+#: step_limit, which may be None)
+_SCALARS = ("step", "t", "kernel_seconds", "particle_steps", "dt_crit", "dt", "dt0", "dt_crit0",
+            "d_breakage", "mass_removed", "mass_added", "n_broken", "d_edits", "turns",
+            "records_bonds", "stage", "sorted_at", "calls")
 
 
 class UnstableRun(RuntimeError):
@@ -70,6 +77,14 @@ def clear_stop_requests() -> None:
 
 def stop_pending() -> bool:
     return bool(_stop_requests)
+
+
+@dataclass
+class Tally:
+    """A number a protocol's check carries from one check to the next (a streak, a peak);
+    register it with ``Simulation.keep`` so that checkpoints carry it too."""
+
+    value: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -179,6 +194,11 @@ class Simulation(Editing):
         self.sorted_at = self.step
         if disks.n >= PARALLEL_MIN_DISKS:
             self.sort_spatially()
+        # checkpoints (crushsim.checkpoints.Checkpoints or None): written from run(), and on a
+        # resume they replay the protocol's calls of run() up to the one that was under way
+        self.checkpoints = None
+        self.calls = 0  # calls of run() so far: how a replay finds its place
+        self.kept: dict[str, object] = {}  # protocol state that changes inside run(): keep()
 
     # --- set-up -------------------------------------------------------------------------------
     def _assign_strengths(self, lo: int, hi: int) -> None:
@@ -308,6 +328,63 @@ class Simulation(Editing):
                                        int(c.wp_count[0]), c.wp_disk, c.wp_wall, c.wp_fs, w.seg,
                                        w.kn, w.ks, self.params[L.PERIOD])
 
+    # --- checkpoint state ------------------------------------------------------------------------
+    def keep(self, name: str, obj):
+        """Register ``obj`` (a dataclass of numbers, strings and arrays) as protocol state that
+        changes while run() goes (a counter in an ``until`` check, what an ``observe`` or
+        ``on_turn`` updates): checkpoints save its fields and a resume restores them. Returns
+        ``obj``; a later call with the same name replaces the registration."""
+        self.kept[name] = obj
+        return obj
+
+    def state_dict(self) -> dict:
+        """Everything the future of the run depends on, as plain arrays and numbers: the disk,
+        wall and contact arrays at their full capacity, the step loop's parameters and books,
+        and the kept protocol state. Callables (observe, until, on_turn) are not in it: a resume
+        recreates them by replaying the protocol."""
+        scalars = {k: getattr(self, k) for k in _SCALARS}
+        scalars.update(e0=np.nan if self.e0 is None else self.e0,
+                       driven_id=-1 if self.driven_id is None else self.driven_id,
+                       step_limit=-1 if self.step_limit is None else self.step_limit)
+        return {
+            "disks": {f.name: getattr(self.disks, f.name) for f in fields(Disks)},
+            "walls": {f.name: getattr(self.walls, f.name) for f in fields(Walls)},
+            "contacts": {f.name: getattr(self.contacts, f.name) for f in fields(Contacts)},
+            "arrays": {k: getattr(self, k) for k in ("energy", "sample", "params", "iparams")},
+            "scalars": scalars,
+            "notes": dict(self.notes),
+            "kept": {name: {f.name: getattr(obj, f.name) for f in fields(obj)}
+                     for name, obj in self.kept.items()},
+        }
+
+    def restore(self, state: dict) -> None:
+        """Set this simulation to a ``state_dict``: arrays are set on the existing disk, wall and
+        contact objects (a protocol's local names for them stay valid), kept objects get their
+        fields back; nothing is rebuilt, so the run goes on exactly as it would have."""
+        for obj, saved in ((self.disks, state["disks"]), (self.walls, state["walls"]),
+                           (self.contacts, state["contacts"])):
+            for name, value in saved.items():
+                setattr(obj, name, value)
+        for name, value in state["arrays"].items():
+            setattr(self, name, value)
+        sc = dict(state["scalars"])
+        e0 = float(sc.pop("e0"))
+        self.e0 = None if np.isnan(e0) else e0
+        driven, limit = int(sc.pop("driven_id")), int(sc.pop("step_limit"))
+        self.driven_id = None if driven < 0 else driven
+        self.step_limit = None if limit < 0 else limit
+        for name, value in sc.items():
+            setattr(self, name, type(getattr(self, name))(value))
+        self.notes = dict(state["notes"])
+        missing = sorted(set(state["kept"]) - set(self.kept))
+        if missing:
+            raise RuntimeError(f"the checkpoint keeps protocol state {missing} that this replay "
+                               "did not register: it was written by other code")
+        for name, saved in state["kept"].items():
+            for key, value in saved.items():
+                setattr(self.kept[name], key, value)
+        self.__dict__.pop("_break_forces", None)  # caches of the state replaced
+
     # --- the loop -------------------------------------------------------------------------------
     def _advance(self, n_steps: int) -> None:
         d, w, c = self.disks, self.walls, self.contacts
@@ -411,9 +488,21 @@ class Simulation(Editing):
         """Advance up to ``max_steps`` steps; stop early, returning True, once ``until(sim)``
         holds at a check (every ``check_every`` steps, default the history interval)."""
         check = Every(check_every or self.history_every.interval)
-        target = self.step + max_steps
+        self.calls += 1
+        call, start, target = self.calls, self.step, self.step + max_steps
+        cp = self.checkpoints
+        if cp is not None and cp.replaying:  # a resume: this call done before, or under way
+            done, value = cp.replay(self, call, start, max_steps)
+            if done:
+                return value
+            target = value
+        finished = False
         while self.step < target:
+            if cp is not None and cp.due(self):
+                cp.save(self, call, start, target)
             if _stop_requests:
+                if cp is not None:  # so that --resume goes on from exactly here
+                    cp.save(self, call, start, target)
                 raise Interrupted(_stop_requests[-1])
             if self.step_limit is not None and self.step >= self.step_limit:
                 raise StepLimit(f"step limit {self.step_limit} reached")
@@ -428,8 +517,11 @@ class Simulation(Editing):
             if self.snapshot_every.due(self.step):
                 self.snapshot()
             if until is not None and check.due(self.step) and until(self):
-                return True
-        return False
+                finished = True
+                break
+        if cp is not None:
+            cp.called(self, call, start, finished)
+        return finished
 
     def _steps_to_limit(self) -> int:
         return self.step_limit - self.step if self.step_limit is not None else 1 << 62

@@ -9,6 +9,7 @@ to ``<name>_sample.h5``; each twin's ``/run`` attrs name the sample file and its
 """
 
 import dataclasses
+import shutil
 import signal
 import threading
 import time
@@ -18,7 +19,8 @@ from pathlib import Path
 
 from crushsim.engine import (Interrupted, Simulation, StepLimit, UnstableRun, clear_stop_requests,
                              request_stop, stop_pending)
-from crushsim.output.hdf5 import RunWriter
+from crushsim.checkpoints import Checkpoints, ResumeError, folder_of, resume_point
+from crushsim.output.hdf5 import RunWriter, read_attrs
 from crushsim.output.plots import plot_run
 from crushsim.output.states import file_digest, load_state, save_state
 from crushsim.output.xdmf import write_xdmf
@@ -77,12 +79,27 @@ class RunSummary:
 
 def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool = True,
                  max_steps: int | None = None, sample: Path | None = None,
-                 attrs: dict | None = None, progress=None) -> RunSummary:
+                 attrs: dict | None = None, progress=None, resume: bool = False,
+                 checkpoints: bool = True) -> RunSummary:
     """Run ``sc`` writing ``path``, from scratch or from a recorded ``sample``; ``max_steps``
-    caps the total steps (smoke runs); ``progress(sim)`` is called after every chunk. Raises
-    UnstableRun or RunInterrupted (Ctrl-C, SIGTERM) after closing the file."""
+    caps the total steps (smoke runs); ``progress(sim)`` is called after every chunk. With
+    ``checkpoints``, checkpoints every ``[output] checkpoint_every`` steps, which ``resume``
+    goes on from (see crushsim.checkpoints): a finished run is left as it is, one not begun is
+    begun. Raises UnstableRun or RunInterrupted (Ctrl-C, SIGTERM) after closing the file."""
     protocol = PROTOCOLS[sc.run.protocol]
     start = time.perf_counter()
+    folder = folder_of(path)
+    point = None
+    if resume and path.exists():
+        done = finished_run(path)
+        if done is not None:
+            return done
+        point = resume_point(folder, dump(sc))
+        if point is None:
+            raise ResumeError(f"{path} has no checkpoint to resume from (it stopped before the "
+                              f"first, which comes after [output] checkpoint_every = "
+                              f"{sc.output.checkpoint_every} steps); run it again with "
+                              "--overwrite")
     if sample is None:
         disks, walls = protocol.build(sc)
         resume = {}
@@ -93,27 +110,45 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
                       dt0=float(saved["dt0"]), energy=saved["energy"], e0=float(saved["e0"]),
                       d_edits=float(saved["d_edits"]), notes=saved["notes"],
                       dt_crit0=saved["dt_crit0"])
-    writer = RunWriter(path, dump(sc), {"name": sc.run.name, "protocol": sc.run.protocol,
-                                        "seed": sc.run.seed}, overwrite=overwrite)
-    status, failure, sim = "completed", None, None
+    if point is not None:
+        writer = RunWriter.reopen(path)
+    else:
+        writer = RunWriter(path, dump(sc), {"name": sc.run.name, "protocol": sc.run.protocol,
+                                            "seed": sc.run.seed}, overwrite=overwrite or resume)
+        shutil.rmtree(folder, ignore_errors=True)  # those of a run this one replaces
+    status, failure, sim, cp = "completed", None, None, None
+    ended, energy_error = False, float("nan")  # ended: the run is over (its checkpoints too)
     first_step = resume.get("step", 0)
     try:
         with stop_on_signals():
             sim = Simulation(sc, disks, walls, writer=writer, **resume)
             sim.progress = progress
             sim.step_limit = None if max_steps is None else first_step + max_steps
+            if checkpoints and sc.output.checkpoint_every > 0:
+                cp = Checkpoints(folder, sc.output.checkpoint_every, writer, dump(sc),
+                                 sim.step, point)
+                sim.checkpoints = cp
+            if point is not None:
+                sim.writer = None  # until the replay reaches the resume point
             (protocol.run if sample is None else protocol.load)(sim)
+            if cp is not None and cp.replaying:
+                raise ResumeError(f"the replay ended before it reached the checkpoint at step "
+                                  f"{point.step}: it was written by other code; run it again "
+                                  "with --overwrite")
+        ended = True
     except StepLimit:
-        status = "step limit reached"
+        status, ended = "step limit reached", True
     except UnstableRun as exc:
-        status, failure = "unstable", exc
+        status, failure, ended = "unstable", exc, True
     except (Interrupted, KeyboardInterrupt) as exc:
         status = "interrupted"
         where = f"at step {sim.step}, t = {sim.t:.6g} s" if sim is not None else "at the start"
+        then = ("; run it again with --resume to go on from there" if cp is not None
+                and not cp.replaying else "")
         failure = RunInterrupted(f"interrupted by {exc or 'SIGINT'} {where}; {path} holds the "
-                                 "run up to there")
+                                 f"run up to there{then}")
     finally:
-        if sim is not None:
+        if sim is not None and sim.writer is not None:  # (a replay that failed adds nothing)
             if sim.step > first_step and not sim.history_every.due(sim.step):
                 sim.record(check=False)
             if not sim.snapshot_every.due(sim.step):
@@ -125,8 +160,12 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
                 mass_conserved=bool(sc.breakage and sc.breakage.conserve_mass),
                 wall_seconds=time.perf_counter() - start, kernel_seconds=sim.kernel_seconds,
                 particle_steps=sim.particle_steps, dt0=sim.dt0, dt=sim.dt, dt_crit=sim.dt_crit, energy_error=energy_error,
-                message=str(failure) if failure else "", **sim.notes, **(attrs or {}))
+                message=str(failure) if failure else "",
+                resumed_at_step=point.step if point is not None else -1,
+                **sim.notes, **(attrs or {}))
         writer.close()
+        if cp is not None and ended:
+            cp.remove()
         write_xdmf(path)  # lets ParaView open the snapshots
     figures = tuple(plot_run(path, path.parent)) if plots and status != "interrupted" else ()
     if failure is not None:
@@ -135,6 +174,24 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
                       particle_steps=sim.particle_steps, n_broken=sim.n_broken, wall_seconds=time.perf_counter() - start,
                       kernel_seconds=sim.kernel_seconds, energy_error=energy_error,
                       figures=figures)
+
+
+FINAL = ("completed", "step limit reached", "unstable")  # /run status of a run that is over
+
+
+def finished_run(path: Path) -> RunSummary | None:
+    """The summary of the run in ``path`` if it is over (None if it stopped midway)."""
+    try:
+        run = read_attrs(path, "run")
+    except (KeyError, OSError):
+        return None
+    if run.get("status") not in FINAL:
+        return None
+    return RunSummary(path=path, status=run["status"], steps=int(run["steps"]),
+                      n_disks=int(run["n_disks"]), particle_steps=int(run["particle_steps"]),
+                      n_broken=int(run["n_broken"]), wall_seconds=float(run["wall_seconds"]),
+                      kernel_seconds=float(run["kernel_seconds"]),
+                      energy_error=float(run["energy_error"]), figures=())
 
 
 def record_sample(sc: Scenario, path: Path, progress=None) -> Path:
@@ -165,17 +222,22 @@ def twin_attrs(sc: Scenario, sample: Path) -> dict:
 
 
 def run_twins(sc: Scenario, path: Path, overwrite: bool = False, plots: bool = True,
-              max_steps: int | None = None, progress=None) -> list[RunSummary]:
+              max_steps: int | None = None, progress=None,
+              resume: bool = False) -> list[RunSummary]:
     """The crushable run (``path``) and its unbreakable twin (``<stem>_unbreakable.h5``) from
-    one recorded sample (``<stem>_sample.h5``)."""
+    one recorded sample (``<stem>_sample.h5``); ``resume`` keeps a recorded sample and resumes
+    (or leaves, if finished) each twin."""
     if sc.breakage is None:
         raise ScenarioError("--twins needs a [breakage] table: the scenario is unbreakable "
                             "already; add [breakage] or run without --twins")
     twin = path.with_name(f"{path.stem}_unbreakable{path.suffix}")
     for p in (path, twin):
-        if p.exists() and not overwrite:
-            raise FileExistsError(f"{p} already exists; pass --overwrite to replace it")
-    sample = record_sample(sc, path.with_name(f"{path.stem}_sample{path.suffix}"), progress)
+        if p.exists() and not (overwrite or resume):
+            raise FileExistsError(f"{p} already exists; pass --overwrite to replace it or "
+                                  "--resume to go on with it")
+    sample = path.with_name(f"{path.stem}_sample{path.suffix}")
+    if not (resume and sample.is_file()):
+        record_sample(sc, sample, progress)
     return [run_scenario(scenario, target, overwrite=overwrite, plots=plots, max_steps=max_steps,
-                         sample=sample, progress=progress)
+                         sample=sample, progress=progress, resume=resume)
             for scenario, target in ((sc, path), (dataclasses.replace(sc, breakage=None), twin))]

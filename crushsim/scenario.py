@@ -25,7 +25,8 @@ the defaults; a protocol table ([oedometer]) is required exactly when run.protoc
                 threads = 0 (0: all of numba's threads above PARALLEL_MIN_DISKS disks)
     [settle]    ratio = 1e-3 (mean unbalanced / mean contact force at quiescence);
                 max_steps = 2000000, check_every = 1000 [steps]
-    [output]    history_every = 200, snapshot_every = 20000 [steps]
+    [output]    history_every = 200, snapshot_every = 20000, checkpoint_every = 100000 (0: none)
+                [steps]
     [oedometer] wall_speed = "1e-7 m/step"; stop_force > 0 [N] and/or stop_strain in (0, 1)
                 (axial strain); gap_over_radius = 0.5 [mean radii above the highest disk]
     [direct_shear] normal_force [N] (required); shear_speed = "5e-8 m/step";
@@ -215,6 +216,8 @@ class Output:
     """[output]: how often the writers run."""
     history_every: int = _key("steps between history samples", 200, ge=1)
     snapshot_every: int = _key("steps between particle snapshots", 20_000, ge=1)
+    checkpoint_every: int = _key("steps between checkpoints, which `run --resume` continues "
+                                 "from (0: none)", 100_000, ge=0)
 
 
 @dataclass(frozen=True)

@@ -173,6 +173,52 @@ class RunWriter:
             ds[n:] = arr
         self.flush()
 
+    # -- checkpoints: what the file holds, and cutting it back to that ------------------------
+
+    @classmethod
+    def reopen(cls, path: Path, *, flush_seconds: float = 1.0) -> RunWriter:
+        """Open an existing run file to go on writing it; ``truncate`` then sets where."""
+        self = cls.__new__(cls)
+        self.path = Path(path)
+        self._file = h5py.File(self.path, "r+")
+        self._history_keys, self._n_history, self._pending = None, 0, []
+        self._flush_seconds, self._last_flush = flush_seconds, time.monotonic()
+        self._n_snapshots, self._tables = 0, {}
+        return self
+
+    def counts(self) -> dict:
+        """What the file holds (all pending rows written): history rows and their keys in order,
+        snapshots, and the rows and columns of each table."""
+        self.flush()
+        return {"history": self._n_history, "history_keys": list(self._history_keys or ()),
+                "snapshots": self._n_snapshots,
+                "tables": {name: [list(cols), int(self._file[name][cols[0]].shape[0])]
+                           for name, cols in self._tables.items()}}
+
+    def truncate(self, counts: dict) -> None:
+        """Cut the file back to ``counts`` (from ``counts()``): later history rows, snapshots,
+        table rows and tables are removed, and writing goes on from there."""
+        f = self._file
+        keys = tuple(counts["history_keys"])
+        if HISTORY in f and not keys:
+            del f[HISTORY]
+        for key in keys:
+            f[HISTORY][key].resize((counts["history"],))
+        self._history_keys, self._n_history, self._pending = (keys or None), counts["history"], []
+        for name in _snapshot_names(f)[counts["snapshots"]:]:
+            del f[SNAPSHOTS][name]
+        self._n_snapshots = counts["snapshots"]
+        for name in _tables_in(f):
+            if name not in counts["tables"]:
+                del f[name]
+        self._tables = {}
+        for name, (cols, rows) in counts["tables"].items():
+            for key in cols:
+                ds = f[name][key]
+                ds.resize((rows,) + ds.shape[1:])
+            self._tables[name] = tuple(cols)
+        self.flush()
+
     # -- attributes, closing ---------------------------------------------------------------
 
     def set_attrs(self, group: str, **attrs) -> None:
@@ -204,6 +250,21 @@ def read_history(path: Path) -> dict[str, np.ndarray]:
         if HISTORY not in f:
             return {}
         return {key: ds[()] for key, ds in f[HISTORY].items()}
+
+
+def _tables_in(f: h5py.File) -> list[str]:
+    """Names of the tables ``write_table`` made: groups of resizable datasets outside history
+    and snapshots."""
+    found = []
+
+    def visit(name, obj):
+        if (isinstance(obj, h5py.Group) and name.split("/")[0] not in (HISTORY, SNAPSHOTS)
+                and len(obj) and all(isinstance(v, h5py.Dataset) and v.maxshape[0] is None
+                                     for v in obj.values())):
+            found.append(name)
+
+    f.visititems(visit)
+    return found
 
 
 def _snapshot_names(f: h5py.File) -> list[str]:

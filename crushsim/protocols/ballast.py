@@ -78,7 +78,7 @@ def sleeper_segments(cfg) -> list:
 
 def prepare(sim: Simulation) -> None:
     sc, cfg = sim.sc, sim.sc.ballast
-    test = Cycles(reference=np.nan)
+    test = sim.keep("cycles", Cycles(reference=np.nan))  # observe() updates it
     sim.observe = lambda s: observe(test, s)
     settle(sim)
     sim.notes.update(compact_to_force(sim, cfg.compact_speed.per_second(sim.dt0), cfg.compact_to))
@@ -103,7 +103,7 @@ def prepare(sim: Simulation) -> None:
 
 def load(sim: Simulation) -> None:
     cfg = sim.sc.ballast
-    test = Cycles(reference=float(sim.notes["reference_level"]), stage=1)
+    test = sim.keep("cycles", Cycles(reference=float(sim.notes["reference_level"]), stage=1))
     sim.observe = lambda s: observe(test, s)
     def turned(s: Simulation) -> None:
         if s.walls.cycle[s.walls.body_index(SLEEPERS), 5] < 0:  # turned back at the top force

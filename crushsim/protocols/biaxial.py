@@ -32,7 +32,7 @@ import numpy as np
 
 from crushsim.analysis import geometry
 from crushsim.build.packing import random_sample
-from crushsim.engine import Simulation
+from crushsim.engine import Simulation, Tally
 from crushsim.protocols.consolidate import NotConsolidated
 from crushsim.protocols.platen import place_above
 from crushsim.protocols.settle import settle
@@ -106,14 +106,14 @@ def reach(sim: Simulation, test: Test, sigma: float, tolerance: float, checks: i
           max_steps: int = 3_000_000) -> None:
     """Hold the isotropic stress ``sigma`` until every servo is within ``tolerance``."""
     test.sigma = sigma
-    held = [0]
+    held = sim.keep("reach", Tally())
 
     def steady(s: Simulation) -> bool:
         hold(s, sigma)
         ok = all(abs(s.servo_force(b) / s.walls.servo_force[s.walls.body_index(b)] - 1.0)
                  < tolerance for b in SERVOS)
-        held[0] = held[0] + 1 if ok else 0
-        return held[0] >= checks
+        held.value = held.value + 1 if ok else 0
+        return held.value >= checks
 
     hold(sim, sigma)
     if not sim.run(max_steps, until=steady):

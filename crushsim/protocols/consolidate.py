@@ -1,6 +1,6 @@
 """Consolidation: run a servo-controlled body until it holds its target force."""
 
-from crushsim.engine import Simulation
+from crushsim.engine import Simulation, Tally
 
 
 class NotConsolidated(RuntimeError):
@@ -11,13 +11,13 @@ def consolidate(sim: Simulation, body: str, force: float, tolerance: float,
                 checks: int = 10, max_steps: int = 2_000_000) -> None:
     """Run until the servo force on ``body`` stays within ``tolerance`` of ``force`` for
     ``checks`` successive history samples."""
-    held = [0]
+    held = sim.keep("consolidate", Tally())
     sim.begin_stage(f"consolidate to {force:g} N")
 
     def steady(s: Simulation) -> bool:
         ok = abs(s.servo_force(body) / force - 1.0) < tolerance
-        held[0] = held[0] + 1 if ok else 0
-        return held[0] >= checks
+        held.value = held.value + 1 if ok else 0
+        return held.value >= checks
 
     if not sim.run(max_steps, until=steady):
         raise NotConsolidated(

@@ -17,7 +17,7 @@ import numpy as np
 from crushsim.breakage import strengths
 from crushsim.build.packing import random_sample
 from crushsim.build.walls import open_box
-from crushsim.engine import Simulation
+from crushsim.engine import Simulation, Tally
 from crushsim.protocols.platen import place_above
 from crushsim.scenario import Breakage
 from crushsim.state import THICKNESS, make_disks, make_walls
@@ -73,10 +73,10 @@ def compact(sim: Simulation, speed: float, until, width: float, check_every: int
     b = sim.walls.body_index(PLATEN)
     sim.walls.vel[b] = (0.0, -speed)
     sim.begin_stage("compaction")
-    peak = [0.0]
+    peak = sim.keep("compaction_peak", Tally())
 
     def reached(s: Simulation) -> bool:
-        peak[0] = max(peak[0], float(s.walls.body_force(PLATEN)[1]))
+        peak.value = max(peak.value, float(s.walls.body_force(PLATEN)[1]))
         return until(s)
 
     budget = int(start / (speed * sim.dt0)) * 50 + 1  # room for breakage to shrink dt
@@ -89,7 +89,7 @@ def compact(sim: Simulation, speed: float, until, width: float, check_every: int
     sim.walls.vel[b] = (0.0, speed)
     sim.run(budget, until=lambda s: s.walls.body_force(PLATEN)[1] <= 0.0, check_every=10)
     sim.remove_body(PLATEN)
-    return {"compaction_travel": start - bottom, "compaction_peak_force": peak[0],
+    return {"compaction_travel": start - bottom, "compaction_peak_force": peak.value,
             "compaction_force_ratio": ratio}
 
 

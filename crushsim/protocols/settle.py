@@ -6,7 +6,7 @@ forces plus weight) divided by the mean contact force stays below ``[settle] rat
 catch a creeping pile in a quiet moment). With no contact at all the ratio is infinite.
 """
 
-from crushsim.engine import Simulation
+from crushsim.engine import Simulation, Tally
 
 
 class NotSettled(RuntimeError):
@@ -21,11 +21,11 @@ def settle(sim: Simulation) -> int:
     cfg = sim.sc.settle
     sim.begin_stage("settle")
     start = sim.step
-    streak = [0]
+    streak = sim.keep("settle", Tally())
 
     def quiet_now(s: Simulation) -> bool:
-        streak[0] = streak[0] + 1 if s.unbalanced_ratio() < cfg.ratio else 0
-        return streak[0] >= QUIET_CHECKS
+        streak.value = streak.value + 1 if s.unbalanced_ratio() < cfg.ratio else 0
+        return streak.value >= QUIET_CHECKS
 
     quiet = sim.run(cfg.max_steps, until=quiet_now, check_every=cfg.check_every)
     if not quiet:

@@ -1,0 +1,206 @@
+"""Checkpoints of a run, and resuming from them (``crushsim run --resume``).
+
+A run's checkpoints live in the folder ``<run file stem>.checkpoints`` beside the run file:
+
+``latest.h5``
+    the state in the middle of a call of ``Simulation.run``, written every ``[output]
+    checkpoint_every`` steps and when Ctrl-C or SIGTERM stops the run; each replaces the last.
+``call_NNNNNN.h5``
+    the state at the end of call N of ``Simulation.run``, for every call of at least a tenth of
+    the checkpoint interval; all are kept until the run ends.
+
+Each holds ``Simulation.state_dict()`` (every array at full capacity, the books, the protocol
+state registered with ``Simulation.keep``) and, as attrs, where in the run it was taken and how
+many history rows, snapshots and table rows the run file held then. Every file is written under
+a temporary name and renamed when complete, so a kill never leaves half a checkpoint.
+
+A protocol is Python code that calls ``Simulation.run`` between its own steps (placing a wall,
+deleting disks), and its local variables are not state that can be saved. A resume therefore
+replays the protocol from the run's start (the built scene or the recorded sample) with the run
+file detached: a call that has an end-of-call checkpoint is not computed but set to its saved
+end state; a short call without one is computed again; at the call under way at the last
+checkpoint, the saved state is set, the run file is cut back to what it held then and attached,
+and the run goes on. The code between calls sees the same state as the first time, so it does
+the same, and the finished file equals an uninterrupted run's dataset for dataset.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from crushsim import __version__
+
+LATEST = "latest.h5"
+ENTRY = "call_{:06d}.h5"
+ENTRY_PATTERN = re.compile(r"call_(\d{6})\.h5$")
+ENTRY_FRACTION = 10  # calls of at least interval / ENTRY_FRACTION steps get an end checkpoint
+
+
+class ResumeError(RuntimeError):
+    """A run cannot be resumed (no checkpoint, another scenario, diverging replay)."""
+
+
+def folder_of(run_file: Path) -> Path:
+    return run_file.with_name(f"{run_file.stem}.checkpoints")
+
+
+# --- files ----------------------------------------------------------------------------------------
+
+def _plain(value):
+    return value.item() if isinstance(value, np.generic) else value
+
+
+def write_state(path: Path, state: dict, meta: dict) -> None:
+    """``state`` (a Simulation.state_dict) and ``meta`` into ``path``, atomically."""
+    partial = path.with_name(path.name + ".partial")
+    with h5py.File(partial, "w") as f:
+        f.attrs["meta"] = json.dumps(meta)
+        for part in ("disks", "walls", "contacts", "arrays"):
+            g = f.create_group(part)
+            for name, value in state[part].items():
+                if isinstance(value, np.ndarray):
+                    g.create_dataset(name, data=value, compression="gzip" if value.size > 1000
+                                     else None, compression_opts=1 if value.size > 1000 else None)
+                else:  # n, body_names
+                    g.attrs[name] = json.dumps(value)
+        f.attrs["scalars"] = json.dumps({k: _plain(v) for k, v in state["scalars"].items()})
+        f.attrs["notes"] = json.dumps({k: _plain(v) for k, v in state["notes"].items()})
+        kept = f.create_group("kept")
+        for name, obj in state["kept"].items():
+            g = kept.create_group(name)
+            for key, value in obj.items():
+                if isinstance(value, np.ndarray):
+                    g.create_dataset(key, data=value)
+                else:
+                    g.attrs[key] = json.dumps(_plain(value))
+    os.replace(partial, path)
+
+
+def read_state(path: Path) -> tuple[dict, dict]:
+    """(state, meta) of a checkpoint file."""
+    with h5py.File(path, "r") as f:
+        state = {}
+        for part in ("disks", "walls", "contacts", "arrays"):
+            g = f[part]
+            state[part] = {k: ds[()] for k, ds in g.items()}
+            state[part].update({k: json.loads(v) for k, v in g.attrs.items()})
+        state["scalars"] = json.loads(f.attrs["scalars"])
+        state["notes"] = json.loads(f.attrs["notes"])
+        state["kept"] = {name: {**{k: ds[()] for k, ds in g.items()},
+                                **{k: json.loads(v) for k, v in g.attrs.items()}}
+                         for name, g in f["kept"].items()}
+        meta = json.loads(f.attrs["meta"])
+    return state, meta
+
+
+def read_meta(path: Path) -> dict:
+    with h5py.File(path, "r") as f:
+        return json.loads(f.attrs["meta"])
+
+
+# --- where to resume --------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class ResumePoint:
+    """The last checkpoint of a run: call ``call``, in its middle or at its ``end``."""
+
+    call: int
+    end: bool
+    path: Path
+    step: int
+    entries: dict[int, Path]  # end-of-call checkpoints before it
+
+
+def resume_point(folder: Path, scenario_toml: str) -> ResumePoint | None:
+    """The latest checkpoint in ``folder`` (None if there is none); refuses one written for
+    another scenario."""
+    if not folder.is_dir():
+        return None
+    candidates = [(int(m.group(1)), True, p) for p in folder.iterdir()
+                  if (m := ENTRY_PATTERN.match(p.name))]
+    if (folder / LATEST).is_file():
+        candidates.append((read_meta(folder / LATEST)["call"], False, folder / LATEST))
+    if not candidates:
+        return None
+    call, end, path = max(candidates, key=lambda c: (c[0], c[1]))
+    meta = read_meta(path)
+    if meta["scenario"] != scenario_toml:
+        raise ResumeError(f"the checkpoints in {folder} were written for another scenario (the "
+                          "scenario file changed since); run it again with --overwrite")
+    entries = {c: p for c, e, p in candidates if e and c < call}
+    return ResumePoint(call=call, end=end, path=path, step=int(meta["step"]), entries=entries)
+
+
+# --- while the run goes ------------------------------------------------------------------------------
+
+class Checkpoints:
+    """``Simulation.checkpoints``: writes a run's checkpoints and, given a ``ResumePoint``,
+    replays the run up to it (``replaying`` until then). ``writer`` is the run file's
+    ``RunWriter``; while replaying, the simulation has none."""
+
+    def __init__(self, folder: Path, interval: int, writer, scenario_toml: str,
+                 start_step: int, point: ResumePoint | None = None):
+        self.folder = folder
+        self.interval = interval
+        self.entry_steps = max(interval // ENTRY_FRACTION, 1)
+        self.writer = writer
+        self.scenario_toml = scenario_toml
+        self.last_step = start_step
+        self.point = point
+        self.replaying = point is not None
+        folder.mkdir(parents=True, exist_ok=True)
+
+    def due(self, sim) -> bool:
+        return not self.replaying and sim.step - self.last_step >= self.interval
+
+    def _write(self, path: Path, sim, **where) -> None:
+        meta = {"scenario": self.scenario_toml, "crushsim_version": __version__, "step": sim.step,
+                "counts": self.writer.counts(), **where}
+        write_state(path, sim.state_dict(), meta)
+        self.last_step = sim.step
+
+    def save(self, sim, call: int, start: int, target: int) -> None:
+        """The checkpoint in the middle of call ``call`` (begun at step ``start``, to end at
+        ``target``)."""
+        if not self.replaying:  # (the file and the state are not yet those of the run)
+            self._write(self.folder / LATEST, sim, call=call, start=start, target=target)
+
+    def called(self, sim, call: int, start: int, finished: bool) -> None:
+        """Call ``call`` of run() returned ``finished``: an end checkpoint if it was long."""
+        if not self.replaying and sim.step - start >= self.entry_steps:
+            self._write(self.folder / ENTRY.format(call), sim, call=call, start=start,
+                        returned=finished)
+
+    def replay(self, sim, call: int, start: int, max_steps: int) -> tuple[bool, int | bool]:
+        """Call ``call`` of run() during a replay: (True, what it returned) when it is set to its
+        saved end, or (False, the step it is to run to) when it is to be computed, again (before
+        the resume point) or on from the resume point (which ends the replay)."""
+        p = self.point
+        if call < p.call and call not in p.entries:
+            return False, start + max_steps
+        path = p.path if call == p.call else p.entries[call]
+        state, meta = read_state(path)
+        if meta["call"] != call or meta["start"] != start:
+            raise ResumeError(f"the replay reached call {call} of the step loop at step {start}, "
+                              f"but {path} was taken in call {meta['call']} begun at step "
+                              f"{meta['start']}: it was written by other code; run it again "
+                              "with --overwrite")
+        sim.restore(state)
+        if call == p.call:
+            self.writer.truncate(meta["counts"])
+            sim.writer = self.writer
+            self.replaying = False
+            self.last_step = sim.step
+        return ("returned" in meta), meta.get("returned", meta.get("target"))
+
+    def remove(self) -> None:
+        """The run is over: its checkpoints are no longer needed."""
+        shutil.rmtree(self.folder, ignore_errors=True)
