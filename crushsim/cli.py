@@ -22,6 +22,8 @@ app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="crushsim: 2D DEM of crushable granular materials.")
 
 ScenarioFile = Annotated[Path, typer.Argument(help="scenario TOML file", show_default=False)]
+Settings = Annotated[list[str] | None, typer.Option(
+    "--set", help="override a scenario key, table.key=value (TOML value), repeatable")]
 
 
 def fail(message: str, code: int) -> None:
@@ -29,9 +31,10 @@ def fail(message: str, code: int) -> None:
     raise typer.Exit(code)
 
 
-def read(path: Path):
+def read(path: Path, settings: list[str] | None = None):
+    """The scenario in ``path`` with ``--set`` overrides; a bad one ends with exit status 2."""
     try:
-        return load(path)
+        return with_settings(load(path), settings) if settings else load(path)
     except ScenarioError as exc:
         fail(str(exc), 2)
 
@@ -59,15 +62,16 @@ def run(
         help="go on from the last checkpoint of an interrupted or killed run (one finished is "
              "left as it is, one not begun is begun)")] = False,
     unbreakable: Annotated[bool, typer.Option(
-        help="run the scenario with its [breakage] table left out (the unbreakable twin)")] = False,
+        help="run the scenario with its breakage table left out (the unbreakable twin)")] = False,
     quiet: Annotated[bool, typer.Option(help="no progress line (the log file is still written)")
                      ] = False,
+    settings: Settings = None,
 ) -> None:
     """Run a scenario: HDF5 history and snapshots, then PNG figures; a progress line on the
     terminal and a log <output>.log beside the output."""
     from crushsim.progress import Reporter
 
-    sc = read(scenario)
+    sc = read(scenario, settings)
     if resume and overwrite:
         fail("--resume and --overwrite contradict each other: --resume goes on with the file, "
              "--overwrite starts it again; give one of them", 2)
@@ -131,13 +135,14 @@ def sample(
     overwrite: Annotated[bool, typer.Option(help="replace an existing sample file")] = False,
     quiet: Annotated[bool, typer.Option(help="no progress line (the log file is still written)")
                      ] = False,
+    settings: Settings = None,
 ) -> None:
     """Record the sample both twins start from (the protocol's preparation, breakage off), so
     that `run --sample` and `run --unbreakable --sample` can run the twins as separate jobs."""
     from crushsim.progress import Reporter
     from crushsim.runner import RunInterrupted, record_sample
 
-    sc = read(scenario)
+    sc = read(scenario, settings)
     path = output or Path("results") / f"{sc.run.name}_sample.h5"
     if path.exists() and not overwrite:
         fail(f"{path} already exists; pass --overwrite to replace it", 2)
@@ -190,19 +195,14 @@ def study(
     scenario: ScenarioFile,
     out: Annotated[Path | None, typer.Option("--out", help="folder to write into [default: "
                                              "results/study_<run.name>]")] = None,
-    settings: Annotated[list[str] | None, typer.Option(
-        "--set", help="override a scenario key, table.key=value (TOML value), repeatable")] = None,
+    settings: Settings = None,
 ) -> None:
     """Error against run time: the timestep, loading speed, mass scaling and comminution limit
     ladders from one recorded sample against the finest run; study.md, study.json, study.png."""
     from crushsim.accuracy import run_study
     from crushsim.runner import RunInterrupted
 
-    sc = read(scenario)
-    try:
-        sc = with_settings(sc, settings or [])
-    except ScenarioError as exc:
-        fail(str(exc), 2)
+    sc = read(scenario, settings)
     folder = out or Path("results") / f"study_{sc.run.name}"
     try:
         result = run_study(sc, folder, progress=lambda m: typer.echo(m, err=True))

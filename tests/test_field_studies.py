@@ -34,12 +34,17 @@ SHRINK = {
 }
 
 
-def shrunk(name: str):
+def shrunk_text(name: str) -> str:
+    """The scenario file of a field study, shrunk to seconds."""
     text = (ROOT / "scenarios" / f"{name}.toml").read_text()
     for old, new in SHRINK[name] + QUICK:
         assert old in text, old
         text = text.replace(old, new, 1)
-    return loads(text)
+    return text
+
+
+def shrunk(name: str):
+    return loads(shrunk_text(name))
 
 
 @pytest.fixture(scope="module")
