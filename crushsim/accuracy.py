@@ -27,10 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from crushsim.analysis import grading
-from crushsim.analysis.report import json_safe, material_radii, open_run, study_summary
+from crushsim.analysis.report import headlines, json_safe, open_run
 from crushsim.engine import UnstableRun
-from crushsim.output.hdf5 import read_snapshot, read_table
 from crushsim.output.plots import save_figure
 from crushsim.output.report_figures import work_precision_figure
 from crushsim.runner import record_sample, run_scenario
@@ -84,39 +82,6 @@ def variants(sc: Scenario) -> list[Variant]:
         out.append(Variant("mass scaling", "on", _with(ref, "breakage", mass_scaling=True)))
         out += [Variant("comminution", label, _with(ref, "breakage", min_radius_over_radius=v))
                 for label, v in COMMINUTION if v != ref.breakage.min_radius_over_radius]
-    return out
-
-
-def headlines(path: Path) -> dict[str, float]:
-    """The study's headline figures of one run file."""
-    rf = open_run(path)
-    study = study_summary(rf)
-    out: dict[str, float] = {}
-    p = rf.protocol
-    events = read_table(path, "events/breakage")
-    if events is not None and len(events["step"]) and p == "oedometer":
-        out["first_break_top_force"] = float(np.interp(events["step"].min(), rf.history["step"],
-                                                       rf.history["top_force"]))
-    if p == "oedometer" and "yield" in study:
-        out["yield_stress"] = study["yield"]["stress"]
-    if p in ("direct_shear", "ring_shear"):
-        out["peak_friction"] = study["friction"]["peak"]
-        out["residual_friction"] = study["friction"]["residual"]
-    if p == "biaxial":
-        out["phi_deg"] = study["phi_deg"]
-    if p == "pile":
-        out["peak_tip_force"] = study["tip_force"]["peak"]
-        out["mean_tip_force"] = study["tip_force"]["mean"]
-    if p == "footing":
-        out["bearing_capacity"] = study["bearing_capacity"]["q_ult"]
-    if p == "ballast":
-        out["permanent_deformation"] = study["permanent_deformation_final"]
-    if p == "pavement":
-        settlement = study["surface_settlement"]
-        out["surface_settlement"] = float(settlement[-1]) if len(settlement) else math.nan
-    if rf.scenario.breakage is not None and rf.snapshots:
-        out["final_fractal_dimension"] = grading.fractal_fit(
-            material_radii(read_snapshot(path, -1))).D
     return out
 
 

@@ -26,17 +26,13 @@ the same, and the finished file equals an uninterrupted run's dataset for datase
 
 from __future__ import annotations
 
-import json
-import os
 import re
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
-import h5py
-import numpy as np
-
 from crushsim import __version__
+from crushsim.output.checkpoints import read_meta, read_state, write_state
 
 LATEST = "latest.h5"
 ENTRY = "call_{:06d}.h5"
@@ -50,60 +46,6 @@ class ResumeError(RuntimeError):
 
 def folder_of(run_file: Path) -> Path:
     return run_file.with_name(f"{run_file.stem}.checkpoints")
-
-
-# --- files ----------------------------------------------------------------------------------------
-
-def _plain(value):
-    return value.item() if isinstance(value, np.generic) else value
-
-
-def write_state(path: Path, state: dict, meta: dict) -> None:
-    """``state`` (a Simulation.state_dict) and ``meta`` into ``path``, atomically."""
-    partial = path.with_name(path.name + ".partial")
-    with h5py.File(partial, "w") as f:
-        f.attrs["meta"] = json.dumps(meta)
-        for part in ("disks", "walls", "contacts", "arrays"):
-            g = f.create_group(part)
-            for name, value in state[part].items():
-                if isinstance(value, np.ndarray):
-                    g.create_dataset(name, data=value, compression="gzip" if value.size > 1000
-                                     else None, compression_opts=1 if value.size > 1000 else None)
-                else:  # n, body_names
-                    g.attrs[name] = json.dumps(value)
-        f.attrs["scalars"] = json.dumps({k: _plain(v) for k, v in state["scalars"].items()})
-        f.attrs["notes"] = json.dumps({k: _plain(v) for k, v in state["notes"].items()})
-        kept = f.create_group("kept")
-        for name, obj in state["kept"].items():
-            g = kept.create_group(name)
-            for key, value in obj.items():
-                if isinstance(value, np.ndarray):
-                    g.create_dataset(key, data=value)
-                else:
-                    g.attrs[key] = json.dumps(_plain(value))
-    os.replace(partial, path)
-
-
-def read_state(path: Path) -> tuple[dict, dict]:
-    """(state, meta) of a checkpoint file."""
-    with h5py.File(path, "r") as f:
-        state = {}
-        for part in ("disks", "walls", "contacts", "arrays"):
-            g = f[part]
-            state[part] = {k: ds[()] for k, ds in g.items()}
-            state[part].update({k: json.loads(v) for k, v in g.attrs.items()})
-        state["scalars"] = json.loads(f.attrs["scalars"])
-        state["notes"] = json.loads(f.attrs["notes"])
-        state["kept"] = {name: {**{k: ds[()] for k, ds in g.items()},
-                                **{k: json.loads(v) for k, v in g.attrs.items()}}
-                         for name, g in f["kept"].items()}
-        meta = json.loads(f.attrs["meta"])
-    return state, meta
-
-
-def read_meta(path: Path) -> dict:
-    with h5py.File(path, "r") as f:
-        return json.loads(f.attrs["meta"])
 
 
 # --- where to resume --------------------------------------------------------------------------------

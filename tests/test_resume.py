@@ -189,7 +189,7 @@ def test_resume_without_a_checkpoint_or_with_another_scenario_says_what_to_do(tm
     args = ["run", str(scenario), "-o", str(path), "--quiet", "--resume"]
     none = runner.invoke(app, [*args, "--set", "output.checkpoint_every=0"])
     assert none.exit_code == 2 and "no checkpoint" in none.output and "--overwrite" in none.output
-    sc = with_settings(loads(SHORT), [f"output.checkpoint_every=1000"])
+    sc = with_settings(loads(SHORT), ["output.checkpoint_every=1000"])
     with pytest.raises(RunInterrupted):
         run_scenario(sc, path, overwrite=True, plots=False, progress=stop_at(3000))
     other = runner.invoke(app, [*args, "--set", "direct_shear.normal_force=2e4"])

@@ -242,6 +242,39 @@ def summarize(rf: RunFile, cutoff: float) -> dict:
     })
 
 
+def headlines(path: Path) -> dict[str, float]:
+    """The study's headline figures of one run file (the error study's and a sweep's columns)."""
+    rf = open_run(path)
+    study = study_summary(rf)
+    out: dict[str, float] = {}
+    p = rf.protocol
+    events = read_table(path, "events/breakage")
+    if events is not None and len(events["step"]) and p == "oedometer":
+        out["first_break_top_force"] = float(np.interp(events["step"].min(), rf.history["step"],
+                                                       rf.history["top_force"]))
+    if p == "oedometer" and "yield" in study:
+        out["yield_stress"] = study["yield"]["stress"]
+    if p in ("direct_shear", "ring_shear"):
+        out["peak_friction"] = study["friction"]["peak"]
+        out["residual_friction"] = study["friction"]["residual"]
+    if p == "biaxial":
+        out["phi_deg"] = study["phi_deg"]
+    if p == "pile":
+        out["peak_tip_force"] = study["tip_force"]["peak"]
+        out["mean_tip_force"] = study["tip_force"]["mean"]
+    if p == "footing":
+        out["bearing_capacity"] = study["bearing_capacity"]["q_ult"]
+    if p == "ballast":
+        out["permanent_deformation"] = study["permanent_deformation_final"]
+    if p == "pavement":
+        settlement = study["surface_settlement"]
+        out["surface_settlement"] = float(settlement[-1]) if len(settlement) else math.nan
+    if rf.scenario.breakage is not None and rf.snapshots:
+        out["final_fractal_dimension"] = grading.fractal_fit(
+            material_radii(read_snapshot(path, -1))).D
+    return out
+
+
 # --- figures ----------------------------------------------------------------------------------
 def main_curve(rf: RunFile) -> tuple[np.ndarray, np.ndarray]:
     """The study's main curve (x, y) in the units of DEFORMATION and MAIN_CURVE; the ballast's
@@ -383,21 +416,24 @@ def analyze(paths: list[Path], out: Path, cutoff: float = grading.HARDIN_CUTOFF)
 
 
 def twin_pairs(runs: list[RunFile]) -> list[tuple[RunFile, RunFile]]:
-    """(crushable, unbreakable) pairs that started from the same recorded sample."""
-    by_sample: dict[str, dict[str, RunFile]] = {}
+    """(crushable, unbreakable) pairs of one scenario that started from the same recorded sample
+    (two scenarios may share a sample: ring_shear_150kN starts from ring_shear's)."""
+    by_sample: dict[tuple[str, str], dict[str, RunFile]] = {}
     for rf in runs:
         sha = rf.run.get("sample_sha256")
         if sha and rf.run.get("twin"):
-            by_sample.setdefault(sha, {})[rf.run["twin"]] = rf
+            by_sample.setdefault((sha, rf.scenario.run.name), {})[rf.run["twin"]] = rf
     return [(v["crushable"], v["unbreakable"]) for v in by_sample.values()
             if {"crushable", "unbreakable"} <= set(v)]
 
 
 def mohr_coulomb_envelopes(runs: list[RunFile], summaries: dict) -> dict:
-    """The Mohr-Coulomb envelope of the biaxial peaks, per twin variant, with two or more tests."""
+    """The Mohr-Coulomb envelope of the biaxial peaks, per twin variant, with two or more tests
+    (isotropic compressions, axial_strain = 0, have no peak and are left out)."""
     groups: dict[str, list[dict]] = {}
     for rf in runs:
-        if rf.protocol == "biaxial" and summaries[rf.path]["study"]:
+        if (rf.protocol == "biaxial" and rf.scenario.biaxial.axial_strain > 0
+                and summaries[rf.path]["study"]):
             groups.setdefault(rf.run.get("twin") or "single", []).append(summaries[rf.path]["study"])
     return {variant: strength.mohr_coulomb([s["sigma3"] for s in peaks],
                                            [s["sigma1"] for s in peaks])
