@@ -217,6 +217,36 @@ def study(
 
 
 @app.command()
+def sweep(
+    sweep_file: Annotated[Path, typer.Argument(help="sweep TOML file: [sweep] scenario, [set], "
+                                                    "[vary]", show_default=False)],
+    out: Annotated[Path | None, typer.Option("--out", help="folder to write into [default: "
+                                             "results/sweep_<file stem>]")] = None,
+    scheduler: Annotated[str | None, typer.Option(
+        help="run on this Dask cluster (dask.distributed scheduler address, e.g. "
+             "tcp://head:8786) instead of local processes")] = None,
+    workers: Annotated[int | None, typer.Option(
+        min=1, help="local processes at a time [default: the file's [sweep] workers]")] = None,
+    overwrite: Annotated[bool, typer.Option(
+        help="run every variant again (by default finished ones are skipped)")] = False,
+) -> None:
+    """Run every variant of a base scenario (lists, ranges, seeds), skip the finished ones, and
+    gather their headline figures into sweep.csv and sweep.png."""
+    from crushsim.sweep import SweepError, run_sweep
+
+    folder = out or Path("results") / f"sweep_{sweep_file.stem}"
+    try:
+        result = run_sweep(sweep_file, folder, scheduler=scheduler, workers=workers,
+                           overwrite=overwrite, progress=lambda m: typer.echo(m, err=True))
+    except SweepError as exc:
+        fail(str(exc), 2)
+    except OSError as exc:  # e.g. no scheduler at that address
+        fail(f"{sweep_file}: {exc}; check the --scheduler address or the --out folder", 2)
+    typer.echo(f"{result['ran']} variants run, {result['skipped']} already finished; wrote "
+               f"{result['csv']} and {result['figure']}")
+
+
+@app.command()
 def version() -> None:
     """Print the crushsim version."""
     typer.echo(__version__)

@@ -260,7 +260,10 @@ class Simulation(Editing):
     def set_threads(self) -> None:
         """Serial below PARALLEL_MIN_DISKS disks, where thread start-up costs more than it
         saves; otherwise [numerics] threads, 0 meaning all of numba's threads."""
-        wanted = self.sc.numerics.threads or numba.get_num_threads()
+        # asked always: it also starts numba's threading layer, which the compiled step loop
+        # links to; loaded from the cache without it, that loop crashes (seen with threads = 1)
+        available = numba.get_num_threads()
+        wanted = self.sc.numerics.threads or available
         auto = self.sc.numerics.threads == 0
         self.iparams[L.THREADS] = 1 if auto and self.disks.n < PARALLEL_MIN_DISKS else wanted
 

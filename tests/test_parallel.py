@@ -64,3 +64,20 @@ def test_spatial_sort_keeps_the_trajectory_and_the_shear_history(settled):
     resorted.run(500)
     np.testing.assert_allclose(by_id(resorted, resorted.disks.pos), by_id(plain, plain.disks.pos),
                                rtol=0, atol=1e-9 * R)
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_a_fresh_process_with_a_set_thread_count_runs(tmp_path, threads):
+    """A regression: with [numerics] threads set, numba's threading layer was never started, and
+    the step loop loaded from the compile cache crashed in its first call (SIGSEGV)."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    scenario = Path(__file__).parent.parent / "scenarios" / "direct_shear.toml"
+    done = subprocess.run([sys.executable, "-m", "crushsim", "run", str(scenario), "-o",
+                           str(tmp_path / "run.h5"), "--no-plots", "--quiet", "--max-steps",
+                           "2000", "--set", f"numerics.threads={threads}"],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert "step limit reached: 2000 steps" in done.stdout

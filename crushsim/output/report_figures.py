@@ -123,3 +123,29 @@ def work_precision_figure(rows: list[dict], title: str) -> Figure:
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
     return fig
+
+
+def sweep_figure(series: dict, x_key: str) -> Figure:
+    """A sweep's headline figures: one panel per figure, ``series[figure][label][x]`` the
+    values at x (several: the seeds), drawn as their mean with their range as error bars, one
+    line per label (a combination of the other varied keys)."""
+    names = sorted(series) or ["(no headline figure)"]
+    cols = min(3, len(names))
+    rows = math.ceil(len(names) / cols)
+    fig = Figure(figsize=(4.2 * cols, 3.4 * rows), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(rows, cols)).ravel()
+    for ax, name in zip(axes, names):
+        for label, points in series.get(name, {}).items():
+            xs = sorted(points)
+            mean = np.array([np.mean(points[x]) for x in xs])
+            low = mean - np.array([np.min(points[x]) for x in xs])
+            high = np.array([np.max(points[x]) for x in xs]) - mean
+            ax.errorbar(xs, mean, yerr=[low, high], marker="o", capsize=3, label=label)
+        ax.set_xlabel(x_key)
+        ax.set_title(name, fontsize=9)
+        ax.grid(True, alpha=0.3)
+        if any(label for label in series.get(name, {})):
+            ax.legend(fontsize=7)
+    for ax in axes[len(names):]:
+        ax.set_visible(False)
+    return fig

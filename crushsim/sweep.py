@@ -1,0 +1,320 @@
+"""Parameter sweeps: ``crushsim sweep SWEEP.toml``.
+
+A sweep file names a base scenario and the keys to vary; every combination is one variant, run
+on local processes or, given a scheduler address, on a Dask cluster (dask.distributed), with
+nothing else changed. A variant whose run file is already finished is skipped, one that was
+interrupted is resumed from its last checkpoint. The headline figures of every variant go into
+one table (``sweep.csv``) and summary plots (``sweep.png``)::
+
+    [sweep]
+    scenario = "../scenarios/direct_shear.toml"  # the base scenario, relative to this file
+    workers = 2          # local processes at a time (a Dask cluster has its own)
+    threads = 1          # numba threads per run ([numerics] threads of every variant)
+
+    [set]                # the same for every variant: "table.key" = value
+    "output.snapshot_every" = 100000
+
+    [vary]               # every combination of these
+    "direct_shear.normal_force" = [1.6e4, 3.0e4]   # a list
+    "run.seed" = {range = [1, 4]}                  # 1, 2, 3 (start, stop[, step])
+    "disks.mu" = {linspace = [0.3, 0.7, 3]}        # start, stop, count
+    "breakage.sigma_ref" = {logspace = [1e6, 1e7, 3]}
+
+Output folder (``--out``, default ``results/sweep_<sweep file stem>``): ``runs/<variant>.h5``
+(the variant named by its values, e.g. ``normal_force=16000,seed=1``), ``sweep.csv``,
+``sweep.json`` (the variants and their scenarios) and ``sweep.png``.
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import json
+import math
+import os
+import time
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import tomli_w
+
+from crushsim.scenario import ScenarioError, dump, load, with_settings
+
+SPACINGS = ("range", "linspace", "logspace")
+RUN_COLUMNS = ("status", "steps", "n_broken", "energy_error")  # after the varied keys
+
+
+class SweepError(ValueError):
+    """A sweep file that cannot be run; the message names the key, the value and the fix."""
+
+
+@dataclass(frozen=True)
+class Variant:
+    name: str
+    values: dict  # varied key -> value
+    toml: str  # the resolved scenario
+
+
+def _values(key: str, spec) -> list:
+    """The values a [vary] entry stands for."""
+    where = f"[vary] {key!r}"
+    if isinstance(spec, list):
+        if not spec:
+            raise SweepError(f"{where} = []: give at least one value")
+        return spec
+    if isinstance(spec, dict) and len(spec) == 1 and next(iter(spec)) in SPACINGS:
+        kind, args = next(iter(spec.items()))
+        if not (isinstance(args, list) and all(isinstance(a, (int, float)) for a in args)):
+            raise SweepError(f"{where} = {{{kind} = {args!r}}}: give numbers, e.g. "
+                             f"{{{kind} = [1, 4]}}")
+        if kind == "range":
+            if not (2 <= len(args) <= 3 and all(isinstance(a, int) for a in args)):
+                raise SweepError(f"{where}: range takes integers [start, stop] or [start, stop, "
+                                 f"step], not {args!r}")
+            values = list(range(*args))
+        else:
+            if len(args) != 3 or not float(args[2]).is_integer() or args[2] < 1:
+                raise SweepError(f"{where}: {kind} takes [start, stop, count], count a whole "
+                                 f"number >= 1, not {args!r}")
+            if kind == "logspace" and (args[0] <= 0 or args[1] <= 0):
+                raise SweepError(f"{where}: logspace needs start and stop > 0, not {args!r}")
+            space = np.linspace if kind == "linspace" else np.geomspace
+            values = [float(v) for v in space(args[0], args[1], int(args[2]))]
+        if not values:
+            raise SweepError(f"{where}: {kind} {args!r} gives no value")
+        return values
+    raise SweepError(f"{where} = {spec!r}: give a list of values, or {{range = [start, stop]}}, "
+                     "{linspace = [start, stop, count]} or {logspace = [start, stop, count]}")
+
+
+def _flatten(table: dict, where: str) -> dict:
+    """{"disks": {"mu": v}} and {"disks.mu": v} alike -> {"disks.mu": v} (a spacing table stays)."""
+    flat = {}
+    for key, value in table.items():
+        is_spec = isinstance(value, dict) and len(value) == 1 and next(iter(value)) in SPACINGS
+        if isinstance(value, dict) and not is_spec:
+            for sub, v in _flatten(value, where).items():
+                flat[f"{key}.{sub}"] = v
+        else:
+            flat[key] = value
+    for key in flat:
+        if key.count(".") != 1:
+            raise SweepError(f"{where} {key!r}: name a scenario key as table.key, e.g. "
+                             "\"disks.mu\"")
+    return flat
+
+
+def _toml_value(value) -> str:
+    return tomli_w.dumps({"v": value})[4:].strip()
+
+
+def _label(value) -> str:
+    return f"{value:.6g}" if isinstance(value, float) else str(value)
+
+
+def read_sweep(path: Path) -> tuple[dict, list[Variant]]:
+    """(the [sweep] settings, every variant) of a sweep file."""
+    path = Path(path)
+    if not path.is_file():
+        raise SweepError(f"{path}: no such sweep file")
+    try:
+        doc = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise SweepError(f"{path}: not a TOML file ({exc})") from None
+    unknown = set(doc) - {"sweep", "set", "vary"}
+    if unknown:
+        raise SweepError(f"{path}: unknown table(s) {sorted(unknown)}; a sweep file has [sweep], "
+                         "[set] and [vary]")
+    cfg = doc.get("sweep", {})
+    bad = set(cfg) - {"scenario", "workers", "threads"}
+    if bad:
+        raise SweepError(f"{path}: unknown key(s) {sorted(bad)} in [sweep]; it takes scenario, "
+                         "workers and threads")
+    if "scenario" not in cfg:
+        raise SweepError(f"{path}: [sweep] scenario is missing; name the base scenario file, "
+                         "e.g. scenario = \"../scenarios/direct_shear.toml\"")
+    for key in ("workers", "threads"):
+        value = cfg.get(key, 1 if key == "threads" else 2)
+        if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+            raise SweepError(f"{path}: [sweep] {key} = {value!r}; give a whole number >= 1")
+        cfg[key] = value
+    base_path = (path.parent / cfg["scenario"]).resolve()
+    try:
+        base = load(base_path)
+    except ScenarioError as exc:
+        raise SweepError(f"{path}: [sweep] scenario: {exc}") from None
+    fixed = _flatten(doc.get("set", {}), "[set]")
+    vary = _flatten(doc.get("vary", {}), "[vary]")
+    if not vary:
+        raise SweepError(f"{path}: [vary] is empty; give at least one key to vary, e.g. "
+                         "\"run.seed\" = {range = [0, 4]}")
+    both = set(fixed) & set(vary)
+    if both:
+        raise SweepError(f"{path}: {sorted(both)} both in [set] and [vary]; keep each in one")
+    fixed.setdefault("numerics.threads", cfg["threads"])
+    axes = {key: _values(key, spec) for key, spec in vary.items()}
+    short = [k.split(".")[1] for k in axes]
+    names = [s if short.count(s) == 1 else k for s, k in zip(short, axes)]
+    variants = []
+    for combo in itertools.product(*axes.values()):
+        values = dict(zip(axes, combo))
+        settings = [f"{k}={_toml_value(v)}" for k, v in {**fixed, **values}.items()]
+        try:
+            sc = with_settings(base, settings, source="sweep")
+        except ScenarioError as exc:
+            raise SweepError(f"{path}: {exc}") from None
+        name = ",".join(f"{n}={_label(v)}" for n, v in zip(names, combo))
+        variants.append(Variant(name=name, values=values, toml=dump(sc)))
+    cfg["base"] = str(base_path)
+    return cfg, variants
+
+
+# --- one variant: what a worker runs --------------------------------------------------------------
+
+def run_variant(job: dict) -> dict:
+    """Run (or skip, if finished; resume, if interrupted) one variant; returns its table row.
+    A plain function of plain data, so that local processes and Dask workers can run it."""
+    from crushsim.analysis.report import headlines
+    from crushsim.checkpoints import ResumeError
+    from crushsim.engine import UnstableRun
+    from crushsim.output.hdf5 import read_attrs
+    from crushsim.runner import finished_run, run_scenario
+    from crushsim.scenario import loads
+
+    path = Path(job["path"])
+    sc = loads(job["toml"], source=job["name"])
+    skipped = finished_run(path) is not None if path.exists() else False
+    if skipped and read_attrs(path, "scenario")["toml"] != job["toml"]:
+        raise SweepError(f"{path} is a finished run of another scenario (the sweep or its base "
+                         "changed); rerun with --overwrite or give another --out")
+    if not skipped:
+        try:
+            try:
+                run_scenario(sc, path, plots=False, resume=True)
+            except ResumeError:  # stopped before its first checkpoint: begin again
+                run_scenario(sc, path, plots=False, overwrite=True)
+        except UnstableRun:
+            pass  # the file says so: its status is "unstable"
+    run = read_attrs(path, "run")
+    row = {"variant": job["name"], **job["values"],
+           **{k: run.get(k) for k in RUN_COLUMNS}}
+    row.update(headlines(path) if run.get("status") == "completed" else {})
+    row["wall_seconds"] = run.get("wall_seconds")
+    return {"row": row, "skipped": skipped}
+
+
+def _start_worker(threads: int) -> None:
+    os.environ["NUMBA_NUM_THREADS"] = str(threads)  # before numba loads in this process
+
+
+# --- the sweep --------------------------------------------------------------------------------------
+
+def run_sweep(sweep_file: Path, out: Path, scheduler: str | None = None,
+              workers: int | None = None, overwrite: bool = False, progress=print) -> dict:
+    """Run every variant of ``sweep_file`` into ``out``; returns {"rows", "ran", "skipped",
+    "csv", "figure"}. ``scheduler``: a Dask scheduler address ("tcp://host:8786") or a
+    ``distributed.Client``; None runs ``workers`` local processes."""
+    cfg, variants = read_sweep(sweep_file)
+    runs = out / "runs"
+    runs.mkdir(parents=True, exist_ok=True)
+    if overwrite:
+        for v in variants:
+            (runs / f"{v.name}.h5").unlink(missing_ok=True)
+    jobs = [{"name": v.name, "values": v.values, "toml": v.toml,
+             "path": str(runs / f"{v.name}.h5")} for v in variants]
+    (out / "sweep.json").write_text(json.dumps({"sweep": str(sweep_file), **cfg,
+                                                "variants": jobs}, indent=1))
+    start = time.perf_counter()
+    if scheduler is None:
+        results = _local(jobs, workers or cfg["workers"], cfg["threads"], progress)
+    else:
+        results = _dask(jobs, scheduler, progress)
+    rows = [r["row"] for r in results]
+    table = write_csv(rows, list(variants[0].values), out / "sweep.csv")
+    figure = write_figure(rows, list(variants[0].values), out / "sweep.png")
+    skipped = sum(r["skipped"] for r in results)
+    progress(f"{len(rows)} variants ({skipped} already finished) in "
+             f"{time.perf_counter() - start:.1f} s")
+    return {"rows": rows, "ran": len(rows) - skipped, "skipped": skipped, "csv": table,
+            "figure": figure}
+
+
+def _local(jobs: list[dict], workers: int, threads: int, progress) -> list[dict]:
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from multiprocessing import get_context
+
+    results = [None] * len(jobs)
+    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=get_context("spawn"),
+                             initializer=_start_worker, initargs=(threads,)) as pool:
+        futures = {pool.submit(run_variant, job): k for k, job in enumerate(jobs)}
+        for future in as_completed(futures):
+            k = futures[future]
+            results[k] = future.result()
+            progress(f"{jobs[k]['name']}: {results[k]['row']['status']}"
+                     f"{' (already finished)' if results[k]['skipped'] else ''}")
+    return results
+
+
+def _dask(jobs: list[dict], scheduler, progress) -> list[dict]:
+    from distributed import Client, as_completed
+
+    client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+    try:
+        futures = client.map(run_variant, jobs, pure=False, key=[f"crushsim-{j['name']}"
+                                                                 for j in jobs])
+        index = {f.key: k for k, f in enumerate(futures)}
+        results = [None] * len(jobs)
+        for future in as_completed(futures):
+            k = index[future.key]
+            results[k] = future.result()
+            progress(f"{jobs[k]['name']}: {results[k]['row']['status']}"
+                     f"{' (already finished)' if results[k]['skipped'] else ''}")
+        return results
+    finally:
+        if client is not scheduler:
+            client.close()
+
+
+# --- the table and the plots ------------------------------------------------------------------------
+
+def columns(rows: list[dict], varied: list[str]) -> list[str]:
+    figures = sorted({k for r in rows for k in r} - {"variant", "wall_seconds", *varied,
+                                                    *RUN_COLUMNS})
+    return ["variant", *varied, *RUN_COLUMNS, *figures, "wall_seconds"]
+
+
+def write_csv(rows: list[dict], varied: list[str], path: Path) -> Path:
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=columns(rows, varied), restval="")
+        w.writeheader()
+        for row in rows:
+            w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in row.items()})
+    return path
+
+
+def read_csv(path: Path) -> list[dict]:
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def write_figure(rows: list[dict], varied: list[str], path: Path) -> Path:
+    """One panel per headline figure against the first varied key other than the seed (or the
+    seed, when only it varies): a line per combination of the other keys, the mean over seeds
+    with their range as error bars."""
+    from crushsim.output.report_figures import sweep_figure
+    from crushsim.output.plots import save_figure
+
+    x_key = next((k for k in varied if k != "run.seed"), varied[0])
+    others = [k for k in varied if k not in (x_key, "run.seed")]
+    figures = [c for c in columns(rows, varied)[len(varied) + 1 + len(RUN_COLUMNS):-1]]
+    series = {}
+    for row in rows:
+        label = ", ".join(f"{k.split('.')[1]} = {_label(row[k])}" for k in others) or None
+        for fig in figures:
+            value = row.get(fig)
+            if isinstance(value, (int, float)) and math.isfinite(value):
+                series.setdefault(fig, {}).setdefault(label, {}).setdefault(
+                    row[x_key], []).append(value)
+    return save_figure(sweep_figure(series, x_key), path)
