@@ -91,14 +91,15 @@ def _values(key: str, spec) -> list:
 
 def _flatten(table: dict, where: str) -> dict:
     """{"disks": {"mu": v}} and {"disks.mu": v} alike -> {"disks.mu": v} (a spacing table stays)."""
-    flat = {}
-    for key, value in table.items():
-        is_spec = isinstance(value, dict) and len(value) == 1 and next(iter(value)) in SPACINGS
-        if isinstance(value, dict) and not is_spec:
-            for sub, v in _flatten(value, where).items():
-                flat[f"{key}.{sub}"] = v
-        else:
-            flat[key] = value
+    def flat_items(table: dict, prefix: str = ""):
+        for key, value in table.items():
+            is_spec = isinstance(value, dict) and len(value) == 1 and next(iter(value)) in SPACINGS
+            if isinstance(value, dict) and not is_spec:
+                yield from flat_items(value, f"{prefix}{key}.")
+            else:
+                yield f"{prefix}{key}", value
+
+    flat = dict(flat_items(table))
     for key in flat:
         if key.count(".") != 1:
             raise SweepError(f"{where} {key!r}: name a scenario key as table.key, e.g. "
