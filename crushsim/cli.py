@@ -191,6 +191,29 @@ def analyze(
 
 
 @app.command()
+def report(
+    results: Annotated[Path, typer.Argument(help="folder of run files (make all: results/all)",
+                                            show_default=False)],
+    scenarios: Annotated[Path, typer.Option(help="folder of the scenario files the sections "
+                                                 "link to")] = Path("scenarios"),
+) -> None:
+    """The eight studies in one document: analyze every finished run in RESULTS, then write
+    RESULTS/report.md and RESULTS/report.html (crushable against unbreakable, key figures,
+    the figures of analyze)."""
+    from crushsim.analysis.document import write_report
+
+    if not results.is_dir():
+        fail(f"{results}: no such folder; give the folder the runs were written to, e.g. "
+             "results/all (make all)", 2)
+    try:
+        written = write_report(results, scenarios)
+    except (OSError, KeyError) as exc:
+        fail(f"cannot build the report from {results}: {exc}", 2)
+    for path in written:
+        typer.echo(f"wrote {path}")
+
+
+@app.command()
 def study(
     scenario: ScenarioFile,
     out: Annotated[Path | None, typer.Option("--out", help="folder to write into [default: "

@@ -1,0 +1,306 @@
+"""``crushsim report RESULTS_DIR``: the eight studies in one document, Markdown and HTML.
+
+From whatever finished runs the folder holds (``make all`` writes them to results/all), it runs
+``crushsim analyze`` into ``RESULTS_DIR/analysis`` and writes ``RESULTS_DIR/report.md`` and
+``report.html``: one section per study, in the order of SPEC section 3, and within it one
+part per scenario file: what was run (the scenario file's own description and its key numbers),
+the crushable run against its unbreakable twin (the study's key figures, breakage, grading,
+packing, cost), and the figures of ``analyze`` (both twins' main curve, snapshot, study plot,
+grading). A study with no run in the folder says so.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from crushsim import __version__
+from crushsim.analysis.report import analyze, open_run
+
+#: the studies in the order of SPEC section 3: protocol -> title
+STUDIES = {
+    "oedometer": "Oedometer (confined compression)",
+    "direct_shear": "Direct shear",
+    "ring_shear": "Ring shear",
+    "biaxial": "Biaxial compression",
+    "pile": "Driven pile",
+    "footing": "Strip footing",
+    "ballast": "Railway ballast under cyclic sleeper loads",
+    "pavement": "Flexible pavement under a rolling wheel",
+}
+#: each study's key figures: (label, path into summary.json, scale)
+KEY_FIGURES = {
+    "oedometer": [("largest top force [kN]", ("study", "max_top_force"), 1e-3),
+                  ("yield stress [kPa]", ("study", "yield", "stress"), 1e-3),
+                  ("first break: contact force P [N]", ("breakage", "first_break", "P"), 1.0),
+                  ("first break: axial strain", ("breakage", "first_break", "strain"), 1.0)],
+    "direct_shear": [("peak tau / sigma", ("study", "friction", "peak"), 1.0),
+                     ("residual tau / sigma", ("study", "friction", "residual"), 1.0)],
+    "ring_shear": [("peak mobilised friction", ("study", "friction", "peak"), 1.0),
+                   ("residual mobilised friction", ("study", "friction", "residual"), 1.0)],
+    "biaxial": [("peak deviator stress [kPa]", ("study", "peak_deviator"), 1e-3),
+                ("mobilised friction angle at the peak [deg]", ("study", "phi_deg"), 1.0),
+                ("axial strain at the peak", ("study", "axial_strain_at_peak"), 1.0)],
+    "pile": [("tip force, peak [kN]", ("study", "tip_force", "peak"), 1e-3),
+             ("tip force, mean [kN]", ("study", "tip_force", "mean"), 1e-3),
+             ("shaft force, peak [kN]", ("study", "shaft_force", "peak"), 1e-3),
+             ("shaft force, mean [kN]", ("study", "shaft_force", "mean"), 1e-3),
+             ("penetration [m]", ("study", "penetration"), 1.0)],
+    "footing": [("bearing capacity q_ult [kPa]", ("study", "bearing_capacity", "q_ult"), 1e-3),
+                ("settlement at q_ult [mm]", ("study", "bearing_capacity", "settlement"), 1e3),
+                ("N_gamma", ("study", "n_gamma"), 1.0)],
+    "ballast": [("load cycles", ("study", "cycles"), 1.0),
+                ("permanent deformation after the last cycle [mm]",
+                 ("study", "permanent_deformation_final"), 1e3)],
+    "pavement": [("wheel passes (the first seats the wheel)", ("study", "pass", "count"), 1.0),
+                 ("surface settlement after the last pass [mm]",
+                  ("study", "surface_settlement", -1), 1e3),
+                 ("breaks in the passes", ("study", "n_broken", "sum"), 1.0)],
+}
+COMMON_FIGURES = [
+    ("breaks", ("breakage", "n_broken"), 1.0),
+    ("fractal dimension D, last snapshot", ("grading", "snapshots", -1, "D"), 1.0),
+    ("Hardin relative breakage Br", ("grading", "hardin_breakage"), 1.0),
+    ("Einav breakage B", ("grading", "einav_breakage"), 1.0),
+    ("porosity at the end", ("packing", "porosity_whole"), 1.0),
+    ("coordination without rattlers", ("packing", "coordination_without_rattlers"), 1.0),
+    ("disks at the end", ("n_disks",), 1.0),
+    ("steps", ("steps",), 1.0),
+    ("wall time [s]", ("wall_seconds",), 1.0),
+    ("energy closure error", ("energy_error",), 1.0),
+]
+
+
+def lookup(summary: dict, path: tuple):
+    """The value at ``path`` in a summary (None where absent); "count" and "sum" of a list."""
+    value = summary
+    for key in path:
+        if isinstance(value, list) and key in ("count", "sum"):
+            value = len(value) if key == "count" else sum(v for v in value if v is not None)
+        elif isinstance(value, list) and isinstance(key, int):
+            value = value[key] if value else None
+        elif isinstance(value, dict):
+            value = value.get(key)
+        else:
+            return None
+        if value is None:
+            return None
+    return value
+
+
+def number(value, scale: float = 1.0) -> str:
+    if value is None or isinstance(value, (dict, list)):
+        return "–"
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return str(value)
+    v = value * scale
+    if not math.isfinite(v):
+        return "–"
+    if float(v).is_integer() and abs(v) < 1e9:
+        return f"{int(v)}"
+    return f"{v:.4g}"
+
+
+# --- a small document model, drawn as Markdown and as HTML -----------------------------------------
+
+@dataclass
+class Document:
+    blocks: list = field(default_factory=list)
+
+    def heading(self, level: int, text: str, anchor: str = "") -> None:
+        self.blocks.append(("h", level, text, anchor))
+
+    def para(self, text: str, link: tuple[str, str] | None = None) -> None:
+        self.blocks.append(("p", text, link))
+
+    def table(self, header: list[str], rows: list[list[str]]) -> None:
+        self.blocks.append(("table", header, rows))
+
+    def images(self, items: list[tuple[str, str]]) -> None:  # (relative path, caption)
+        if items:
+            self.blocks.append(("img", items))
+
+    def markdown(self) -> str:
+        out = []
+        for b in self.blocks:
+            if b[0] == "h":
+                out.append(f"{'#' * b[1]} {b[2]}")
+            elif b[0] == "p":
+                text, link = b[1], b[2]
+                out.append(text + (f" [{link[0]}]({link[1]})" if link else ""))
+            elif b[0] == "table":
+                out.append("| " + " | ".join(b[1]) + " |")
+                out.append("|" + "---|" * len(b[1]))
+                out += ["| " + " | ".join(r) + " |" for r in b[2]]
+            else:
+                out += [f"![{caption}]({src})" for src, caption in b[1]]
+            out.append("")
+        return "\n".join(out)
+
+    def html(self, title: str) -> str:
+        e = html.escape
+        out = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{e(title)}</title>",
+               "<style>body{font-family:sans-serif;max-width:72em;margin:2em auto;padding:0 1em}"
+               "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;"
+               "padding:.25em .6em;text-align:right}td:first-child,th:first-child{text-align:"
+               "left}figure{display:inline-block;margin:.5em;vertical-align:top}img{max-width:"
+               "34em;border:1px solid #ddd}figcaption{font-size:.85em;color:#444}</style>"
+               "</head><body>"]
+        for b in self.blocks:
+            if b[0] == "h":
+                anchor = f" id='{e(b[3])}'" if b[3] else ""
+                out.append(f"<h{b[1]}{anchor}>{e(b[2])}</h{b[1]}>")
+            elif b[0] == "p":
+                text, link = b[1], b[2]
+                extra = f" <a href='{e(link[1])}'>{e(link[0])}</a>" if link else ""
+                out.append(f"<p>{e(text)}{extra}</p>")
+            elif b[0] == "table":
+                out.append("<table><tr>" + "".join(f"<th>{e(h)}</th>" for h in b[1]) + "</tr>")
+                out += ["<tr>" + "".join(f"<td>{e(c)}</td>" for c in r) + "</tr>" for r in b[2]]
+                out.append("</table>")
+            else:
+                out += [f"<figure><img src='{e(src)}' alt='{e(caption)}'><figcaption>"
+                        f"{e(caption)}</figcaption></figure>" for src, caption in b[1]]
+        out.append("</body></html>")
+        return "\n".join(out)
+
+
+# --- the report -------------------------------------------------------------------------------------
+
+def finished_runs(folder: Path) -> tuple[list[Path], list[str]]:
+    """The run files in ``folder`` that finished (completed, or stopped by a step limit), and a
+    line for each other .h5 file left out."""
+    runs, left_out = [], []
+    for path in sorted(folder.glob("*.h5")):
+        if path.stem.endswith("_sample"):
+            continue
+        try:
+            status = open_run(path).run.get("status")
+        except (OSError, KeyError) as exc:
+            left_out.append(f"{path.name}: not readable as a run ({exc})")
+            continue
+        if status in ("completed", "step limit reached"):
+            runs.append(path)
+        else:
+            left_out.append(f"{path.name}: {status or 'no status (still running, or killed)'}")
+    return runs, left_out
+
+
+def scenario_description(toml_file: Path) -> str:
+    """The leading comment of a scenario file: what the test is, in its own words."""
+    lines = []
+    for line in toml_file.read_text(encoding="utf-8").splitlines():
+        if not line.startswith("#"):
+            break
+        lines.append(line.lstrip("#").strip())
+    return " ".join(lines)
+
+
+def _rel(path: Path, start: Path) -> str:
+    return Path(os.path.relpath(path, start)).as_posix()
+
+
+def write_report(folder: Path, scenarios: Path = Path("scenarios"),
+                 analysis: Path | None = None) -> tuple[Path, Path]:
+    """Analyse the finished runs in ``folder`` and write report.md and report.html there."""
+    folder = Path(folder)
+    analysis = analysis or folder / "analysis"
+    runs, left_out = finished_runs(folder)
+    if runs:
+        analyze(runs, analysis)
+    summaries = {p: json.loads((analysis / p.stem / "summary.json").read_text()) for p in runs}
+    by_study: dict[str, dict[str, dict[str, tuple[Path, dict]]]] = {}
+    for path, s in summaries.items():
+        variant = s["twin"] or ("crushable" if open_run(path).scenario.breakage is not None
+                                else "unbreakable")
+        by_study.setdefault(s["protocol"], {}).setdefault(s["name"], {})[variant] = (path, s)
+
+    doc = Document()
+    title = "crushsim: the eight studies, crushable against unbreakable"
+    doc.heading(1, title)
+    total = sum(s.get("wall_seconds") or 0.0 for s in summaries.values())
+    doc.para(f"Written by crushsim {__version__} (`crushsim report {folder}`) from the "
+             f"{len(runs)} finished run files in {folder}. The runs' own wall time adds up to "
+             f"{total / 60:.1f} min (recording the samples not counted). Each crushable run "
+             "and its unbreakable twin start from one recorded sample (the same SHA-256). "
+             "Figures and summaries per run are in analysis/.")
+    for line in left_out:
+        doc.para(f"Left out: {line}.")
+    doc.table(["study", "scenario files"],
+              [[title_of, ", ".join(sorted(by_study.get(p, {}))) or "not run"]
+               for p, title_of in STUDIES.items()])
+    for protocol, study_title in STUDIES.items():
+        doc.heading(2, study_title, anchor=protocol)
+        if protocol not in by_study:
+            doc.para(f"Not run: {folder} holds no finished run of this study "
+                     f"(`make all` runs every scenario file).")
+            continue
+        for name, twins in sorted(by_study[protocol].items()):
+            _scenario_part(doc, protocol, name, twins, folder, scenarios, analysis)
+        if protocol == "biaxial" and (analysis / "mohr_coulomb.json").is_file():
+            _mohr_coulomb(doc, json.loads((analysis / "mohr_coulomb.json").read_text()))
+    md, page = folder / "report.md", folder / "report.html"
+    md.write_text(doc.markdown(), encoding="utf-8")
+    page.write_text(doc.html(title), encoding="utf-8")
+    return md, page
+
+
+def _scenario_part(doc: Document, protocol: str, name: str, twins: dict, folder: Path,
+                   scenarios: Path, analysis: Path) -> None:
+    doc.heading(3, name, anchor=name)
+    source = scenarios / f"{name}.toml"
+    if source.is_file():
+        doc.para(scenario_description(source), link=("scenario file", _rel(source, folder)))
+    variants = [v for v in ("crushable", "unbreakable") if v in twins]
+    first = twins[variants[0]][1]
+    shared = {open_run(p).run.get("sample_sha256") for p, _ in twins.values()}
+    if len(variants) == 2 and len(shared) == 1 and None not in shared:
+        doc.para(f"Both twins start from the sample {open_run(twins['crushable'][0]).run['sample']}"
+                 f" (SHA-256 {next(iter(shared))[:12]}…).")
+    construction = first.get("construction") or {}
+    if construction:
+        doc.para("Construction: " + ", ".join(f"{k.replace('_', ' ')} {number(v)}"
+                                              for k, v in construction.items()) + ".")
+    rows = [[label, *(number(lookup(twins[v][1], path), scale) for v in variants)]
+            for label, path, scale in KEY_FIGURES.get(protocol, []) + COMMON_FIGURES]
+    doc.table(["", *variants], rows)
+    figures = []
+    stem = twins[variants[0]][0].stem
+    twin_plot = analysis / f"twins_{stem}" / f"{stem}_twins.png"
+    if twin_plot.is_file():
+        figures.append((_rel(twin_plot, folder), f"{name}: both twins' main curve"))
+    for variant in variants:
+        path, summary = twins[variant]
+        for suffix, what in ((f"_{_study_plot(summary)}", "study plot"),
+                             ("_snapshot", "last snapshot"), ("_grading", "grading")):
+            png = analysis / path.stem / f"{path.stem}{suffix}.png"
+            if png.is_file() and (variant == "crushable" or suffix == "_snapshot"):
+                figures.append((_rel(png, folder), f"{name}, {variant}: {what}"))
+    doc.images(figures)
+
+
+def _study_plot(summary: dict) -> str:
+    """The suffix of plot_run's study figure among a run's figures (e.g. pile, shear)."""
+    stem = Path(summary["file"]).stem
+    generic = {"snapshot", "velocity", "size_distribution", "grading", "fractal_dimension",
+               "animation"}
+    for name in summary.get("figures", []):
+        suffix = Path(name).stem[len(stem) + 1:]
+        if name.endswith(".png") and suffix and suffix not in generic:
+            return suffix
+    return "none"
+
+
+def _mohr_coulomb(doc: Document, envelopes: dict) -> None:
+    doc.heading(3, "Mohr–Coulomb envelope of the biaxial peaks")
+    variants = [v for v in ("crushable", "unbreakable", "single") if v in envelopes]
+    rows = [[label, *(number(envelopes[v].get(key), scale) for v in variants)]
+            for label, key, scale in (("friction angle phi [deg]", "phi_deg", 1.0),
+                                      ("cohesion c [kPa]", "cohesion", 1e-3),
+                                      ("r² of the fit", "r_squared", 1.0),
+                                      ("phi with c = 0 [deg]", "phi_deg_cohesionless", 1.0))]
+    doc.table(["", *variants], rows)
