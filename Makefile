@@ -38,8 +38,9 @@ bench-lammps: $(STAMP)  ## the same cases side by side with LAMMPS (installed fr
 
 # --- every study, crushable and unbreakable: `make -j2 all` runs two at a time -------------------
 # Each scenario's sample is recorded once; its two twins are separate targets that start from it.
-# A stamp in $(RESULTS)/.done marks a finished run, so an interrupted `make all` picks up where
-# it stopped, and a changed scenario file reruns its study.
+# A stamp in $(RESULTS)/.done marks a finished run. A run stopped midway (Ctrl-C, a kill) goes
+# on from its last checkpoint at the next `make all`; one that cannot (stopped before its first
+# checkpoint, or its scenario file changed) starts again.
 RESULTS ?= results/all
 # numba threads per run: -j jobs times THREADS should not exceed the cores
 THREADS ?= 1
@@ -49,6 +50,9 @@ STUDIES := $(LONGEST) $(filter-out $(LONGEST),$(basename $(notdir $(wildcard sce
 # a scenario that starts from another's sample (its file says so)
 SAMPLE_OF_ring_shear_150kN := ring_shear
 CRUSHSIM := NUMBA_NUM_THREADS=$(THREADS) $(VENV)/bin/crushsim
+# $(call resume_or_run,ARGS): exit status 2 of --resume means it cannot resume
+resume_or_run = $(CRUSHSIM) run $(1) --quiet --resume || \
+	{ test $$? -eq 2 && $(CRUSHSIM) run $(1) --quiet --overwrite; }
 
 all: $(foreach s,$(STUDIES),$(RESULTS)/.done/$(s).crushable $(RESULTS)/.done/$(s).unbreakable)
 
@@ -57,12 +61,11 @@ $(RESULTS)/%_sample.h5: scenarios/%.toml $(STAMP)
 
 .SECONDEXPANSION:
 $(RESULTS)/.done/%.crushable: scenarios/%.toml $(RESULTS)/$$(or $$(SAMPLE_OF_$$*),$$*)_sample.h5
-	$(CRUSHSIM) run $< --sample $(word 2,$^) --output $(RESULTS)/$*.h5 --overwrite --quiet
+	$(call resume_or_run,$< --sample $(word 2,$^) --output $(RESULTS)/$*.h5)
 	mkdir -p $(@D) && touch $@
 
 $(RESULTS)/.done/%.unbreakable: scenarios/%.toml $(RESULTS)/$$(or $$(SAMPLE_OF_$$*),$$*)_sample.h5
-	$(CRUSHSIM) run $< --unbreakable --sample $(word 2,$^) \
-	  --output $(RESULTS)/$*_unbreakable.h5 --overwrite --quiet
+	$(call resume_or_run,$< --unbreakable --sample $(word 2,$^) --output $(RESULTS)/$*_unbreakable.h5)
 	mkdir -p $(@D) && touch $@
 
 .PRECIOUS: $(RESULTS)/%_sample.h5

@@ -61,9 +61,10 @@ class ResumePoint:
     entries: dict[int, Path]  # end-of-call checkpoints before it
 
 
-def resume_point(folder: Path, scenario_toml: str) -> ResumePoint | None:
+def resume_point(folder: Path, scenario_toml: str, origin: str) -> ResumePoint | None:
     """The latest checkpoint in ``folder`` (None if there is none); refuses one written for
-    another scenario."""
+    another scenario or from another start (``origin``: the SHA-256 of the recorded sample the
+    run starts from, "" for a scene built from the scenario)."""
     if not folder.is_dir():
         return None
     candidates = [(int(m.group(1)), True, p) for p in folder.iterdir()
@@ -77,6 +78,9 @@ def resume_point(folder: Path, scenario_toml: str) -> ResumePoint | None:
     if meta["scenario"] != scenario_toml:
         raise ResumeError(f"the checkpoints in {folder} were written for another scenario (the "
                           "scenario file changed since); run it again with --overwrite")
+    if meta.get("origin") != origin:
+        raise ResumeError(f"the checkpoints in {folder} were written for a run from another "
+                          "sample (it was recorded again since); run it again with --overwrite")
     entries = {c: p for c, e, p in candidates if e and c < call}
     return ResumePoint(call=call, end=end, path=path, step=int(meta["step"]), entries=entries)
 
@@ -88,13 +92,14 @@ class Checkpoints:
     replays the run up to it (``replaying`` until then). ``writer`` is the run file's
     ``RunWriter``; while replaying, the simulation has none."""
 
-    def __init__(self, folder: Path, interval: int, writer, scenario_toml: str,
+    def __init__(self, folder: Path, interval: int, writer, scenario_toml: str, origin: str,
                  start_step: int, point: ResumePoint | None = None):
         self.folder = folder
         self.interval = interval
         self.entry_steps = max(interval // ENTRY_FRACTION, 1)
         self.writer = writer
         self.scenario_toml = scenario_toml
+        self.origin = origin
         self.last_step = start_step
         self.point = point
         self.replaying = point is not None
@@ -104,7 +109,8 @@ class Checkpoints:
         return not self.replaying and sim.step - self.last_step >= self.interval
 
     def _write(self, path: Path, sim, **where) -> None:
-        meta = {"scenario": self.scenario_toml, "crushsim_version": __version__, "step": sim.step,
+        meta = {"scenario": self.scenario_toml, "origin": self.origin,
+                "crushsim_version": __version__, "step": sim.step,
                 "counts": self.writer.counts(), **where}
         write_state(path, sim.state_dict(), meta)
         self.last_step = sim.step

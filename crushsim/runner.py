@@ -90,11 +90,15 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
     start = time.perf_counter()
     folder = folder_of(path)
     point = None
+    origin = file_digest(sample) if sample is not None else ""
     if resume and path.exists():
         done = finished_run(path)
         if done is not None:
+            if read_attrs(path, "scenario")["toml"] != dump(sc):
+                raise ResumeError(f"{path} is a finished run of another scenario (the scenario "
+                                  "changed since); run it again with --overwrite")
             return done
-        point = resume_point(folder, dump(sc))
+        point = resume_point(folder, dump(sc), origin)
         if point is None:
             raise ResumeError(f"{path} has no checkpoint to resume from (it stopped before the "
                               f"first, which comes after [output] checkpoint_every = "
@@ -125,7 +129,7 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
             sim.progress = progress
             sim.step_limit = None if max_steps is None else first_step + max_steps
             if checkpoints and sc.output.checkpoint_every > 0:
-                cp = Checkpoints(folder, sc.output.checkpoint_every, writer, dump(sc),
+                cp = Checkpoints(folder, sc.output.checkpoint_every, writer, dump(sc), origin,
                                  sim.step, point)
                 sim.checkpoints = cp
             if point is not None:

@@ -24,10 +24,11 @@ def test_make_all_has_both_twins_of_every_scenario_as_separate_targets(tmp_path)
         name = scenario.stem
         assert re.search(rf"run scenarios/{name}\.toml --sample \S+ --output "
                          rf"{tmp_path}/{name}\.h5", plan), name
-        assert re.search(rf"run scenarios/{name}\.toml --unbreakable --sample \S+ \\\s+"
-                         rf"--output {tmp_path}/{name}_unbreakable\.h5", plan), name
+        assert re.search(rf"run scenarios/{name}\.toml --unbreakable --sample \S+ --output "
+                         rf"{tmp_path}/{name}_unbreakable\.h5", plan), name
     sample_of = re.search(r"run scenarios/ring_shear_150kN\.toml --sample (\S+)", plan).group(1)
     assert sample_of == f"{tmp_path}/ring_shear_sample.h5"  # its file says to start from it
+    assert "--resume ||" in plan  # an interrupted run goes on from its checkpoint
     assert plan.count("crushsim sample") == len(list((ROOT / "scenarios").glob("*.toml"))) - 1
 
 

@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from crushsim.checkpoints import ResumeError
 from crushsim.cli import app
 from crushsim.engine import request_stop
 from crushsim.output.hdf5 import read_attrs
@@ -197,3 +198,16 @@ def test_resume_without_a_checkpoint_or_with_another_scenario_says_what_to_do(tm
     both = runner.invoke(app, [*args, "--overwrite"])
     assert both.exit_code == 2 and "contradict" in both.output
     assert "Traceback" not in none.output + other.output + both.output
+
+
+def test_resume_from_a_sample_recorded_again_is_refused(tmp_path):
+    sc = with_settings(loads(SHORT), ["output.checkpoint_every=1000"])
+    sample = record_sample(sc, tmp_path / "sample.h5")
+    path = tmp_path / "part.h5"
+    with pytest.raises(RunInterrupted):
+        run_scenario(sc, path, plots=False, sample=sample, progress=stop_at(sc.output.history_every
+                                                                            * 10 + 1))
+    with h5py.File(sample, "r+") as f:  # the same state, but not the same file any more
+        f["state"].attrs["crushsim_version"] = "another"
+    with pytest.raises(ResumeError, match="another sample"):
+        run_scenario(sc, path, plots=False, sample=sample, resume=True)
