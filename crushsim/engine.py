@@ -489,7 +489,9 @@ class Simulation(Editing):
     def run(self, max_steps: int, until: Callable[["Simulation"], bool] | None = None,
             check_every: int | None = None) -> bool:
         """Advance up to ``max_steps`` steps; stop early, returning True, once ``until(sim)``
-        holds at a check (every ``check_every`` steps, default the history interval)."""
+        holds at a check (every ``check_every`` steps, default the history interval). With
+        ``checkpoints`` set, checkpoints are written between chunks, and during a resume the
+        call is replayed instead (crushsim.checkpoints)."""
         check = Every(check_every or self.history_every.interval)
         self.calls += 1
         call, start, target = self.calls, self.step, self.step + max_steps

@@ -26,7 +26,7 @@ from crushsim.cli import app
 from crushsim.engine import request_stop
 from crushsim.output.hdf5 import read_attrs
 from crushsim.runner import RunInterrupted, record_sample, run_scenario
-from crushsim.scenario import loads, with_settings
+from crushsim.scenario import load, loads, with_settings
 from test_field_studies import shrunk, shrunk_text
 
 ROOT = Path(__file__).parent.parent
@@ -93,6 +93,24 @@ def uninterrupted(tmp_path_factory):
 ])
 def test_a_resumed_run_equals_an_uninterrupted_one(uninterrupted, tmp_path, name, step):
     sc, whole = uninterrupted(name)
+    assert_same_datasets(whole, interrupted_then_resumed(sc, tmp_path / "part.h5", step))
+
+
+LAB = {  # shortened: the stages all run, the loading is cut short
+    "direct_shear": (["settle.ratio=0.3", "direct_shear.shear_distance=0.0005"], 60_000),
+    "ring_shear": (["settle.ratio=0.3", "ring_shear.shear_distance=0.003"], 120_000),
+    "biaxial_500kPa": (["settle.ratio=0.3", "biaxial.axial_strain=0.03"], 250_000),
+}
+
+
+@pytest.mark.parametrize("name", sorted(LAB))
+def test_a_resumed_lab_test_equals_an_uninterrupted_one(tmp_path, name):
+    """The servo stages (their steadiness counters are kept state), the periodic strip with its
+    breaks, the biaxial's stress levels."""
+    settings, step = LAB[name]
+    sc = with_settings(load(ROOT / "scenarios" / f"{name}.toml"),
+                       settings + [f"output.checkpoint_every={EVERY}"])
+    whole = run_scenario(sc, tmp_path / "whole.h5", plots=False).path
     assert_same_datasets(whole, interrupted_then_resumed(sc, tmp_path / "part.h5", step))
 
 
