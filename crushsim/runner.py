@@ -106,11 +106,11 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
                               "--overwrite")
     if sample is None:
         disks, walls = protocol.build(sc)
-        resume = {}
+        start_state = {}
     else:
         attrs = {**twin_attrs(sc, sample), **(attrs or {})}
         disks, walls, contacts, saved = load_state(sample)
-        resume = dict(contacts=contacts, step=int(saved["step"]), t=float(saved["t"]),
+        start_state = dict(contacts=contacts, step=int(saved["step"]), t=float(saved["t"]),
                       dt0=float(saved["dt0"]), energy=saved["energy"], e0=float(saved["e0"]),
                       d_edits=float(saved["d_edits"]), notes=saved["notes"],
                       dt_crit0=saved["dt_crit0"])
@@ -122,10 +122,10 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
         shutil.rmtree(folder, ignore_errors=True)  # those of a run this one replaces
     status, failure, sim, cp = "completed", None, None, None
     ended, energy_error = False, float("nan")  # ended: the run is over (its checkpoints too)
-    first_step = resume.get("step", 0)
+    first_step = start_state.get("step", 0)
     try:
         with stop_on_signals():
-            sim = Simulation(sc, disks, walls, writer=writer, **resume)
+            sim = Simulation(sc, disks, walls, writer=writer, **start_state)
             sim.progress = progress
             sim.step_limit = None if max_steps is None else first_step + max_steps
             if checkpoints and sc.output.checkpoint_every > 0:

@@ -229,3 +229,19 @@ def test_resume_from_a_sample_recorded_again_is_refused(tmp_path):
         f["state"].attrs["crushsim_version"] = "another"
     with pytest.raises(ResumeError, match="another sample"):
         run_scenario(sc, path, plots=False, sample=sample, resume=True)
+
+
+def test_a_run_from_a_sample_does_not_overwrite_unless_asked(tmp_path):
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(SHORT)
+    sample = tmp_path / "sample.h5"
+    runner = CliRunner()
+    assert runner.invoke(app, ["sample", str(scenario), "-o", str(sample), "--quiet"]).exit_code == 0
+    path = tmp_path / "run.h5"
+    path.write_bytes(b"a result of some other run")
+    again = runner.invoke(app, ["run", str(scenario), "--sample", str(sample), "-o", str(path),
+                                "--quiet", "--max-steps", "100"])
+    assert again.exit_code == 2 and "--overwrite" in again.output
+    assert path.read_bytes() == b"a result of some other run"
+    twice = runner.invoke(app, ["sample", str(scenario), "-o", str(sample), "--quiet"])
+    assert twice.exit_code == 2 and "--overwrite" in twice.output
