@@ -86,7 +86,7 @@ def run(
     path.parent.mkdir(parents=True, exist_ok=True)
     with Reporter(path.with_suffix(".log"), quiet=quiet) as report:
         report.write(f"crushsim {__version__}: {scenario} -> {path} (seed {sc.run.seed}"
-                     f"{', twins' if twins else ''})")
+                     f"{', twins' if twins else ''}{', resume' if resume else ''})")
         summaries = _run(sc, scenario, path, report, overwrite=overwrite, plots=plots,
                          max_steps=max_steps, twins=twins, sample=sample, resume=resume)
         for s in summaries:

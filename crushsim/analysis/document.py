@@ -61,6 +61,9 @@ KEY_FIGURES = {
                   ("study", "surface_settlement", -1), 1e3),
                  ("breaks in the passes", ("study", "n_broken", "sum"), 1.0)],
 }
+#: units of the construction figures the field studies report
+CONSTRUCTION_UNITS = {"layer_thickness": "m", "unit_weight": "N/m³", "compaction_travel": "m",
+                      "embedding_deleted": "disks", "n_bonds": "bonds"}
 COMMON_FIGURES = [
     ("breaks", ("breakage", "n_broken"), 1.0),
     ("fractal dimension D, last snapshot", ("grading", "snapshots", -1, "D"), 1.0),
@@ -263,8 +266,9 @@ def _scenario_part(doc: Document, protocol: str, name: str, twins: dict, folder:
                  f" (SHA-256 {next(iter(shared))[:12]}…).")
     construction = first.get("construction") or {}
     if construction:
-        doc.para("Construction: " + ", ".join(f"{k.replace('_', ' ')} {number(v)}"
-                                              for k, v in construction.items()) + ".")
+        doc.para("Construction: " + ", ".join(
+            f"{k.replace('_', ' ')} {number(v)} {CONSTRUCTION_UNITS.get(k, '')}".rstrip()
+            for k, v in construction.items()) + ".")
     rows = [[label, *(number(lookup(twins[v][1], path), scale) for v in variants)]
             for label, path, scale in KEY_FIGURES.get(protocol, []) + COMMON_FIGURES]
     doc.table(["", *variants], rows)
