@@ -178,11 +178,17 @@ def run_variant(job: dict) -> dict:
     """Run (or skip, if finished; resume, if interrupted) one variant; returns its table row.
     A plain function of plain data, so that local processes and Dask workers can run it."""
     from crushsim.analysis.report import headlines
+    from crushsim.build.packing import PackingError
     from crushsim.checkpoints import ResumeError
     from crushsim.engine import UnstableRun
     from crushsim.output.hdf5 import read_attrs
+    from crushsim.protocols.consolidate import NotConsolidated
+    from crushsim.protocols.construct import ConstructionError
+    from crushsim.protocols.settle import NotSettled
     from crushsim.runner import finished_run, run_scenario
     from crushsim.scenario import loads
+
+    RUN_FAILURES = (PackingError, NotSettled, NotConsolidated, ConstructionError, ScenarioError)
 
     path = Path(job["path"])
     sc = loads(job["toml"], source=job["name"])
@@ -198,6 +204,9 @@ def run_variant(job: dict) -> dict:
                 run_scenario(sc, path, plots=False, overwrite=True)
         except UnstableRun:
             pass  # the file says so: its status is "unstable"
+        except RUN_FAILURES as exc:  # one variant that cannot be built stops no other
+            return {"row": {"variant": job["name"], **job["values"],
+                            "status": f"failed: {exc}"}, "skipped": False}
     run = read_attrs(path, "run")
     row = {"variant": job["name"], **job["values"],
            **{k: run.get(k) for k in RUN_COLUMNS}}
@@ -280,10 +289,14 @@ def _dask(jobs: list[dict], scheduler, progress) -> list[dict]:
 
 # --- the table and the plots ------------------------------------------------------------------------
 
+def headline_columns(rows: list[dict], varied: list[str]) -> list[str]:
+    """The study's headline figures among the rows' keys, sorted."""
+    return sorted({k for r in rows for k in r} - {"variant", "wall_seconds", *varied,
+                                                 *RUN_COLUMNS})
+
+
 def columns(rows: list[dict], varied: list[str]) -> list[str]:
-    figures = sorted({k for r in rows for k in r} - {"variant", "wall_seconds", *varied,
-                                                    *RUN_COLUMNS})
-    return ["variant", *varied, *RUN_COLUMNS, *figures, "wall_seconds"]
+    return ["variant", *varied, *RUN_COLUMNS, *headline_columns(rows, varied), "wall_seconds"]
 
 
 def write_csv(rows: list[dict], varied: list[str], path: Path) -> Path:
@@ -309,7 +322,7 @@ def write_figure(rows: list[dict], varied: list[str], path: Path) -> Path:
 
     x_key = next((k for k in varied if k != "run.seed"), varied[0])
     others = [k for k in varied if k not in (x_key, "run.seed")]
-    figures = [c for c in columns(rows, varied)[len(varied) + 1 + len(RUN_COLUMNS):-1]]
+    figures = headline_columns(rows, varied)
     series = {}
     for row in rows:
         label = ", ".join(f"{k.split('.')[1]} = {_label(row[k])}" for k in others) or None

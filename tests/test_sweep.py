@@ -114,3 +114,31 @@ def test_a_bad_sweep_file_gets_one_line_naming_the_problem(tmp_path, body, messa
     result = CliRunner().invoke(app, ["sweep", str(path), "--out", str(tmp_path / "out")])
     assert result.exit_code == 2 and message in result.output
     assert "Traceback" not in result.output
+
+
+def test_a_variant_that_cannot_be_built_fails_alone(tmp_path):
+    (tmp_path / "s.toml").write_text(f"""
+[sweep]
+scenario = "{ROOT / 'scenarios' / 'direct_shear.toml'}"
+[set]
+"direct_shear.shear_distance" = 0.0005
+"settle.ratio" = 0.3
+[vary]
+"settle.max_steps" = [2000000, 100]
+""")
+    result = run_sweep(tmp_path / "s.toml", tmp_path / "out", workers=2, progress=lambda m: None)
+    rows = read_csv(result["csv"])
+    assert rows[0]["status"] == "completed"
+    assert rows[1]["status"].startswith("failed:") and "did not settle" in rows[1]["status"]
+
+
+def test_a_variant_the_scenario_checks_refuse_stops_the_sweep_before_any_run(tmp_path):
+    (tmp_path / "s.toml").write_text(f"""
+[sweep]
+scenario = "{ROOT / 'scenarios' / 'direct_shear.toml'}"
+[vary]
+"disks.count" = [48, 4000]
+""")
+    with pytest.raises(SweepError, match="cannot fit"):
+        run_sweep(tmp_path / "s.toml", tmp_path / "out", progress=lambda m: None)
+    assert not (tmp_path / "out").exists()
