@@ -56,7 +56,7 @@ resume_or_run = $(CRUSHSIM) run $(1) --quiet --resume || \
 
 all: $(foreach s,$(STUDIES),$(RESULTS)/.done/$(s).crushable $(RESULTS)/.done/$(s).unbreakable)
 
-$(RESULTS)/%_sample.h5: scenarios/%.toml $(STAMP)
+$(RESULTS)/%_sample.h5: scenarios/%.toml | $(STAMP)
 	$(CRUSHSIM) sample $< --output $@ --overwrite --quiet
 
 .SECONDEXPANSION:
