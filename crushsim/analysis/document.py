@@ -15,6 +15,7 @@ import html
 import json
 import math
 import os
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -234,7 +235,7 @@ def write_report(folder: Path, scenarios: Path = Path("scenarios"),
     for line in left_out:
         doc.para(f"Left out: {line}.")
     doc.table(["study", "scenario files"],
-              [[title_of, ", ".join(sorted(by_study.get(p, {}))) or "not run"]
+              [[title_of, ", ".join(sorted(by_study.get(p, {}), key=_natural)) or "not run"]
                for p, title_of in STUDIES.items()])
     for protocol, study_title in STUDIES.items():
         doc.heading(2, study_title, anchor=protocol)
@@ -242,7 +243,7 @@ def write_report(folder: Path, scenarios: Path = Path("scenarios"),
             doc.para(f"Not run: {folder} holds no finished run of this study "
                      f"(`make all` runs every scenario file).")
             continue
-        for name, twins in sorted(by_study[protocol].items()):
+        for name, twins in sorted(by_study[protocol].items(), key=lambda kv: _natural(kv[0])):
             _scenario_part(doc, protocol, name, twins, folder, scenarios, analysis)
         if protocol == "biaxial" and (analysis / "mohr_coulomb.json").is_file():
             _mohr_coulomb(doc, json.loads((analysis / "mohr_coulomb.json").read_text()))
@@ -285,6 +286,11 @@ def _scenario_part(doc: Document, protocol: str, name: str, twins: dict, folder:
             if png.is_file() and (variant == "crushable" or suffix == "_snapshot"):
                 figures.append((_rel(png, folder), f"{name}, {variant}: {what}"))
     doc.images(figures)
+
+
+def _natural(name: str) -> list:
+    """Sort key with the numbers in a name compared as numbers (biaxial_100kPa first)."""
+    return [int(part) if part.isdigit() else part for part in re.split(r"(\d+)", name)]
 
 
 def _study_plot(summary: dict) -> str:
