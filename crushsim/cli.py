@@ -161,6 +161,7 @@ def sample(
         except RunInterrupted as exc:
             report.write(f"error: {scenario}: {exc}")
             fail(f"{scenario}: {exc}", 130)
+        report.write(f"wrote {path}")
     typer.echo(f"wrote {path}")
 
 

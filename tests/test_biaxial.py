@@ -32,3 +32,22 @@ def test_isotropic_compression_then_shear_holding_sigma3(tmp_path):
     assert np.median(off) < 0.01 and np.mean(off < 0.05) > 0.9
     assert h["deviator"][shear].max() > 1e5 and 0 < np.nanmax(h["sin_phi"][shear]) < 1
     assert (tmp_path / "biax_biaxial.png").stat().st_size > 1000
+
+
+def test_the_isotropic_test_compresses_after_its_twins_sample(tmp_path):
+    """With axial_strain = 0 the compression is the study: the twins' sample is the settled one
+    and each twin compresses it itself (the crushable one with breakage on)."""
+    from crushsim.output.states import load_state
+    from crushsim.runner import run_twins
+
+    text = (ROOT / "scenarios" / "biaxial_isotropic.toml").read_text()
+    text = text.replace("count = 165", "count = 60").replace("height = 0.13", "height = 0.06")
+    text = text.replace("confining_stress = 1.8e6", "confining_stress = 5e5")
+    crushable, unbreakable = run_twins(loads(text + "\n[settle]\nratio = 1e-2\n"),
+                                       tmp_path / "iso.h5", plots=False)
+    _, walls, _, _ = load_state(tmp_path / "iso_sample.h5")
+    assert not walls.servo_force.any()  # servos armed, nothing compressed yet
+    for summary in (crushable, unbreakable):
+        h = read_history(summary.path)
+        assert h["sigma_target"].max() == 5e5 and np.any(np.isclose(h["sigma_target"], 1e5))
+        assert h["void_ratio"][-1] < h["void_ratio"][0]

@@ -9,7 +9,9 @@ compression by servos on the left, right and top walls: each of ``STRESS_LEVELS`
 ``confining_stress`` is held in turn, then ``confining_stress`` itself, a level being reached when
 every servo holds it within ``tolerance`` for ten history samples. The servo targets follow the
 loaded lengths: sigma times the sample height for a side wall, times the sample width for the top
-wall (unit thickness). The state at sigma3 is the recorded sample of the twins.
+wall (unit thickness). The state at sigma3 is the recorded sample of the twins; for the
+isotropic test itself (``axial_strain = 0``) the compression is what is studied, so its twins'
+sample is the settled one and the compression belongs to ``load``.
 
 The SPEC's one isotropic compression to 18e5 Pa with copies saved at 1e5, 5e5 and 10e5 Pa is run
 as one file per sigma3 (``biaxial_100kPa.toml`` ...): each passes the same levels from the same
@@ -17,7 +19,7 @@ seed, so it reaches exactly the state the copy would hold; ``biaxial_isotropic.t
 18e5 Pa, ``axial_strain = 0``) records the whole isotropic curve.
 
 ``load``: the top wall moves down at ``axial_speed`` while the side walls hold sigma3, to
-``axial_strain``.
+``axial_strain`` (with ``axial_strain = 0``: the isotropic compression).
 
 History columns: stage, sigma_target, sigma_xx (mean of the side walls), sigma_yy (top wall),
 deviator = sigma_yy - sigma_xx, sin_phi = deviator / (sigma_yy + sigma_xx) (the mobilised
@@ -130,6 +132,13 @@ def prepare(sim: Simulation) -> None:
     vmax = cfg.servo_max_speed.per_second(sim.dt0)
     for body, axis in SERVOS.items():
         sim.set_servo(body, axis, 0.0, vmax, cfg.servo_gain)
+    if cfg.axial_strain > 0.0:  # the isotropic test compresses in load(), breakage on
+        compress(sim, test)
+
+
+def compress(sim: Simulation, test: Test) -> None:
+    """Isotropic compression: each of STRESS_LEVELS below sigma3 in turn, then sigma3."""
+    cfg = sim.sc.biaxial
     test.stage = 1
     for sigma in [s for s in STRESS_LEVELS if s < cfg.confining_stress] + [cfg.confining_stress]:
         reach(sim, test, sigma, cfg.tolerance)
@@ -137,6 +146,14 @@ def prepare(sim: Simulation) -> None:
 
 def load(sim: Simulation) -> None:
     cfg = sim.sc.biaxial
+    if cfg.axial_strain == 0.0:
+        test = Test()
+        sim.observe = lambda s: observe(test, s)
+        vmax = cfg.servo_max_speed.per_second(sim.dt0)
+        for body, axis in SERVOS.items():  # a resumed sample: the servos as prepare left them
+            sim.set_servo(body, axis, 0.0, vmax, cfg.servo_gain)
+        compress(sim, test)
+        return
     sigma3 = cfg.confining_stress
     left, right, top = box_extent(sim)
     test = Test(stage=2, sigma=sigma3, height0=top, area0=(right - left) * top)
@@ -145,8 +162,6 @@ def load(sim: Simulation) -> None:
     for body, axis in SERVOS.items():  # a resumed sample: the servos as prepare left them
         sim.set_servo(body, axis, 0.0, vmax, cfg.servo_gain)
     hold(sim, sigma3)
-    if cfg.axial_strain == 0.0:
-        return
     sim.release_servo("top")
     speed = cfg.axial_speed.per_second(sim.dt0)
     sim.walls.vel[sim.walls.body_index("top")] = (0.0, -speed)
