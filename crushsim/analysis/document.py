@@ -62,6 +62,12 @@ KEY_FIGURES = {
                   ("study", "surface_settlement", -1), 1e3),
                  ("breaks in the passes", ("study", "n_broken", "sum"), 1.0)],
 }
+#: the isotropic compression (biaxial, axial_strain = 0): from its history
+ISOTROPIC_FIGURES = [
+    ("isotropic stress reached [kPa]", lambda h: float(h["sigma_target"].max()), 1e-3),
+    ("void ratio at the start", lambda h: float(h["void_ratio"][0]), 1.0),
+    ("void ratio at the end", lambda h: float(h["void_ratio"][-1]), 1.0),
+]
 #: units of the construction figures the field studies report
 CONSTRUCTION_UNITS = {"layer_thickness": "m", "unit_weight": "N/m³", "compaction_travel": "m",
                       "embedding_deleted": "disks", "n_bonds": "bonds"}
@@ -270,8 +276,15 @@ def _scenario_part(doc: Document, protocol: str, name: str, twins: dict, folder:
         doc.para("Construction: " + ", ".join(
             f"{k.replace('_', ' ')} {number(v)} {CONSTRUCTION_UNITS.get(k, '')}".rstrip()
             for k, v in construction.items()) + ".")
-    rows = [[label, *(number(lookup(twins[v][1], path), scale) for v in variants)]
-            for label, path, scale in KEY_FIGURES.get(protocol, []) + COMMON_FIGURES]
+    runs = {v: open_run(twins[v][0]) for v in variants}
+    if protocol == "biaxial" and runs[variants[0]].scenario.biaxial.axial_strain == 0:
+        rows = [[label, *(number(pick(runs[v].history), scale) for v in variants)]
+                for label, pick, scale in ISOTROPIC_FIGURES]  # no shear: no peak
+    else:
+        rows = [[label, *(number(lookup(twins[v][1], path), scale) for v in variants)]
+                for label, path, scale in KEY_FIGURES.get(protocol, [])]
+    rows += [[label, *(number(lookup(twins[v][1], path), scale) for v in variants)]
+             for label, path, scale in COMMON_FIGURES]
     doc.table(["", *variants], rows)
     figures = []
     stem = twins[variants[0]][0].stem
