@@ -147,7 +147,9 @@ class Checkpoints:
             sim.writer = self.writer
             self.replaying = False
             self.last_step = sim.step
-        return ("returned" in meta), meta.get("returned", meta.get("target"))
+        if "returned" in meta:  # an end-of-call checkpoint: the call is done
+            return True, meta["returned"]
+        return False, meta["target"]
 
     def remove(self) -> None:
         """The run is over: its checkpoints are no longer needed."""

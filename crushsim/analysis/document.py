@@ -267,16 +267,16 @@ def _scenario_part(doc: Document, protocol: str, name: str, twins: dict, folder:
         doc.para(scenario_description(source), link=("scenario file", _rel(source, folder)))
     variants = [v for v in ("crushable", "unbreakable") if v in twins]
     first = twins[variants[0]][1]
-    shared = {open_run(p).run.get("sample_sha256") for p, _ in twins.values()}
+    runs = {v: open_run(twins[v][0]) for v in variants}
+    shared = {rf.run.get("sample_sha256") for rf in runs.values()}
     if len(variants) == 2 and len(shared) == 1 and None not in shared:
-        doc.para(f"Both twins start from the sample {open_run(twins['crushable'][0]).run['sample']}"
+        doc.para(f"Both twins start from the sample {runs['crushable'].run['sample']}"
                  f" (SHA-256 {next(iter(shared))[:12]}…).")
     construction = first.get("construction") or {}
     if construction:
         doc.para("Construction: " + ", ".join(
             f"{k.replace('_', ' ')} {number(v)} {CONSTRUCTION_UNITS.get(k, '')}".rstrip()
             for k, v in construction.items()) + ".")
-    runs = {v: open_run(twins[v][0]) for v in variants}
     if protocol == "biaxial" and runs[variants[0]].scenario.biaxial.axial_strain == 0:
         rows = [[label, *(number(pick(runs[v].history), scale) for v in variants)]
                 for label, pick, scale in ISOTROPIC_FIGURES]  # no shear: no peak
