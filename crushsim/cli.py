@@ -151,16 +151,12 @@ def sample(
         report.write(f"crushsim {__version__}: {scenario} -> {path} (seed {sc.run.seed}, sample)")
         try:
             record_sample(sc, path, progress=report)
-        except (PackingError, NotSettled, NotConsolidated, ConstructionError,
-                ScenarioError) as exc:
+        except (PackingError, NotSettled, NotConsolidated, ConstructionError, ScenarioError,
+                UnstableRun, RunInterrupted) as exc:
+            code = 3 if isinstance(exc, UnstableRun) else 130 if isinstance(
+                exc, RunInterrupted) else 2
             report.write(f"error: {scenario}: {exc}")
-            fail(f"{scenario}: {exc}", 2)
-        except UnstableRun as exc:
-            report.write(f"error: {scenario}: {exc}")
-            fail(f"{scenario}: {exc}", 3)
-        except RunInterrupted as exc:
-            report.write(f"error: {scenario}: {exc}")
-            fail(f"{scenario}: {exc}", 130)
+            fail(f"{scenario}: {exc}", code)
         report.write(f"wrote {path}")
     typer.echo(f"wrote {path}")
 

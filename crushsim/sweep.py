@@ -251,6 +251,11 @@ def run_sweep(sweep_file: Path, out: Path, scheduler: str | None = None,
             "figure": figure}
 
 
+def _say_done(progress, job: dict, result: dict) -> None:
+    progress(f"{job['name']}: {result['row']['status']}"
+             f"{' (already finished)' if result['skipped'] else ''}")
+
+
 def _local(jobs: list[dict], workers: int, threads: int, progress) -> list[dict]:
     from concurrent.futures import ProcessPoolExecutor, as_completed
     from multiprocessing import get_context
@@ -262,8 +267,7 @@ def _local(jobs: list[dict], workers: int, threads: int, progress) -> list[dict]
         for future in as_completed(futures):
             k = futures[future]
             results[k] = future.result()
-            progress(f"{jobs[k]['name']}: {results[k]['row']['status']}"
-                     f"{' (already finished)' if results[k]['skipped'] else ''}")
+            _say_done(progress, jobs[k], results[k])
     return results
 
 
@@ -279,8 +283,7 @@ def _dask(jobs: list[dict], scheduler, progress) -> list[dict]:
         for future in as_completed(futures):
             k = index[future.key]
             results[k] = future.result()
-            progress(f"{jobs[k]['name']}: {results[k]['row']['status']}"
-                     f"{' (already finished)' if results[k]['skipped'] else ''}")
+            _say_done(progress, jobs[k], results[k])
         return results
     finally:
         if client is not scheduler:
