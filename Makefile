@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 # numba's compiled kernels are cached here and reused by every later process
 export NUMBA_CACHE_DIR := $(CURDIR)/.numba_cache
 
-.PHONY: run test validate clean all report
+.PHONY: run test validate coverage clean all report
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -17,14 +17,23 @@ $(STAMP): pyproject.toml
 run: $(STAMP)  ## the crushable oedometer and its unbreakable twin: results/*.h5 and PNGs
 	$(VENV)/bin/crushsim run scenarios/oedometer.toml --twins --overwrite
 
-test: $(STAMP)  ## the fast test suite
-	$(PY) -m pytest -q
+# tests run on every core (pytest-xdist), a test file per worker so that its fixtures are built once
+PYTEST := $(PY) -m pytest -q -n auto --dist loadfile
 
-validate: $(STAMP)  ## the long physics checks
-	$(PY) -m pytest -q -m slow
+test: $(STAMP)  ## the fast tests: unit, physics, the smoke run of every scenario, one resume case
+	$(PYTEST)
+
+validate: $(STAMP)  ## every test, the whole (shrunk) studies of tests/studies included
+	$(PYTEST) -m "slow or not slow"
+
+# the kernels interpreted (numba's JIT off), so that coverage sees their lines
+COVERAGE_MIN := 90
+coverage: $(STAMP)  ## line coverage of crushsim/kernels by the `kernels` tests, JIT off
+	NUMBA_DISABLE_JIT=1 $(PY) -m coverage run --source=crushsim/kernels -m pytest -q -p no:xdist -m kernels
+	$(PY) -m coverage report --show-missing --fail-under=$(COVERAGE_MIN)
 
 clean:
-	rm -rf results .numba_cache .pytest_cache .hypothesis *.egg-info
+	rm -rf results .numba_cache .pytest_cache .hypothesis .coverage htmlcov *.egg-info
 	find . -name __pycache__ -type d -prune -exec rm -rf {} +
 
 .PHONY: bench bench-lammps

@@ -5,6 +5,9 @@ Errors are one line on stderr, never a traceback.
 """
 
 import dataclasses
+import signal
+import threading
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated
 
@@ -12,7 +15,7 @@ import typer
 
 from crushsim import __version__
 from crushsim.build.packing import PackingError
-from crushsim.engine import UnstableRun
+from crushsim.engine import UnstableRun, clear_stop_requests, request_stop, stop_pending
 from crushsim.protocols.consolidate import NotConsolidated
 from crushsim.protocols.construct import ConstructionError
 from crushsim.protocols.settle import NotSettled
@@ -29,6 +32,35 @@ Settings = Annotated[list[str] | None, typer.Option(
 def fail(message: str, code: int) -> None:
     typer.echo(f"error: {message}", err=True)
     raise typer.Exit(code)
+
+
+def _ask_to_stop(signum, frame):
+    """The first SIGINT or SIGTERM asks the run to stop at its next chunk boundary (a handler that
+    raised would do so anywhere, even inside a finalizer that swallows it); a second one raises
+    KeyboardInterrupt at once."""
+    name = signal.Signals(signum).name
+    if stop_pending():
+        raise KeyboardInterrupt(name)
+    request_stop(name)
+
+
+@contextmanager
+def stop_on_signals():
+    """While a command runs, SIGINT (Ctrl-C) and SIGTERM (a scheduler's or `kill`'s) end its run
+    cleanly: the step loop stops at its next chunk boundary, at most a history interval later,
+    and the file is closed resumable. Only the command line installs these handlers; a program
+    that calls crushsim.runner keeps its own."""
+    clear_stop_requests()
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {s: signal.signal(s, _ask_to_stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+        clear_stop_requests()
 
 
 def read(path: Path, settings: list[str] | None = None):
@@ -110,11 +142,12 @@ def _run(sc, scenario: Path, path: Path, report, *, overwrite, plots, max_steps,
         fail(message, code)  # the Reporter's with-block in run() closes the bar and the log
 
     try:
-        if twins:
-            return run_twins(sc, path, overwrite=overwrite, plots=plots, max_steps=max_steps,
-                             progress=report, resume=resume)
-        return [run_scenario(sc, path, overwrite=overwrite, plots=plots, max_steps=max_steps,
-                             sample=sample, progress=report, resume=resume)]
+        with stop_on_signals():
+            if twins:
+                return run_twins(sc, path, overwrite=overwrite, plots=plots, max_steps=max_steps,
+                                 progress=report, resume=resume)
+            return [run_scenario(sc, path, overwrite=overwrite, plots=plots, max_steps=max_steps,
+                                 sample=sample, progress=report, resume=resume)]
     except (FileExistsError, PackingError, NotSettled, NotConsolidated, ConstructionError,
             ScenarioError, ResumeError) as exc:
         stop(f"{scenario}: {exc}", 2)
@@ -150,7 +183,8 @@ def sample(
     with Reporter(path.with_suffix(".log"), quiet=quiet) as report:
         report.write(f"crushsim {__version__}: {scenario} -> {path} (seed {sc.run.seed}, sample)")
         try:
-            record_sample(sc, path, progress=report)
+            with stop_on_signals():
+                record_sample(sc, path, progress=report)
         except (PackingError, NotSettled, NotConsolidated, ConstructionError, ScenarioError,
                 UnstableRun, RunInterrupted) as exc:
             code = 3 if isinstance(exc, UnstableRun) else 130 if isinstance(
@@ -225,7 +259,8 @@ def study(
     sc = read(scenario, settings)
     folder = out or Path("results") / f"study_{sc.run.name}"
     try:
-        result = run_study(sc, folder, progress=lambda m: typer.echo(m, err=True))
+        with stop_on_signals():
+            result = run_study(sc, folder, progress=lambda m: typer.echo(m, err=True))
     except (PackingError, NotSettled, NotConsolidated, ConstructionError, ScenarioError) as exc:
         fail(f"{scenario}: {exc}", 2)
     except RunInterrupted as exc:

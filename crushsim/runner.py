@@ -1,7 +1,12 @@
 """Run one scenario from start to finish: output file, protocol, timing, plots; and twins.
 
 The HDF5 file is flushed as it goes; whatever stops the run (its end, the step limit, an
-instability, Ctrl-C) the file is closed with ``/run`` attrs saying how it ended.
+instability, a stop request) the file is closed with ``/run`` attrs saying how it ended.
+
+A stop request is ``crushsim.engine.request_stop``: the run stops at its next chunk boundary
+and raises RunInterrupted. This module installs no signal handler, so a library caller (a test
+process, a Dask worker) keeps its own; the command line turns SIGINT and SIGTERM into stop
+requests (``crushsim.cli.stop_on_signals``). A request is used up by the run it stops.
 
 Twins (SPEC section 2): the crushable run and its unbreakable twin start from one recorded
 sample, the state after the protocol's ``prepare`` stages, settled with breakage off and saved
@@ -10,15 +15,11 @@ to ``<name>_sample.h5``; each twin's ``/run`` attrs name the sample file and its
 
 import dataclasses
 import shutil
-import signal
-import threading
 import time
-from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-from crushsim.engine import (Interrupted, Simulation, StepLimit, UnstableRun, clear_stop_requests,
-                             request_stop, stop_pending)
+from crushsim.engine import Interrupted, Simulation, StepLimit, UnstableRun, clear_stop_requests
 from crushsim.checkpoints import Checkpoints, ResumeError, folder_of, resume_point
 from crushsim.output.hdf5 import RunWriter, read_attrs
 from crushsim.output.plots import plot_run
@@ -30,33 +31,6 @@ from crushsim.scenario import Scenario, ScenarioError, dump
 
 class RunInterrupted(RuntimeError):
     """Ctrl-C or SIGTERM ended the run; its file was closed with all it had."""
-
-
-def _ask_to_stop(signum, frame):
-    """The first SIGINT or SIGTERM asks the run to stop at its next chunk boundary (a handler that
-    raised would do so anywhere, even inside a finalizer that swallows it); a second one raises
-    KeyboardInterrupt at once."""
-    name = signal.Signals(signum).name
-    if stop_pending():
-        raise KeyboardInterrupt(name)
-    request_stop(name)
-
-
-@contextmanager
-def stop_on_signals():
-    """While a run goes, SIGINT (Ctrl-C) and SIGTERM (a scheduler's or `kill`'s) end it cleanly:
-    the step loop stops at its next chunk boundary, at most a history interval later."""
-    clear_stop_requests()
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = {s: signal.signal(s, _ask_to_stop) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield
-    finally:
-        for s, handler in previous.items():
-            signal.signal(s, handler)
-        clear_stop_requests()
 
 
 @dataclass(frozen=True)
@@ -124,27 +98,27 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
     ended, energy_error = False, float("nan")  # ended: the run is over (its checkpoints too)
     first_step = start_state.get("step", 0)
     try:
-        with stop_on_signals():
-            sim = Simulation(sc, disks, walls, writer=writer, **start_state)
-            sim.progress = progress
-            sim.step_limit = None if max_steps is None else first_step + max_steps
-            if checkpoints and sc.output.checkpoint_every > 0:
-                cp = Checkpoints(folder, sc.output.checkpoint_every, writer, dump(sc), origin,
-                                 sim.step, point)
-                sim.checkpoints = cp
-            if point is not None:
-                sim.writer = None  # until the replay reaches the resume point
-            (protocol.run if sample is None else protocol.load)(sim)
-            if cp is not None and cp.replaying:
-                raise ResumeError(f"the replay ended before it reached the checkpoint at step "
-                                  f"{point.step}: it was written by other code; run it again "
-                                  "with --overwrite")
+        sim = Simulation(sc, disks, walls, writer=writer, **start_state)
+        sim.progress = progress
+        sim.step_limit = None if max_steps is None else first_step + max_steps
+        if checkpoints and sc.output.checkpoint_every > 0:
+            cp = Checkpoints(folder, sc.output.checkpoint_every, writer, dump(sc), origin,
+                             sim.step, point)
+            sim.checkpoints = cp
+        if point is not None:
+            sim.writer = None  # until the replay reaches the resume point
+        (protocol.run if sample is None else protocol.load)(sim)
+        if cp is not None and cp.replaying:
+            raise ResumeError(f"the replay ended before it reached the checkpoint at step "
+                              f"{point.step}: it was written by other code; run it again "
+                              "with --overwrite")
         ended = True
     except StepLimit:
         status, ended = "step limit reached", True
     except UnstableRun as exc:
         status, failure, ended = "unstable", exc, True
     except (Interrupted, KeyboardInterrupt) as exc:
+        clear_stop_requests()  # served: the next run starts afresh
         status = "interrupted"
         where = f"at step {sim.step}, t = {sim.t:.6g} s" if sim is not None else "at the start"
         then = ("; run it again with --resume to go on from there" if cp is not None
@@ -207,9 +181,9 @@ def record_sample(sc: Scenario, path: Path, progress=None) -> Path:
     sim.strength_model = sc.breakage  # construction stages compare forces with this strength
     sim.progress = progress
     try:
-        with stop_on_signals():
-            protocol.prepare(sim)
+        protocol.prepare(sim)
     except (Interrupted, KeyboardInterrupt) as exc:
+        clear_stop_requests()
         raise RunInterrupted(f"interrupted by {exc or 'SIGINT'} while recording the sample "
                              f"{path} (step {sim.step}); nothing was saved") from None
     save_state(path, sim.disks, sim.walls, sim.contacts, step=sim.step, t=sim.t, dt0=sim.dt0,

@@ -2,16 +2,18 @@
 
 Random sequential addition: radii are drawn first (uniform in r (1 +- spread)), then each disk,
 largest first, is tried at uniformly random centres until it overlaps nothing, checked against
-a cell grid. Sequential addition jams near an area fraction of 0.55 for equal disks, so the
-generation region is made taller than the box when the box is too full: its height is chosen
-for an area fraction of ``PLACEMENT_FRACTION``, and the sample settles down into the box under
-gravity. Whether the settled sample can fit at all is checked from the densest packing when the
+a cell grid; the placement loop is compiled (kernels/placement.py). Sequential addition jams
+near an area fraction of 0.55 for equal disks, so the generation region is made taller than the
+box when the box is too full: its height is chosen for an area fraction of
+``PLACEMENT_FRACTION``, and the sample settles down into the box under gravity. Whether the settled sample can fit at all is checked from the densest packing when the
 scenario is read (scenario.py).
 """
 
 import math
 
 import numpy as np
+
+from crushsim.kernels.placement import place_sequentially
 
 PLACEMENT_FRACTION = 0.35  # area fraction of the generation region
 TRIES_PER_DISK = 2000
@@ -36,30 +38,19 @@ def generation_height(radii: np.ndarray, width: float, height: float) -> float:
 def place_disks(rng: np.random.Generator, radii: np.ndarray, x0: float, x1: float, y0: float,
                 y1: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Random non-overlapping centres for ``radii`` inside [x0, x1] x [y0, y1] (each disk wholly
-    inside). Returns (x, y, r) with the disks in placement order (largest first)."""
-    r = np.sort(radii)[::-1]
-    cell = 2.0 * r[0]
-    grid: dict[tuple[int, int], list[int]] = {}
-    x = np.empty(len(r))
-    y = np.empty(len(r))
-    for i, ri in enumerate(r):
-        if x1 - x0 < 2 * ri or y1 - y0 < 2 * ri:
-            raise PackingError(f"a disk of radius {ri:g} m does not fit in the region "
-                               f"{x1 - x0:g} m x {y1 - y0:g} m; enlarge [box] or reduce [disks] radius")
-        for _ in range(TRIES_PER_DISK):
-            xi = rng.uniform(x0 + ri, x1 - ri)
-            yi = rng.uniform(y0 + ri, y1 - ri)
-            cx, cy = int(xi // cell), int(yi // cell)
-            if all((x[j] - xi) ** 2 + (y[j] - yi) ** 2 >= (r[j] + ri) ** 2
-                   for gx in (cx - 1, cx, cx + 1) for gy in (cy - 1, cy, cy + 1)
-                   for j in grid.get((gx, gy), ())):
-                break
-        else:
-            raise PackingError(
-                f"random placement jammed after {i} of {len(r)} disks in {x1 - x0:g} m x "
-                f"{y1 - y0:g} m; lower [disks] count or enlarge [box]")
-        x[i], y[i] = xi, yi
-        grid.setdefault((cx, cy), []).append(i)
+    inside). Returns (x, y, r) with the disks in placement order (largest first). The placement
+    itself is compiled (kernels/placement.py) and draws from ``rng``."""
+    r = np.ascontiguousarray(np.sort(np.asarray(radii, dtype=np.float64))[::-1])
+    x, y, placed = place_sequentially(rng, r, float(x0), float(x1), float(y0), float(y1),
+                                      TRIES_PER_DISK)
+    if placed < 0:
+        ri = r[-1 - placed]
+        raise PackingError(f"a disk of radius {ri:g} m does not fit in the region "
+                           f"{x1 - x0:g} m x {y1 - y0:g} m; enlarge [box] or reduce [disks] radius")
+    if placed < len(r):
+        raise PackingError(
+            f"random placement jammed after {placed} of {len(r)} disks in {x1 - x0:g} m x "
+            f"{y1 - y0:g} m; lower [disks] count or enlarge [box]")
     return x, y, r
 
 

@@ -1,0 +1,83 @@
+"""Two threads and spatial sorting change only the order of floating-point sums."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+from systems import disks_in_box
+
+from crushsim.engine import Simulation
+from crushsim.kernels import layout as L
+from crushsim.output.states import load_state, save_state
+
+R = 0.003
+
+
+@pytest.fixture(scope="module")
+def settled(tmp_path_factory):
+    """A box of 60 disks settled under gravity, saved as a state."""
+    sim = disks_in_box(60, 0.05, 0.08, seed=4, mu=0.5, wall_mu=0.3)
+    sim.run(80_000)
+    path = tmp_path_factory.mktemp("parallel") / "settled.h5"
+    save_state(path, sim.disks, sim.walls, sim.contacts, step=sim.step, t=sim.t, dt0=sim.dt0,
+               scenario_toml="", energy=sim.energy, e0=sim.e0)
+    return sim.sc, path
+
+
+def resume(settled, threads):
+    sc, path = settled
+    sc = dataclasses.replace(sc, numerics=dataclasses.replace(sc.numerics, threads=threads))
+    d, w, c, a = load_state(path)
+    return Simulation(sc, d, w, contacts=c, step=int(a["step"]), t=float(a["t"]),
+                      dt0=float(a["dt0"]), energy=a["energy"], e0=a["e0"])
+
+
+def by_id(sim, array):
+    n = sim.disks.n
+    return array[:n][np.argsort(sim.disks.ids[:n])]
+
+
+def test_two_threads_match_one_within_round_off(settled):
+    one, two = resume(settled, 1), resume(settled, 2)
+    assert one.iparams[L.THREADS] == 1 and two.iparams[L.THREADS] == 2
+    assert one.coordination() > 1.0
+    one.run(500)
+    two.run(500)
+    np.testing.assert_allclose(by_id(two, two.disks.pos), by_id(one, one.disks.pos), rtol=0,
+                               atol=1e-9 * R)
+    np.testing.assert_allclose(two.walls.force, one.walls.force, rtol=1e-8, atol=1e-9)
+    b1, b2 = one.budget(), two.budget()
+    for key in ("e_kin", "e_strain", "d_friction", "d_damping", "w_gravity"):
+        assert b2[key] == pytest.approx(b1[key], rel=1e-8, abs=1e-15), key
+
+
+def test_spatial_sort_keeps_the_trajectory_and_the_shear_history(settled):
+    plain, resorted = resume(settled, 1), resume(settled, 1)
+    before = resorted.disks.ids[: resorted.disks.n].copy()
+    resorted.sort_spatially()
+    assert not np.array_equal(resorted.disks.ids[: resorted.disks.n], before)
+    fs_plain = np.sort(plain.contacts.fs[: plain.contacts.rowptr[plain.disks.n]])
+    fs_sorted = np.sort(resorted.contacts.fs[: resorted.contacts.rowptr[resorted.disks.n]])
+    np.testing.assert_allclose(fs_sorted[fs_sorted != 0], fs_plain[fs_plain != 0], rtol=1e-12)
+    assert np.count_nonzero(fs_plain) > 20
+    plain.run(500)
+    resorted.run(500)
+    np.testing.assert_allclose(by_id(resorted, resorted.disks.pos), by_id(plain, plain.disks.pos),
+                               rtol=0, atol=1e-9 * R)
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_a_fresh_process_with_a_set_thread_count_runs(tmp_path, threads):
+    """A regression: with [numerics] threads set, numba's threading layer was never started, and
+    the step loop loaded from the compile cache crashed in its first call (SIGSEGV)."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    scenario = Path(__file__).parents[2] / "scenarios" / "direct_shear.toml"
+    done = subprocess.run([sys.executable, "-m", "crushsim", "run", str(scenario), "-o",
+                           str(tmp_path / "run.h5"), "--no-plots", "--quiet", "--max-steps",
+                           "2000", "--set", f"numerics.threads={threads}"],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert "step limit reached: 2000 steps" in done.stdout

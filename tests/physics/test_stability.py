@@ -1,0 +1,130 @@
+"""Stiff and extreme cases: each runs stably (its physics check passes) or stops with a message
+naming the cause, and a file written until then stays readable."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from crushsim.engine import Simulation, UnstableRun
+from crushsim.output.hdf5 import read_attrs, read_history
+from crushsim.runner import run_scenario
+from crushsim.scenario import loads
+from crushsim.state import make_disks, make_walls
+from systems import disk_between_platens, disks_in_box, far_wall, scenario
+
+ROOT = Path(__file__).parents[2]
+
+
+@pytest.mark.parametrize("disk_kn, wall_kn", [(1e10, 1e9), (1e8, 1e11), (1e10, 1e11)])
+def test_stiff_contacts_run_stably_with_the_automatic_timestep(disk_kn, wall_kn):
+    """15 disks falling into a box with stiff contacts: dt follows sqrt(m / k), the budget closes
+    and the bottom carries the weight once they rest."""
+    sim = disks_in_box(15, 0.05, 0.05, extra="[gravity]\n\n[damping]")
+    d, w = sim.disks, sim.walls
+    d.kn[: d.n] = disk_kn
+    d.ks[: d.n] = disk_kn
+    w.kn[:] = wall_kn
+    w.ks[:] = wall_kn
+    sim.update_timestep()
+    k = disk_kn * wall_kn / (disk_kn + wall_kn)
+    assert sim.dt_crit <= np.sqrt(d.mass[: d.n].min() / k) * (1 + 1e-12)
+    sim.rebuild()
+    sim.run(int(0.6 / sim.dt))  # 0.6 s: they fall 5 cm and come to rest (one may roll on)
+    assert abs(sim.budget()["energy_error"]) < 1e-3
+    weight = d.mass[: d.n].sum() * 9.8
+    assert -w.body_force("bottom")[1] == pytest.approx(weight, rel=2e-2)
+
+
+def test_a_fixed_timestep_above_critical_stops_with_its_cause(tmp_path):
+    """dt = 3 dt_crit: leapfrog is unstable beyond 2 / omega; the run must stop, say so, and
+    leave its file readable."""
+    text = (ROOT / "scenarios" / "oedometer.toml").read_text()
+    text = text.replace("count = 120", "count = 40").replace("width = 0.05", "width = 0.03")
+    probe = loads(text)
+    from crushsim.protocols import PROTOCOLS
+
+    disks, walls = PROTOCOLS["oedometer"].build(probe)
+    dt_crit = Simulation(probe, disks, walls).dt_crit
+    sc = loads(text.replace("[numerics]", "") + f"\n[numerics]\ndt = {3 * dt_crit!r}\n")
+    path = tmp_path / "fast.h5"
+    with pytest.raises(UnstableRun, match="unstable run") as err:
+        run_scenario(sc, path, plots=False)
+    message = str(err.value)
+    assert "lower [numerics] safety or dt" in message
+    assert read_attrs(path, "run")["status"] == "unstable"
+    assert read_attrs(path, "run")["message"] == message
+    assert len(read_history(path)["step"]) >= 1
+
+
+def test_loading_a_hundred_times_faster_runs_or_stops_with_its_cause(tmp_path):
+    text = (ROOT / "scenarios" / "oedometer.toml").read_text()
+    text = text.replace("count = 120", "count = 40").replace("width = 0.05", "width = 0.03")
+    text = text.replace('wall_speed = "1e-7 m/step"', 'wall_speed = "1e-5 m/step"')
+    sc = loads(text + "\n[settle]\nratio = 1e-2\n")
+    path = tmp_path / "rush.h5"
+    try:
+        summary = run_scenario(sc, path, plots=False)
+    except UnstableRun as exc:
+        assert "overlap" in str(exc) or "energy" in str(exc) or "NaN" in str(exc)
+        assert read_attrs(path, "run")["status"] == "unstable"
+    else:
+        assert summary.status == "completed"
+        assert abs(summary.energy_error) < sc.numerics.max_energy_error
+        h = read_history(path)
+        assert h["top_force"][-1] >= sc.oedometer.stop_force
+
+
+CASCADE = "[damping]\n\n[breakage]\nmin_radius_over_radius = 0.0\nfragment_delay = 0\n"
+
+
+def test_a_cascade_down_to_r_over_216_keeps_the_budget_and_shrinks_dt():
+    """No comminution limit and no fragment delay: a disk crushed between platens breaks and its
+    fragments break again, five generations deep (R/3^5 < R/216); dt follows the smallest disk.
+    With sigma ~ 1/r the break force P = pi r sigma is the same for every size: 94 N, an overlap
+    of 1e-6 m, small against every fragment that breaks."""
+    sim = disk_between_platens(0.003, speed=2e-8, sides=True, extra=CASCADE + "sigma_ref = 3e4")
+    dt_start = sim.dt_crit
+    deep = 0.003 / 216 * (1 + 1e-9)
+    sim.run(400_000, until=lambda s: s.disks.radius[: s.disks.n].min() <= deep, check_every=10)
+    r_min = sim.disks.radius[: sim.disks.n].min()
+    assert r_min <= 0.003 / 216 * (1 + 1e-9)
+    assert sim.disks.generation[: sim.disks.n].max() >= 3
+    # dt_crit scales with r in 2D (the stiffness is the same, the mass goes with r^2)
+    assert sim.dt_crit == pytest.approx(dt_start * r_min / 0.003, rel=0.05)
+    assert abs(sim.budget()["energy_error"]) < 1e-2
+
+
+def test_a_cascade_whose_fragments_cannot_fit_stops_with_its_cause():
+    """At 942 N (sigma_ref 3e5) the overlap is 1e-5 m: a disk of r < 6e-5 m would break with
+    its fragments across its contacts; the run stops there and says so."""
+    sim = disk_between_platens(0.003, speed=2e-7, sides=True, extra=CASCADE + "sigma_ref = 3e5")
+    with pytest.raises(UnstableRun, match="fragments would sit across its contacts"):
+        sim.run(20_000)
+    assert sim.disks.radius[: sim.disks.n].min() < 0.003 / 27
+    assert abs(sim.budget()["energy_error"]) < 1e-2
+
+
+def test_coincident_disks_stop_the_run_naming_the_disk():
+    sc = scenario()
+    d = make_disks([0.0, 1e-12, 0.1], [0.0, 0.0, 0.0], [0.003] * 3, 2500.0, 1e8, 1e8, 0.5)
+    sim = Simulation(sc, d, far_wall())
+    with pytest.raises(UnstableRun, match=r"overlap exceeded .* \(disk 0 at step 0"):
+        sim.run(10)
+    exact = make_disks([0.0, 0.0], [0.0, 0.0], [0.003] * 2, 2500.0, 1e8, 1e8, 0.5)
+    with pytest.raises(UnstableRun, match="overlap exceeded"):
+        Simulation(sc, exact, far_wall()).run(10)
+
+
+def test_a_huge_force_on_one_disk_stops_before_nan():
+    """A disk on a wall pushed down with 1e9 N would cross the wall in one step, never seen to
+    overlap it: the run stops before that step, every position still finite."""
+    sc = scenario()
+    d = make_disks([0.0], [0.003], [0.003], 2500.0, 1e8, 1e8, 0.5)
+    walls = make_walls({"floor": [(-0.1, 0.0, 0.1, 0.0)]}, 1e9, 1e9, 0.5)
+    sim = Simulation(sc, d, walls)
+    sim.drive_disk(0, (0.0, -1e9), None)
+    with pytest.raises(UnstableRun, match="would move .* m in one step, more than half the"):
+        sim.run(10_000)
+    assert np.isfinite(sim.disks.pos[:1]).all()
+    assert sim.disks.pos[0, 1] > -0.003  # stopped before the disk passed through the wall

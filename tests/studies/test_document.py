@@ -1,0 +1,114 @@
+"""make all and crushsim report: the batch targets, and the eight-study document built from a
+results folder of short runs (recorded the way make all records them)."""
+
+import json
+import re
+import subprocess
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from crushsim.analysis.document import STUDIES
+from crushsim.cli import app
+from crushsim.output.hdf5 import read_attrs
+
+ROOT = Path(__file__).parents[2]
+runner = CliRunner()
+
+
+def test_make_all_has_both_twins_of_every_scenario_as_separate_targets(tmp_path):
+    plan = subprocess.run(["make", "-n", "all", f"RESULTS={tmp_path}", "STAMP="], cwd=ROOT,
+                          capture_output=True, text=True, check=True).stdout
+    for scenario in sorted((ROOT / "scenarios").glob("*.toml")):
+        name = scenario.stem
+        assert re.search(rf"run scenarios/{name}\.toml --sample \S+ --output "
+                         rf"{tmp_path}/{name}\.h5", plan), name
+        assert re.search(rf"run scenarios/{name}\.toml --unbreakable --sample \S+ --output "
+                         rf"{tmp_path}/{name}_unbreakable\.h5", plan), name
+    sample_of = re.search(r"run scenarios/ring_shear_150kN\.toml --sample (\S+)", plan).group(1)
+    assert sample_of == f"{tmp_path}/ring_shear_sample.h5"  # its file says to start from it
+    assert "--resume ||" in plan  # an interrupted run goes on from its checkpoint
+    assert plan.count("crushsim sample") == len(list((ROOT / "scenarios").glob("*.toml"))) - 1
+
+
+def short(name: str, tmp: Path) -> Path:
+    text = (ROOT / "scenarios" / f"{name}.toml").read_text()
+    if name == "oedometer":
+        text = text.replace("count = 120", "count = 40").replace("width = 0.05", "width = 0.03")
+        text = text.replace("stop_force = 5e4", "stop_force = 2.5e4")
+        text = text.replace("snapshot_every = 20000", "snapshot_every = 4000")
+        text += "\n[settle]\nratio = 1e-2\n"
+    else:
+        text = text.replace("shear_distance = 0.005", "shear_distance = 0.0005")
+        text += "\n[settle]\nratio = 0.3\n"
+    path = tmp / f"{name}.toml"
+    path.write_text(text)
+    return path
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory):
+    """Two short studies run as make all runs them (sample, then each twin on its own), and
+    an interrupted run, in one folder; then the report."""
+    tmp = tmp_path_factory.mktemp("document")
+    scenarios, folder = tmp / "scenarios", tmp / "all"
+    scenarios.mkdir()
+    for name in ("oedometer", "direct_shear"):
+        scenario = short(name, scenarios)
+        sample = folder / f"{name}_sample.h5"
+        for args in (["sample", str(scenario), "-o", str(sample)],
+                     ["run", str(scenario), "--sample", str(sample), "-o", str(folder / f"{name}.h5"),
+                      "--no-plots"],
+                     ["run", str(scenario), "--unbreakable", "--sample", str(sample), "-o",
+                      str(folder / f"{name}_unbreakable.h5"), "--no-plots"]):
+            result = runner.invoke(app, [*args, "--quiet"])
+            assert result.exit_code == 0, result.output
+    stopped = runner.invoke(app, ["run", str(scenarios / "oedometer.toml"), "-o",
+                                  str(folder / "stopped.h5"), "--max-steps", "1000", "--quiet"])
+    assert stopped.exit_code == 0
+    with __import__("h5py").File(folder / "stopped.h5", "r+") as f:  # as if it was interrupted
+        f["run"].attrs["status"] = "interrupted"
+    result = runner.invoke(app, ["report", str(folder), "--scenarios", str(scenarios)])
+    assert result.exit_code == 0, result.output
+    return folder, result.output
+
+
+def test_the_report_has_every_study_and_says_which_were_not_run(results):
+    folder, output = results
+    assert f"wrote {folder / 'report.md'}" in output and f"wrote {folder / 'report.html'}" in output
+    md = (folder / "report.md").read_text()
+    for title in STUDIES.values():
+        assert f"## {title}" in md
+    assert md.count("Not run:") == 6
+    assert "Left out: stopped.h5: interrupted." in md
+    assert "[scenario file](../scenarios/oedometer.toml)" in md
+
+
+def test_the_twins_numbers_are_those_of_their_runs(results):
+    folder, _ = results
+    md = (folder / "report.md").read_text()
+    for name in ("oedometer", "direct_shear"):
+        crushable, unbreakable = (read_attrs(folder / f"{name}{s}.h5", "run")
+                                  for s in ("", "_unbreakable"))
+        assert crushable["sample_sha256"] == unbreakable["sample_sha256"]
+        part = md[md.index(f"### {name}"):]
+        breaks = re.search(r"\| breaks \| (\d+) \| (\d+) \|", part)
+        assert int(breaks.group(1)) == crushable["n_broken"]
+        assert int(breaks.group(2)) == unbreakable["n_broken"] == 0
+        assert f"SHA-256 {crushable['sample_sha256'][:12]}" in part
+    summary = json.loads((folder / "analysis" / "direct_shear" / "summary.json").read_text())
+    peak = re.search(r"\| peak tau / sigma \| (\S+) \|", md).group(1)
+    assert float(peak) == pytest.approx(summary["study"]["friction"]["peak"], rel=1e-3)
+
+
+def test_every_figure_the_report_shows_exists_in_markdown_and_html(results):
+    folder, _ = results
+    md = (folder / "report.md").read_text()
+    page = (folder / "report.html").read_text()
+    images = re.findall(r"!\[[^]]*\]\(([^)]+)\)", md)
+    assert len(images) >= 8 and any("_twins.png" in i for i in images)
+    for src in images:
+        assert (folder / src).stat().st_size > 1000, src
+        assert f"src='{src}'" in page
+    assert page.count("<table>") == len(re.findall(r"^\|---", md, re.M)) == 3

@@ -1,0 +1,37 @@
+"""The import rules of DESIGN.md, checked by parsing every module."""
+
+import ast
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).parents[2] / "crushsim"
+MODULES = sorted(PACKAGE.rglob("*.py"))
+
+
+def imports(path: Path) -> set[str]:
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            names.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            names.add(node.module)
+    return names
+
+
+@pytest.mark.parametrize("path", MODULES, ids=lambda p: str(p.relative_to(PACKAGE)))
+def test_layer_rules(path):
+    rel = path.relative_to(PACKAGE).as_posix()
+    found = imports(path)
+    crushsim = {n for n in found if n.startswith("crushsim")}
+    if rel.startswith("kernels/"):
+        allowed = {"math", "numpy", "numba"} | {n for n in crushsim if n.startswith("crushsim.kernels")}
+        if rel == "kernels/_jit.py":  # it names the compile cache folder
+            allowed |= {"hashlib", "os", "pathlib"}
+        assert found <= allowed, found - allowed
+    if rel in ("scenario.py", "state.py"):
+        assert not crushsim - {"crushsim"}, f"layer 1 imports {crushsim}"
+    if not rel.startswith("output/"):
+        assert not any(n.split(".")[0] in ("h5py", "matplotlib") for n in found), rel
+    if rel in ("analysis/geometry.py", "analysis/grading.py", "analysis/strength.py"):
+        assert not crushsim, f"{rel} is pure numpy: {crushsim}"

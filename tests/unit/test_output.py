@@ -1,0 +1,189 @@
+"""Tests of crushsim.output: HDF5 writer and readers, XDMF sidecar, figures."""
+
+import subprocess
+import sys
+import textwrap
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from crushsim import __version__
+from crushsim.output.hdf5 import RunWriter, read_attrs, read_history, read_snapshot, snapshot_count
+from crushsim.output.plots import force_void_ratio_figure, plot_run, save_figure, snapshot_figure
+from crushsim.output.xdmf import write_xdmf
+
+TOML = 'name = "tiny"\nseed = 3\n'
+
+
+def three_disk_snapshot(shift=0.0):
+    """Three disks in a row on a floor, two loaded contacts, one wall contact."""
+    return {
+        "x": np.array([0.0, 2.0, 4.0]) + shift,
+        "y": np.array([1.0, 1.0, 1.0]),
+        "r": np.array([1.0, 1.0, 1.0]),
+        "vx": np.zeros(3), "vy": np.array([0.0, -0.1, 0.0]), "spin": np.zeros(3),
+        "id": np.array([0, 1, 2], dtype=np.int64),
+        "generation": np.array([0, 1, 3], dtype=np.int64),
+        "parent": np.array([-1, -1, -1], dtype=np.int64),
+        "pair_i": np.array([0, 1], dtype=np.int64), "pair_j": np.array([1, 2], dtype=np.int64),
+        "fn": np.array([10.0, 2.5]), "fs": np.array([0.1, 0.0]),
+        "wall_i": np.array([1], dtype=np.int64), "wall_w": np.array([0], dtype=np.int64),
+        "wall_fn": np.array([4.0]), "wall_fs": np.array([0.0]),
+        "walls": np.array([[-1.0, 0.0, 5.0, 0.0], [-1.0, 0.0, -1.0, 3.0]]),
+    }
+
+
+def synthetic_history(n=50):
+    force = np.linspace(0.0, 1e4, n)
+    e = 0.3 - 0.05 * force / 1e4
+    return {"t": np.linspace(0, 1, n), "top_force": force, "void_ratio": e,
+            "void_ratio_upper": e + 0.01, "void_ratio_lower": e - 0.01}
+
+
+@pytest.fixture
+def run_file(tmp_path):
+    path = tmp_path / "runs" / "tiny.h5"
+    with RunWriter(path, TOML, {"seed": 3, "name": "tiny", "protocol": "oedometer"}) as w:
+        for k in range(5):
+            w.append_history({"t": 0.1 * k, "top_force": 100.0 * k, "void_ratio": 0.3 - 0.01 * k})
+        w.write_snapshot(0, 0.0, three_disk_snapshot())
+        w.write_snapshot(400, 0.4, three_disk_snapshot(shift=0.5))
+    return path
+
+
+def test_round_trip(run_file):
+    history = read_history(run_file)
+    assert set(history) == {"t", "top_force", "void_ratio"}
+    np.testing.assert_allclose(history["top_force"], [0, 100, 200, 300, 400])
+    assert history["t"].dtype == np.float64
+    assert snapshot_count(run_file) == 2
+    last = read_snapshot(run_file)
+    assert last["step"] == 400.0 and last["t"] == pytest.approx(0.4)
+    np.testing.assert_array_equal(last["x"], three_disk_snapshot(0.5)["x"])
+    first = read_snapshot(run_file, 0)
+    assert first["generation"].dtype == np.int64 and first["walls"].shape == (2, 4)
+    with pytest.raises(IndexError):
+        read_snapshot(run_file, 2)
+    attrs = read_attrs(run_file, "scenario")
+    assert attrs == {"toml": TOML, "crushsim_version": __version__, "seed": 3, "name": "tiny", "protocol": "oedometer"}
+
+
+def test_snapshot_names_and_compression(tmp_path):
+    path = tmp_path / "big.h5"
+    with RunWriter(path, TOML, {}) as w:
+        w.write_snapshot(7, 1e-3, {"x": np.arange(5000.0), "y": np.arange(10.0)})
+    with h5py.File(path, "r") as f:
+        assert list(f["snapshots"]) == ["000000"]
+        assert f["snapshots/000000/x"].compression == "gzip"
+        assert f["snapshots/000000/y"].compression is None
+        assert f["snapshots/000000"].attrs["step"] == 7
+
+
+def test_tables_append_and_attrs(tmp_path):
+    path = tmp_path / "t.h5"
+    with RunWriter(path, TOML, {"seed": 1}) as w:
+        w.write_table("events/breakage", {"step": np.array([10, 20]), "r": np.array([1e-3, 2e-3])})
+        w.write_table("events/breakage", {"step": np.array([30]), "r": np.array([5e-4])})
+        with pytest.raises(ValueError):
+            w.write_table("events/breakage", {"step": np.array([40])})
+        w.set_attrs("results", peak_friction=0.61, label="dense")
+        w.set_attrs("scenario", note="added later")
+    with h5py.File(path, "r") as f:
+        np.testing.assert_array_equal(f["events/breakage/step"][()], [10, 20, 30])
+        np.testing.assert_allclose(f["events/breakage/r"][()], [1e-3, 2e-3, 5e-4])
+        assert f["events/breakage/step"].dtype.kind == "i"
+    assert read_attrs(path, "results") == {"peak_friction": 0.61, "label": "dense"}
+    assert read_attrs(path, "scenario")["note"] == "added later"
+
+
+def test_overwrite_refused(run_file):
+    with pytest.raises(FileExistsError, match="--overwrite"):
+        RunWriter(run_file, TOML, {})
+    with RunWriter(run_file, TOML, {"seed": 9}, overwrite=True) as w:
+        w.append_history({"t": 0.0})
+    assert read_attrs(run_file, "scenario")["seed"] == 9
+    assert snapshot_count(run_file) == 0
+
+
+def test_history_keys_fixed_by_first_row(tmp_path):
+    with RunWriter(tmp_path / "k.h5", TOML, {}) as w:
+        w.append_history({"t": 0.0, "top_force": 1.0})
+        with pytest.raises(ValueError, match="missing"):
+            w.append_history({"t": 0.1})
+        with pytest.raises(ValueError, match="extra"):
+            w.append_history({"t": 0.1, "top_force": 2.0, "void_ratio": 0.3})
+        w.append_history({"top_force": 2.0, "t": 0.1})  # order does not matter
+    np.testing.assert_allclose(read_history(tmp_path / "k.h5")["top_force"], [1.0, 2.0])
+
+
+def test_killed_run_leaves_readable_file(tmp_path):
+    path = tmp_path / "killed.h5"
+    script = textwrap.dedent(f"""
+        import os
+        import numpy as np
+        from crushsim.output.hdf5 import RunWriter
+        w = RunWriter({str(path)!r}, "seed = 1", {{"seed": 1}})
+        for k in range(7):
+            w.append_history({{"t": 0.1 * k, "top_force": float(k)}})
+        w.write_snapshot(3, 0.3, {{"x": np.arange(3.0), "y": np.zeros(3), "r": np.ones(3)}})
+        os._exit(0)  # no close, no flush at exit
+    """)
+    subprocess.run([sys.executable, "-c", script], check=True, cwd=Path(__file__).parents[2])
+    history = read_history(path)
+    np.testing.assert_allclose(history["top_force"], np.arange(7.0))
+    assert snapshot_count(path) == 1
+    assert read_snapshot(path)["step"] == 3.0
+
+
+def test_xdmf_references_existing_datasets(run_file):
+    xdmf = write_xdmf(run_file)
+    assert xdmf == run_file.with_suffix(".xdmf") and xdmf.exists()
+    root = ET.parse(xdmf).getroot()
+    grids = root.findall("./Domain/Grid/Grid")
+    assert len(grids) == snapshot_count(run_file) == 2
+    assert [float(g.find("Time").get("Value")) for g in grids] == [0.0, 0.4]
+    items = root.iter("DataItem")
+    with h5py.File(run_file, "r") as f:
+        for grid in grids:
+            assert grid.find("Topology").get("NumberOfElements") == "3"
+            assert {a.get("Name") for a in grid.findall("Attribute")} >= {"r", "generation", "vx", "vy"}
+        for item in items:
+            file_name, dataset = item.text.split(":")
+            assert file_name == run_file.name
+            assert dataset in f
+            assert item.get("Dimensions") == " ".join(map(str, f[dataset].shape))
+
+
+def test_figures_written(tmp_path):
+    fig = force_void_ratio_figure(synthetic_history())
+    assert fig.axes[0].get_xlabel() == "top wall force [N]"
+    assert len(fig.axes[0].get_lines()) == 3
+    p1 = save_figure(fig, tmp_path / "figs" / "fv.png")
+    p2 = save_figure(snapshot_figure(three_disk_snapshot(), title="three disks"), tmp_path / "figs" / "snap.png")
+    for p in (p1, p2):
+        assert p.exists() and p.stat().st_size > 1000
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_snapshot_figure_without_contacts():
+    snap = {k: v for k, v in three_disk_snapshot().items() if k in ("x", "y", "r")}
+    fig = snapshot_figure(snap)
+    assert fig.axes[0].get_aspect() == 1.0
+
+
+def test_plot_run(run_file, tmp_path):
+    paths = plot_run(run_file, tmp_path / "plots")
+    assert [p.name for p in paths] == ["tiny_force_void_ratio.png", "tiny_snapshot.png",
+                                      "tiny_velocity.png"]
+    assert all(p.stat().st_size > 0 for p in paths)
+
+
+def test_plot_run_without_force_history(tmp_path):
+    path = tmp_path / "nf.h5"
+    with RunWriter(path, TOML, {}) as w:
+        w.append_history({"t": 0.0})
+        w.write_snapshot(0, 0.0, three_disk_snapshot())
+    assert [p.name for p in plot_run(path, tmp_path)] == ["nf_snapshot.png", "nf_velocity.png"]

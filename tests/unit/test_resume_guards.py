@@ -1,0 +1,79 @@
+"""What --resume and --sample refuse, and what they leave alone: file handling on the session's
+tiny twins (conftest.py) and runs stopped after a few thousand steps of a 40-disk sample."""
+
+import shutil
+
+import h5py
+import pytest
+from typer.testing import CliRunner
+
+from crushsim.checkpoints import ResumeError
+from crushsim.cli import app
+from crushsim.runner import RunInterrupted, run_scenario
+from crushsim.scenario import load, with_settings
+from helpers import stop_at
+
+runner = CliRunner()
+
+
+def test_resume_of_a_finished_run_leaves_it_as_it_is(tiny, tmp_path):
+    path = tmp_path / "done.h5"
+    shutil.copy(tiny.crushable, path)
+    before = path.read_bytes()
+    again = runner.invoke(app, ["run", str(tiny.scenario), "-o", str(path), "--resume", "--quiet"])
+    assert again.exit_code == 0 and "completed" in again.output
+    assert path.read_bytes() == before
+
+
+def test_resume_without_a_checkpoint_or_with_another_scenario_says_what_to_do(tiny, tmp_path):
+    sc = with_settings(load(tiny.scenario), ["output.checkpoint_every=0"])
+    path = tmp_path / "part.h5"
+    with pytest.raises(RunInterrupted):
+        run_scenario(sc, path, plots=False, progress=stop_at(2000))
+    args = ["run", str(tiny.scenario), "-o", str(path), "--quiet", "--resume"]
+    none = runner.invoke(app, [*args, "--set", "output.checkpoint_every=0"])
+    assert none.exit_code == 2 and "no checkpoint" in none.output and "--overwrite" in none.output
+    sc = with_settings(load(tiny.scenario), ["output.checkpoint_every=1000"])
+    with pytest.raises(RunInterrupted):
+        run_scenario(sc, path, overwrite=True, plots=False, progress=stop_at(3000))
+    other = runner.invoke(app, [*args, "--set", "oedometer.stop_force=2e4"])
+    assert other.exit_code == 2 and "another scenario" in other.output
+    both = runner.invoke(app, [*args, "--overwrite"])
+    assert both.exit_code == 2 and "contradict" in both.output
+    assert "Traceback" not in none.output + other.output + both.output
+
+
+def test_a_finished_run_of_another_scenario_is_not_resumed(tiny, tmp_path):
+    path = tmp_path / "done.h5"
+    shutil.copy(tiny.crushable, path)
+    other = runner.invoke(app, ["run", str(tiny.scenario), "-o", str(path), "--resume", "--quiet",
+                                "--set", "oedometer.stop_force=2e4"])
+    assert other.exit_code == 2 and "another scenario" in other.output
+    assert path.read_bytes() == tiny.crushable.read_bytes()
+
+
+def test_resume_from_a_sample_recorded_again_is_refused(tiny, tmp_path):
+    sc = with_settings(load(tiny.scenario), ["output.checkpoint_every=1000"])
+    sample = tmp_path / "sample.h5"
+    shutil.copy(tiny.sample, sample)
+    path = tmp_path / "part.h5"
+    with pytest.raises(RunInterrupted):
+        run_scenario(sc, path, plots=False, sample=sample,
+                     progress=stop_at(sc.output.history_every * 10 + 1))
+    with h5py.File(sample, "r+") as f:  # the same state, but not the same file any more
+        f["state"].attrs["crushsim_version"] = "another"
+    with pytest.raises(ResumeError, match="another sample"):
+        run_scenario(sc, path, plots=False, sample=sample, resume=True)
+
+
+def test_a_run_from_a_sample_does_not_overwrite_unless_asked(tiny, tmp_path):
+    path = tmp_path / "run.h5"
+    path.write_bytes(b"a result of some other run")
+    again = runner.invoke(app, ["run", str(tiny.scenario), "--sample", str(tiny.sample), "-o",
+                                str(path), "--quiet", "--max-steps", "100"])
+    assert again.exit_code == 2 and "--overwrite" in again.output
+    assert path.read_bytes() == b"a result of some other run"
+    before = tiny.sample.read_bytes()
+    twice = runner.invoke(app, ["sample", str(tiny.scenario), "-o", str(tiny.sample), "--quiet"])
+    assert twice.exit_code == 2 and "--overwrite" in twice.output
+    assert tiny.sample.read_bytes() == before
