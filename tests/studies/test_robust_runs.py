@@ -112,3 +112,29 @@ def test_a_run_logs_its_stages_beside_the_output(tmp_path):
     stages = [line.split("stage ")[1].split(" begins")[0] for line in log if " stage " in line]
     assert stages == ["settle", "compression"]
     assert log[-1].endswith("s") and f"{out}: completed" in log[-1]
+
+
+LIBRARY_RUN = """
+import sys
+from pathlib import Path
+from crushsim.runner import run_scenario
+from crushsim.scenario import load
+
+def progress(sim):
+    print("running", flush=True)
+
+run_scenario(load(sys.argv[1]), Path(sys.argv[2]), plots=False, progress=progress)
+"""
+
+
+def test_sigterm_ends_a_program_that_calls_the_runner_at_once(tmp_path):
+    """A library caller keeps the default SIGTERM action (a Dask worker, `timeout pytest`): the
+    run does not swallow it."""
+    proc = subprocess.Popen([sys.executable, "-c", LIBRARY_RUN,
+                             str(ROOT / "scenarios" / "oedometer.toml"), str(tmp_path / "o.h5")],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "NUMBA_NUM_THREADS": "1"})
+    assert proc.stdout.readline().strip() == "running"
+    proc.send_signal(signal.SIGTERM)
+    proc.communicate(timeout=30)
+    assert proc.returncode == -signal.SIGTERM

@@ -1,0 +1,50 @@
+"""Signals belong to the command line: crushsim.runner installs no handler, so a program that
+calls it (a test process, a Dask worker) keeps its own; the command line turns the first SIGINT
+or SIGTERM into a clean stop (tests/studies/test_robust_runs.py runs that through a process)."""
+
+import signal
+
+import pytest
+
+from crushsim.runner import RunInterrupted, run_scenario
+from crushsim.scenario import load
+from helpers import stop_at
+
+
+def test_a_library_run_keeps_the_callers_handlers_and_a_stop_request_is_used_up(tiny, tmp_path):
+    seen = []
+
+    def mine(signum, frame):
+        raise AssertionError("not called")
+
+    def progress(sim):
+        seen.append((signal.getsignal(signal.SIGTERM), signal.getsignal(signal.SIGINT)))
+        stop_at(200)(sim)
+
+    before = {s: signal.signal(s, mine) for s in (signal.SIGTERM, signal.SIGINT)}
+    try:
+        with pytest.raises(RunInterrupted):
+            run_scenario(load(tiny.scenario), tmp_path / "a.h5", plots=False, sample=tiny.sample,
+                         progress=progress)
+        assert seen and all(handlers == (mine, mine) for handlers in seen)
+        # the request stopped the run it was made in, not the next one
+        done = run_scenario(load(tiny.scenario), tmp_path / "b.h5", plots=False,
+                            sample=tiny.sample, max_steps=300)
+        assert done.status == "step limit reached"
+    finally:
+        for s, handler in before.items():
+            signal.signal(s, handler)
+
+
+def test_the_command_line_turns_a_signal_into_a_stop_request_and_restores_the_handlers():
+    from crushsim.cli import stop_on_signals
+    from crushsim.engine import stop_pending
+
+    before = signal.getsignal(signal.SIGTERM)
+    with stop_on_signals():
+        assert signal.getsignal(signal.SIGTERM) is not before
+        signal.raise_signal(signal.SIGTERM)  # the first asks the run to stop
+        assert stop_pending()
+        with pytest.raises(KeyboardInterrupt):  # the second does not wait
+            signal.raise_signal(signal.SIGTERM)
+    assert signal.getsignal(signal.SIGTERM) is before and not stop_pending()
