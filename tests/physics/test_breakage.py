@@ -10,6 +10,8 @@ from crushsim.breakage import AREA_KEPT, TEMPLATE, break_batch, fragments, stren
 from crushsim.engine import Simulation
 from crushsim.state import make_contacts, make_disks, make_walls
 
+pytestmark = pytest.mark.kernels  # cheap enough with the JIT off (make coverage)
+
 CRUSH_LOAD = math.pi * 3e6 * 1e-3 * 1.0  # pi sigma_ref r_ref L = 9424.8 N
 
 

@@ -22,6 +22,7 @@ def collide(sim, max_steps=20000):
     raise AssertionError("the disks never separated")
 
 
+@pytest.mark.kernels
 @pytest.mark.parametrize("r1, r2", [(0.003, 0.003), (0.003, 0.0015)])
 def test_head_on_contact_duration_and_elastic_restitution(r1, r2):
     sim = two_disks(r1, r2, speed=0.1, extra="[numerics]\ndt = 2e-7")
@@ -35,6 +36,7 @@ def test_head_on_contact_duration_and_elastic_restitution(r1, r2):
     assert restitution == pytest.approx(1.0, abs=1e-3)
 
 
+@pytest.mark.kernels
 @pytest.mark.parametrize("beta", [0.05, 0.3])
 def test_viscous_restitution_matches_closed_form(beta):
     sim = two_disks(0.003, 0.003, speed=0.1, extra=f"[numerics]\ndt = 2e-7\n\n[viscous]\nbeta_n = {beta}")
@@ -79,6 +81,7 @@ def acceleration_along(sim, direction, steps=4000, every=40):
     return 2.0 * np.polyfit(t, s, 2)[0]
 
 
+@pytest.mark.kernels
 def test_sliding_disk_decelerates_at_mu_g():
     mu = 0.3
     sim, _ = disk_on_wall(0.003, 0.0, mu)
@@ -90,6 +93,7 @@ def test_sliding_disk_decelerates_at_mu_g():
     assert a == pytest.approx(-mu * g, rel=0.01)
 
 
+@pytest.mark.kernels
 @pytest.mark.parametrize("angle, mu", [(10.0, 0.7), (25.0, 0.5), (30.0, 0.1), (45.0, 0.2)])
 def test_disk_on_incline_rolls_or_slides(angle, mu):
     sim, down = disk_on_wall(0.003, angle, mu)

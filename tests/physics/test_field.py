@@ -45,6 +45,7 @@ def surface_gap(sim):
     return float(np.hypot(*(d.pos[1] - d.pos[0])) - d.radius[0] - d.radius[1])
 
 
+@pytest.mark.kernels
 def test_bond_carries_tension_up_to_its_strength_then_breaks_for_good():
     bn = 1000.0
     sim = bonded_pair(bn, 1e9)
@@ -103,6 +104,7 @@ def pair_state(sim):
     return overlap, vt
 
 
+@pytest.mark.kernels
 def test_compressed_bond_breaks_in_shear_at_its_strength_then_slides():
     """Disk 1 on top of the immovable disk 0, pressed down by P with its x velocity held:
     the bond's shear spring never slips until |fs| passes bs; then Coulomb friction, mu P."""
@@ -147,6 +149,7 @@ def test_compressed_bond_breaks_in_shear_at_its_strength_then_slides():
 
 
 # --- rigid wall bodies --------------------------------------------------------------------------
+@pytest.mark.kernels
 def test_rigid_body_segments_translate_together():
     sc = scenario()
     d = make_disks([0.5], [0.5], [R], 2500.0, KN, KN, 0.5)
@@ -180,6 +183,7 @@ def notched_block(x0=0.0, y0=0.0):
     return [(*pts[k], *pts[k + 1]) for k in range(len(pts) - 1)], (xc, y0 - depth)
 
 
+@pytest.mark.kernels
 def test_body_force_of_a_moving_block_carrying_disks_balances_their_weight():
     """Frictionless disks ride on a block moving up at constant speed: one in its V notch
     (each side carries W / (2 cos theta) along its normal), one on its flat top (W), and one on
@@ -228,6 +232,7 @@ def test_body_force_of_a_moving_block_carrying_disks_balances_their_weight():
     assert abs(sim.budget()["energy_error"]) < 1e-3
 
 
+@pytest.mark.kernels
 @pytest.mark.parametrize("edit", ["add_body", "delete_disks"])
 def test_an_edit_before_the_first_step_keeps_the_budget_closed(edit):
     """No gravity, no damping: disk 3 flies off freely, disks 1 and 2 overlap; before the first
@@ -249,6 +254,7 @@ def test_an_edit_before_the_first_step_keeps_the_budget_closed(edit):
 
 
 # --- cyclic loading -----------------------------------------------------------------------------
+@pytest.mark.kernels
 @pytest.mark.parametrize("lower", [0.0, 150.0])
 def test_cycle_turns_in_the_step_its_force_reaches_a_bound(lower):
     """A top platen loads one disk on a fixed bottom platen cyclically between ``upper`` and
@@ -333,6 +339,7 @@ def mean_spin(sim, row, vx, steps=2000):
     return float(spins.mean())
 
 
+@pytest.mark.kernels
 def test_wheel_keeps_its_load_and_speed_and_rolls_after_being_set_back():
     sim, w_wheel, w_small, k = wheel_on_ground()
     wheel = 2
@@ -487,6 +494,7 @@ STRUCTURES = {
 }
 
 
+@pytest.mark.kernels
 @pytest.mark.parametrize("shape", sorted(STRUCTURES))
 def test_embed_deletes_exactly_the_disks_the_structure_overlaps(shape):
     segments, vertices = STRUCTURES[shape]
@@ -522,6 +530,7 @@ def test_embed_deletes_exactly_the_disks_the_structure_overlaps(shape):
 
 
 # --- removing a wall body -----------------------------------------------------------------------
+@pytest.mark.kernels
 def test_remove_body_keeps_the_other_bodies_contacts_on_their_segments():
     """Bodies left (two segments), bottom, right; disk 0 rests on the bottom touching the left
     wall (held there by friction on the bottom), disk 1 rests on the bottom mid-way. Removing the left body renumbers the

@@ -37,6 +37,7 @@ def by_id(sim, array):
     return array[:n][np.argsort(sim.disks.ids[:n])]
 
 
+@pytest.mark.kernels
 def test_two_threads_match_one_within_round_off(settled):
     one, two = resume(settled, 1), resume(settled, 2)
     assert one.iparams[L.THREADS] == 1 and two.iparams[L.THREADS] == 2
@@ -51,6 +52,7 @@ def test_two_threads_match_one_within_round_off(settled):
         assert b2[key] == pytest.approx(b1[key], rel=1e-8, abs=1e-15), key
 
 
+@pytest.mark.kernels
 def test_spatial_sort_keeps_the_trajectory_and_the_shear_history(settled):
     plain, resorted = resume(settled, 1), resume(settled, 1)
     before = resorted.disks.ids[: resorted.disks.n].copy()

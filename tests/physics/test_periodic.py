@@ -1,5 +1,6 @@
 """The periodic x axis: contacts across the seam, disks crossing it, breaks at it."""
 
+import pytest
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -9,6 +10,8 @@ from crushsim.breakage import break_batch
 from crushsim.engine import Simulation
 from crushsim.kernels.neighbours import brute_force_pairs, build_pairs
 from crushsim.state import make_disks
+
+pytestmark = pytest.mark.kernels  # cheap enough with the JIT off (make coverage)
 
 PERIOD = 0.15
 def strip(x, y, r, extra=""):

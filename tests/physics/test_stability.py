@@ -36,6 +36,7 @@ def test_stiff_contacts_run_stably_with_the_automatic_timestep(disk_kn, wall_kn)
     assert -w.body_force("bottom")[1] == pytest.approx(weight, rel=2e-2)
 
 
+@pytest.mark.kernels
 def test_a_fixed_timestep_above_critical_stops_with_its_cause(tmp_path):
     """dt = 3 dt_crit: leapfrog is unstable beyond 2 / omega; the run must stop, say so, and
     leave its file readable."""
@@ -78,6 +79,7 @@ def test_loading_a_hundred_times_faster_runs_or_stops_with_its_cause(tmp_path):
 CASCADE = "[damping]\n\n[breakage]\nmin_radius_over_radius = 0.0\nfragment_delay = 0\n"
 
 
+@pytest.mark.kernels
 def test_a_cascade_down_to_r_over_216_keeps_the_budget_and_shrinks_dt():
     """No comminution limit and no fragment delay: a disk crushed between platens breaks and its
     fragments break again, five generations deep (R/3^5 < R/216); dt follows the smallest disk.
@@ -95,6 +97,7 @@ def test_a_cascade_down_to_r_over_216_keeps_the_budget_and_shrinks_dt():
     assert abs(sim.budget()["energy_error"]) < 1e-2
 
 
+@pytest.mark.kernels
 def test_a_cascade_whose_fragments_cannot_fit_stops_with_its_cause():
     """At 942 N (sigma_ref 3e5) the overlap is 1e-5 m: a disk of r < 6e-5 m would break with
     its fragments across its contacts; the run stops there and says so."""
@@ -105,6 +108,7 @@ def test_a_cascade_whose_fragments_cannot_fit_stops_with_its_cause():
     assert abs(sim.budget()["energy_error"]) < 1e-2
 
 
+@pytest.mark.kernels
 def test_coincident_disks_stop_the_run_naming_the_disk():
     sc = scenario()
     d = make_disks([0.0, 1e-12, 0.1], [0.0, 0.0, 0.0], [0.003] * 3, 2500.0, 1e8, 1e8, 0.5)
@@ -116,6 +120,7 @@ def test_coincident_disks_stop_the_run_naming_the_disk():
         Simulation(sc, exact, far_wall()).run(10)
 
 
+@pytest.mark.kernels
 def test_a_huge_force_on_one_disk_stops_before_nan():
     """A disk on a wall pushed down with 1e9 N would cross the wall in one step, never seen to
     overlap it: the run stops before that step, every position still finite."""

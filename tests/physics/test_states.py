@@ -2,10 +2,13 @@
 the energy budget bit for bit."""
 
 import numpy as np
+import pytest
 from systems import disks_in_box
 
 from crushsim.engine import Simulation
 from crushsim.output.states import load_state, save_state
+
+pytestmark = pytest.mark.kernels  # cheap enough with the JIT off (make coverage)
 
 
 def test_a_saved_state_continues_exactly_as_the_uninterrupted_run(tmp_path):

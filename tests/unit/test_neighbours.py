@@ -1,6 +1,7 @@
 """The pair list against brute force, and shear history across rebuilds."""
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from systems import disks_in_box
@@ -12,6 +13,7 @@ from crushsim.protocols.settle import settle
 @settings(max_examples=40, deadline=None)
 @given(n=st.integers(1, 300), seed=st.integers(0, 2**31), ratio=st.floats(1.0, 36.0),
        skin=st.floats(0.0, 2e-3), size=st.floats(0.01, 0.2))
+@pytest.mark.kernels
 def test_pair_list_equals_brute_force(n, seed, ratio, skin, size):
     rng = np.random.default_rng(seed)
     r_max = 0.003

@@ -25,6 +25,7 @@ def test_a_full_box_gets_a_taller_generation_region():
     assert generation_height(radii[:10], 0.05, 0.10) == 0.10
 
 
+@pytest.mark.kernels
 def test_jammed_placement_says_what_to_change():
     with pytest.raises(PackingError, match="lower \\[disks\\] count"):
         place_disks(np.random.default_rng(0), np.full(60, 0.003), 0.0, 0.05, 0.0, 0.05)
@@ -33,11 +34,12 @@ def test_jammed_placement_says_what_to_change():
 @pytest.mark.kernels
 def test_the_compiled_placement_draws_what_the_interpreted_one_draws():
     """The kernel takes NumPy's Generator: compiled or not, the same draws in the same order,
-    so a seed gives the same sample either way (and the generator ends in the same state)."""
+    so a seed gives the same sample either way (and the generator ends in the same state).
+    With the JIT off (make coverage) both calls are interpreted."""
     radii = np.sort(draw_radii(np.random.default_rng(1), 150, 0.003, 0.5))[::-1]
     a, b = np.random.default_rng(9), np.random.default_rng(9)
     compiled = place_sequentially(a, radii, 0.01, 0.09, 0.02, 0.2, 2000)
-    interpreted = place_sequentially.py_func(b, radii, 0.01, 0.09, 0.02, 0.2, 2000)
+    interpreted = getattr(place_sequentially, "py_func", place_sequentially)(b, radii, 0.01, 0.09, 0.02, 0.2, 2000)
     assert compiled[2] == interpreted[2] == len(radii)
     np.testing.assert_array_equal(compiled[0], interpreted[0])
     np.testing.assert_array_equal(compiled[1], interpreted[1])
@@ -53,6 +55,7 @@ def test_placement_in_an_offset_region_of_mixed_sizes_is_inside_and_apart():
     assert np.all((x - r >= -0.05) & (x + r <= 0.07) & (y - r >= 0.3) & (y + r <= 0.5))
 
 
+@pytest.mark.kernels
 def test_a_disk_larger_than_the_region_says_what_to_change():
     with pytest.raises(PackingError, match="does not fit in the region"):
         place_disks(np.random.default_rng(0), np.array([0.003, 0.03]), 0.0, 0.05, 0.0, 0.05)
