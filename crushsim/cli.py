@@ -302,6 +302,39 @@ def sweep(
 
 
 @app.command()
+def ensemble(
+    scenario: ScenarioFile,
+    samples: Annotated[int, typer.Option(min=2, help="independent samples (seeds from the "
+                                                      "file's [run] seed up)")] = 8,
+    out: Annotated[Path | None, typer.Option("--out", help="folder to write into [default: "
+                                             "results/ensemble_<run.name>]")] = None,
+    scheduler: Annotated[str | None, typer.Option(
+        help="run on this Dask cluster (dask.distributed scheduler address, e.g. "
+             "tcp://head:8786) instead of local processes")] = None,
+    workers: Annotated[int, typer.Option(min=1, help="local processes at a time")] = 2,
+    settings: Settings = None,
+) -> None:
+    """N samples of a scenario, both twins from each: every headline figure with its 95 %
+    confidence interval, and the crushing effect as paired differences; ensemble.json,
+    ensemble.md and figures. Finished members are skipped, so a larger --samples adds to it."""
+    from crushsim.ensemble import EnsembleError, run_ensemble
+    from crushsim.sweep import SweepError
+
+    sc = read(scenario, settings)
+    folder = out or Path("results") / f"ensemble_{sc.run.name}"
+    try:
+        result = run_ensemble(sc, samples, folder, scheduler=scheduler, workers=workers,
+                              progress=lambda m: typer.echo(m, err=True))
+    except (EnsembleError, SweepError) as exc:
+        fail(f"{scenario}: {exc}", 2)
+    except OSError as exc:  # e.g. no scheduler at that address
+        fail(f"{scenario}: {exc}; check the --scheduler address or the --out folder", 2)
+    typer.echo(f"{result['ran']} members run, {result['skipped']} already finished; wrote "
+               f"{result['json']}, {result['markdown']}"
+               + "".join(f", {p}" for p in result["figures"]))
+
+
+@app.command()
 def version() -> None:
     """Print the crushsim version."""
     typer.echo(__version__)

@@ -174,10 +174,11 @@ def read_sweep(path: Path) -> tuple[dict, list[Variant]]:
 
 # --- one variant: what a worker runs --------------------------------------------------------------
 
-def run_variant(job: dict) -> dict:
-    """Run (or skip, if finished; resume, if interrupted) one variant; returns its table row.
-    A plain function of plain data, so that local processes and Dask workers can run it."""
-    from crushsim.analysis.report import headlines
+def run_to_end(sc, path: Path, sample: Path | None = None) -> dict:
+    """Run ``sc`` into ``path`` unless it is finished there already (then skip it), resuming an
+    interrupted run from its last checkpoint; returns {"skipped": bool} and, for a run that
+    could not be built or settled, "failed": the message. A finished run of another scenario is
+    a SweepError. Shared by sweeps and ensembles, on local processes and Dask workers alike."""
     from crushsim.build.packing import PackingError
     from crushsim.checkpoints import ResumeError
     from crushsim.engine import UnstableRun
@@ -186,33 +187,46 @@ def run_variant(job: dict) -> dict:
     from crushsim.protocols.construct import ConstructionError
     from crushsim.protocols.settle import NotSettled
     from crushsim.runner import finished_run, run_scenario
-    from crushsim.scenario import loads
 
     RUN_FAILURES = (PackingError, NotSettled, NotConsolidated, ConstructionError, ScenarioError)
 
-    path = Path(job["path"])
-    sc = loads(job["toml"], source=job["name"])
     skipped = finished_run(path) is not None if path.exists() else False
-    if skipped and read_attrs(path, "scenario")["toml"] != job["toml"]:
-        raise SweepError(f"{path} is a finished run of another scenario (the sweep or its base "
-                         "changed); rerun with --overwrite or give another --out")
-    if not skipped:
+    if skipped:
+        if read_attrs(path, "scenario")["toml"] != dump(sc):
+            raise SweepError(f"{path} is a finished run of another scenario (the sweep, the "
+                             "ensemble or its base changed); rerun with --overwrite or give "
+                             "another --out")
+        return {"skipped": True}
+    try:
         try:
-            try:
-                run_scenario(sc, path, plots=False, resume=True)
-            except ResumeError:  # stopped before its first checkpoint: begin again
-                run_scenario(sc, path, plots=False, overwrite=True)
-        except UnstableRun:
-            pass  # the file says so: its status is "unstable"
-        except RUN_FAILURES as exc:  # one variant that cannot be built stops no other
-            return {"row": {"variant": job["name"], **job["values"],
-                            "status": f"failed: {exc}"}, "skipped": False}
+            run_scenario(sc, path, plots=False, resume=True, sample=sample)
+        except ResumeError:  # stopped before its first checkpoint: begin again
+            run_scenario(sc, path, plots=False, overwrite=True, sample=sample)
+    except UnstableRun:
+        pass  # the file says so: its status is "unstable"
+    except RUN_FAILURES as exc:  # one run that cannot be built stops no other
+        return {"skipped": False, "failed": str(exc)}
+    return {"skipped": False}
+
+
+def run_variant(job: dict) -> dict:
+    """Run (or skip, if finished; resume, if interrupted) one variant; returns its table row.
+    A plain function of plain data, so that local processes and Dask workers can run it."""
+    from crushsim.analysis.report import headlines
+    from crushsim.output.hdf5 import read_attrs
+    from crushsim.scenario import loads
+
+    path = Path(job["path"])
+    done = run_to_end(loads(job["toml"], source=job["name"]), path)
+    if "failed" in done:
+        return {"row": {"variant": job["name"], **job["values"],
+                        "status": f"failed: {done['failed']}"}, "skipped": False}
     run = read_attrs(path, "run")
     row = {"variant": job["name"], **job["values"],
            **{k: run.get(k) for k in RUN_COLUMNS}}
     row.update(headlines(path) if run.get("status") == "completed" else {})
     row["wall_seconds"] = run.get("wall_seconds")
-    return {"row": row, "skipped": skipped}
+    return {"row": row, "skipped": done["skipped"]}
 
 
 def _start_worker(threads: int) -> None:
@@ -237,10 +251,8 @@ def run_sweep(sweep_file: Path, out: Path, scheduler: str | None = None,
     (out / "sweep.json").write_text(json.dumps({"sweep": str(sweep_file), **cfg,
                                                 "variants": jobs}, indent=1))
     start = time.perf_counter()
-    if scheduler is None:
-        results = _local(jobs, workers or cfg["workers"], cfg["threads"], progress)
-    else:
-        results = _dask(jobs, scheduler, progress)
+    results = run_jobs(jobs, run_variant, scheduler, workers or cfg["workers"], cfg["threads"],
+                       progress)
     rows = [r["row"] for r in results]
     table = write_csv(rows, list(variants[0].values), out / "sweep.csv")
     figure = write_figure(rows, list(variants[0].values), out / "sweep.png")
@@ -256,34 +268,46 @@ def _say_done(progress, job: dict, result: dict) -> None:
              f"{' (already finished)' if result['skipped'] else ''}")
 
 
-def _local(jobs: list[dict], workers: int, threads: int, progress) -> list[dict]:
+def run_jobs(jobs: list[dict], task=run_variant, scheduler=None, workers: int = 2,
+             threads: int = 1, progress=print, say=_say_done) -> list[dict]:
+    """``task(job)`` for every job, on ``workers`` local processes or, given a ``scheduler``
+    address or ``distributed.Client``, on a Dask cluster; results in the order of ``jobs``.
+    ``task`` must be a module-level function of plain data (it is pickled to the workers)."""
+    if scheduler is None:
+        return _local(jobs, task, workers, threads, progress, say)
+    return _dask(jobs, task, scheduler, progress, say)
+
+
+def _local(jobs: list[dict], task, workers: int, threads: int, progress, say) -> list[dict]:
     from concurrent.futures import ProcessPoolExecutor, as_completed
     from multiprocessing import get_context
 
     results = [None] * len(jobs)
+    if not jobs:
+        return results
     with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=get_context("spawn"),
                              initializer=_start_worker, initargs=(threads,)) as pool:
-        futures = {pool.submit(run_variant, job): k for k, job in enumerate(jobs)}
+        futures = {pool.submit(task, job): k for k, job in enumerate(jobs)}
         for future in as_completed(futures):
             k = futures[future]
             results[k] = future.result()
-            _say_done(progress, jobs[k], results[k])
+            say(progress, jobs[k], results[k])
     return results
 
 
-def _dask(jobs: list[dict], scheduler, progress) -> list[dict]:
+def _dask(jobs: list[dict], task, scheduler, progress, say) -> list[dict]:
     from distributed import Client, as_completed
 
     client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
     try:
-        futures = client.map(run_variant, jobs, pure=False, key=[f"crushsim-{j['name']}"
-                                                                 for j in jobs])
+        futures = client.map(task, jobs, pure=False,
+                             key=[f"crushsim-{task.__name__}-{j['name']}" for j in jobs])
         index = {f.key: k for k, f in enumerate(futures)}
         results = [None] * len(jobs)
         for future in as_completed(futures):
             k = index[future.key]
             results[k] = future.result()
-            _say_done(progress, jobs[k], results[k])
+            say(progress, jobs[k], results[k])
         return results
     finally:
         if client is not scheduler:

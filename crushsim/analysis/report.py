@@ -275,6 +275,24 @@ def headlines(path: Path) -> dict[str, float]:
     return out
 
 
+def member_figures(path: Path, cutoff: float = grading.HARDIN_CUTOFF) -> dict[str, float]:
+    """An ensemble member's figures: the headlines, and breaks, Hardin's relative breakage,
+    porosity and coordination of the last snapshot (the same for both twins, so that each
+    has its paired difference)."""
+    rf = open_run(path)
+    out = headlines(path)
+    out["n_broken"] = float(rf.run.get("n_broken", 0))
+    if rf.snapshots >= 2:
+        r0 = material_radii(read_snapshot(path, 0))
+        r1 = material_radii(read_snapshot(path, -1))
+        out["hardin_breakage"] = float(grading.hardin_breakage(r0, r1, cutoff))
+    packing = packing_summary(rf)
+    for key in ("porosity_whole", "coordination"):
+        if key in packing:
+            out[key] = float(packing[key])
+    return out
+
+
 # --- figures ----------------------------------------------------------------------------------
 def main_curve(rf: RunFile) -> tuple[np.ndarray, np.ndarray]:
     """The study's main curve (x, y) in the units of DEFORMATION and MAIN_CURVE; the ballast's

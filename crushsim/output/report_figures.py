@@ -149,3 +149,47 @@ def sweep_figure(series: dict, x_key: str) -> Figure:
     for ax in axes[len(names):]:
         ax.set_visible(False)
     return fig
+
+
+TWIN_COLOURS = {"crushable": "tab:red", "unbreakable": "tab:blue"}
+
+
+def ensemble_curve_figure(bands: dict, xlabel: str, ylabel: str, title: str) -> Figure:
+    """Each twin's ensemble mean of the study's main curve with its pointwise 95 % band;
+    ``bands[twin]`` holds x, mean, low, high and n (members present at each x) as from
+    analysis.statistics.mean_band."""
+    fig = Figure(figsize=(6.5, 4.5), layout="constrained")
+    ax = fig.add_subplot()
+    for twin, band in bands.items():
+        colour = TWIN_COLOURS.get(twin)
+        members = int(np.max(band["n"])) if len(band["n"]) else 0
+        ax.fill_between(band["x"], band["low"], band["high"], color=colour, alpha=0.25,
+                        linewidth=0)
+        ax.plot(band["x"], band["mean"], color=colour, label=f"{twin} ({members} samples)")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    return fig
+
+
+def effects_figure(effects: dict, title: str) -> Figure:
+    """The crushing effect of each figure relative to the unbreakable mean, with its 95 % CI:
+    filled markers where resolved (CI excludes zero, sign-flip p < 0.05), open where not."""
+    names = list(effects)
+    fig = Figure(figsize=(6.5, 0.45 * len(names) + 1.4), layout="constrained")
+    ax = fig.add_subplot()
+    for k, name in enumerate(names):
+        e = effects[name]
+        mid = 100.0 * e["relative"]
+        low, high = (100.0 * v for v in e["relative_ci"])
+        ax.errorbar([mid], [k], xerr=[[mid - low], [high - mid]], fmt="o", capsize=3,
+                    color="black", markerfacecolor="black" if e["resolved"] else "white")
+    ax.axvline(0.0, color="grey", linewidth=0.8)
+    ax.set_yticks(range(len(names)), names)
+    ax.invert_yaxis()
+    ax.set_xlabel("crushable minus unbreakable, % of the unbreakable mean (95 % CI)")
+    ax.set_title(title + " (filled: resolved)", fontsize=10)
+    ax.grid(True, axis="x", alpha=0.3)
+    return fig

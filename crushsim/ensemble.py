@@ -1,0 +1,225 @@
+"""Ensembles: ``crushsim ensemble FILE --samples N``.
+
+N independent samples of one scenario (``[run] seed`` = the file's seed, +1, +2, ...;
+everything else as the file says), each recorded once, and from each both twins: the crushable
+run and the unbreakable one. A member is one sample and its two twins, run as one job on the
+local processes or the Dask cluster of ``crushsim sweep`` (``sweep.run_jobs``); a finished run
+is skipped and an interrupted one resumed, so a second call with a larger N runs only the new
+members.
+
+Every headline figure of the study (``analysis.report.member_figures``) is then summarised per
+twin (mean, standard deviation, bootstrap 95 % CI, member count) and as the crushing effect,
+the paired difference crushable minus unbreakable on the same sample, with its CI, a sign-flip
+test and a verdict (``analysis.statistics``); the study's main curve is drawn as the ensemble
+mean of each twin with its 95 % band.
+
+Output folder (``--out``, default ``results/ensemble_<run.name>``): ``runs/seed=<s>_sample.h5``,
+``runs/seed=<s>.h5`` and ``runs/seed=<s>_unbreakable.h5``, ``ensemble.json`` (members,
+statistics, settings), ``ensemble.md`` and ``ensemble_curve.png``, ``ensemble_effects.png``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from crushsim.scenario import Scenario, dump, loads
+
+TWINS = ("crushable", "unbreakable")
+
+
+class EnsembleError(ValueError):
+    """An ensemble that cannot be run; the message names the problem and the fix."""
+
+
+def member_scenarios(sc: Scenario, seed: int) -> dict[str, str]:
+    """The resolved scenario text of member ``seed``'s crushable and unbreakable twins."""
+    crushable = dataclasses.replace(sc, run=dataclasses.replace(sc.run, seed=seed))
+    return {"crushable": dump(crushable),
+            "unbreakable": dump(dataclasses.replace(crushable, breakage=None))}
+
+
+def run_member(job: dict) -> dict:
+    """Record member ``job``'s sample (unless recorded), then run (or skip, or resume) both
+    twins from it; returns the member's figures. A plain function of plain data, for local
+    processes and Dask workers."""
+    from crushsim.analysis.report import member_figures
+    from crushsim.output.hdf5 import read_attrs
+    from crushsim.runner import record_sample
+    from crushsim.sweep import run_to_end
+
+    sample = Path(job["sample"])
+    if not sample.is_file():  # recorded under another name, so a killed recording leaves none
+        partial = sample.with_name(sample.name + ".part")
+        record_sample(loads(job["toml"]["crushable"], source=job["name"]), partial)
+        partial.replace(sample)
+    member = {"name": job["name"], "seed": job["seed"], "skipped": True}
+    for twin in TWINS:
+        path = Path(job[twin])
+        done = run_to_end(loads(job["toml"][twin], source=job["name"]), path, sample=sample)
+        member["skipped"] &= done["skipped"]
+        if "failed" in done:
+            member[twin] = {"status": f"failed: {done['failed']}"}
+            continue
+        run = read_attrs(path, "run")
+        figures = member_figures(path) if run.get("status") == "completed" else {}
+        member[twin] = {"status": run.get("status"), "wall_seconds": run.get("wall_seconds"),
+                        "steps": run.get("steps"), **figures}
+    return member
+
+
+def _say(progress, job: dict, member: dict) -> None:
+    states = ", ".join(f"{t} {member[t]['status']}" for t in TWINS)
+    progress(f"{job['name']}: {states}{' (already finished)' if member['skipped'] else ''}")
+
+
+def run_ensemble(sc: Scenario, samples: int, out: Path, scheduler=None, workers: int = 2,
+                 progress=print) -> dict:
+    """Run the ``samples`` members of ``sc``'s ensemble into ``out`` and write its statistics;
+    returns {"members", "statistics", "ran", "skipped", "json", "markdown", "figures"}."""
+    if sc.breakage is None:
+        raise EnsembleError("an ensemble runs both twins and needs a [breakage] table: the "
+                            "scenario is unbreakable; add [breakage]")
+    if samples < 2:
+        raise EnsembleError(f"--samples {samples}: an ensemble needs at least 2 samples for a "
+                            "spread (8 or more for a useful interval)")
+    runs = out / "runs"
+    runs.mkdir(parents=True, exist_ok=True)
+    jobs = []
+    for k in range(samples):
+        seed = sc.run.seed + k
+        name = f"seed={seed}"
+        jobs.append({"name": name, "seed": seed, "toml": member_scenarios(sc, seed),
+                     "sample": str(runs / f"{name}_sample.h5"), "crushable": str(runs / f"{name}.h5"),
+                     "unbreakable": str(runs / f"{name}_unbreakable.h5")})
+    from crushsim.sweep import run_jobs
+
+    start = time.perf_counter()
+    threads = sc.numerics.threads or 1  # "all of numba's" would make the workers compete
+    members = run_jobs(jobs, run_member, scheduler, workers, threads, progress, _say)
+    skipped = sum(m["skipped"] for m in members)
+    progress(f"{len(members)} members ({skipped} already finished) in "
+             f"{time.perf_counter() - start:.1f} s")
+    statistics = summarise(members)
+    curves = {twin: [main_curve_of(Path(job[twin])) for job in jobs] for twin in TWINS}
+    result = {"scenario": dump(sc), "name": sc.run.name, "protocol": sc.run.protocol,
+              "samples": samples, "seeds": [j["seed"] for j in jobs], "members": members,
+              "statistics": statistics}
+    json_path = out / "ensemble.json"
+    from crushsim.analysis.report import json_safe
+
+    json_path.write_text(json.dumps(json_safe(result), indent=1))
+    figures = write_figures(sc, statistics, curves, out)
+    md = out / "ensemble.md"
+    md.write_text(markdown(result, figures))
+    return {"members": members, "statistics": statistics, "ran": len(members) - skipped,
+            "skipped": skipped, "json": json_path, "markdown": md, "figures": figures}
+
+
+def main_curve_of(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    from crushsim.analysis.report import main_curve, open_run
+    from crushsim.runner import finished_run
+
+    if not path.is_file() or finished_run(path) is None:
+        return np.zeros(0), np.zeros(0)
+    return main_curve(open_run(path))
+
+
+def figure_names(members: list[dict]) -> list[str]:
+    """The headline figures any completed member has, in a stable order."""
+    names: dict[str, None] = {}
+    for m in members:
+        for twin in TWINS:
+            for key, value in m.get(twin, {}).items():
+                if key not in ("status", "wall_seconds", "steps") and isinstance(value, (int, float)):
+                    names.setdefault(key, None)
+    return list(names)
+
+
+def summarise(members: list[dict]) -> dict:
+    """Per figure: each twin's description and the paired crushing effect."""
+    from crushsim.analysis.statistics import describe, paired_effect
+
+    done = [m for m in members if all(m[t].get("status") == "completed" for t in TWINS)]
+    out = {"completed_members": len(done), "figures": {}}
+    for name in figure_names(done):
+        values = {t: np.array([m[t].get(name, math.nan) for m in done], dtype=float)
+                  for t in TWINS}
+        out["figures"][name] = {**{t: describe(values[t]) for t in TWINS},
+                                "effect": paired_effect(values["crushable"],
+                                                        values["unbreakable"])}
+    out["wall_seconds"] = {t: describe([m[t].get("wall_seconds", math.nan) for m in done])
+                           for t in TWINS}
+    return out
+
+
+def write_figures(sc: Scenario, statistics: dict, curves: dict, out: Path) -> list[Path]:
+    from crushsim.analysis.report import DEFORMATION, MAIN_CURVE
+    from crushsim.analysis.statistics import mean_band
+    from crushsim.output.plots import save_figure
+    from crushsim.output.report_figures import effects_figure, ensemble_curve_figure
+
+    xs = [x for twin in TWINS for x, _ in curves[twin] if len(x)]
+    figures = []
+    if xs:
+        grid = np.linspace(min(float(x.min()) for x in xs), max(float(x.max()) for x in xs), 200)
+        bands = {twin: mean_band(grid, curves[twin]) for twin in TWINS}
+        _, _, y_label, _ = MAIN_CURVE[sc.run.protocol]
+        x_label = DEFORMATION[sc.run.protocol][1]
+        figures.append(save_figure(ensemble_curve_figure(bands, x_label, y_label,
+                                                         f"{sc.run.name}: ensemble mean, 95 % "
+                                                         "band"), out / "ensemble_curve.png"))
+    effects = {name: f["effect"] for name, f in statistics["figures"].items()
+               if math.isfinite(f["effect"]["relative"])}
+    if effects:
+        figures.append(save_figure(effects_figure(effects, f"{sc.run.name}: crushing effect"),
+                                   out / "ensemble_effects.png"))
+    return figures
+
+
+def _g(value) -> str:
+    return "-" if value is None or (isinstance(value, float) and not math.isfinite(value)) \
+        else f"{value:.4g}"
+
+
+def markdown(result: dict, figures: list[Path]) -> str:
+    """ensemble.md: per figure, both twins and the effect, with their intervals."""
+    from crushsim.analysis.statistics import LEVEL, RESAMPLES
+
+    st = result["statistics"]
+    lines = [f"# Ensemble: {result['name']} ({result['protocol']})", "",
+             f"{st['completed_members']} of {result['samples']} members completed (seeds "
+             f"{result['seeds'][0]} to {result['seeds'][-1]}), each a recorded sample and both "
+             f"twins from it. Intervals: {LEVEL:.0%} bootstrap (BCa, {RESAMPLES} resamples) of "
+             "the mean over samples; the effect is the paired difference crushable minus "
+             "unbreakable, called resolved when its interval excludes zero and the sign-flip "
+             "test gives p < 0.05. 'n for 5 %': samples for an interval of +-5 % of the mean, "
+             "from the observed spread.", "",
+             "| figure | crushable mean [CI] | unbreakable mean [CI] | effect [CI] | relative "
+             "| p | verdict | n for 5 % |", "|---|---|---|---|---|---|---|---|"]
+    for name, f in st["figures"].items():
+        c, u, e = f["crushable"], f["unbreakable"], f["effect"]
+        verdict = "resolved" if e["resolved"] else "not resolved"
+        if not math.isfinite(e["mean"]):
+            verdict = "crushable only"
+        lines.append(
+            f"| {name} | {_g(c['mean'])} [{_g(c['ci_low'])}, {_g(c['ci_high'])}] "
+            f"| {_g(u['mean'])} [{_g(u['ci_low'])}, {_g(u['ci_high'])}] "
+            f"| {_g(e['mean'])} [{_g(e['ci_low'])}, {_g(e['ci_high'])}] "
+            f"| {_g(100 * e['relative']) if math.isfinite(e['relative']) else '-'} % "
+            f"| {_g(e['p_sign_flip'])} | {verdict} "
+            f"| {_g(c['samples_for_5pct'])} / {_g(u['samples_for_5pct'])} / "
+            f"{_g(e['samples_for_5pct'])} |")
+    w = st["wall_seconds"]
+    lines += ["", "'n for 5 %' is given for the crushable twin / the unbreakable twin / the "
+              "effect.", "",
+              f"Cost per member: crushable {_g(w['crushable']['mean'])} s, unbreakable "
+              f"{_g(w['unbreakable']['mean'])} s of wall time (means over the members; the "
+              "sample's preparation not included).", ""]
+    lines += [f"![{p.stem}]({p.name})" for p in figures]
+    return "\n".join(lines) + "\n"
