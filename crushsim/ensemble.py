@@ -50,15 +50,21 @@ def run_member(job: dict) -> dict:
     processes and Dask workers."""
     from crushsim.analysis.report import member_figures
     from crushsim.output.hdf5 import read_attrs
+    from crushsim.engine import UnstableRun
     from crushsim.runner import record_sample
-    from crushsim.sweep import run_to_end
+    from crushsim.sweep import build_failures, run_to_end
 
     sample = Path(job["sample"])
+    member = {"name": job["name"], "seed": job["seed"], "skipped": True}
     if not sample.is_file():  # recorded under another name, so a killed recording leaves none
         partial = sample.with_name(sample.name + ".part")
-        record_sample(loads(job["toml"]["crushable"], source=job["name"]), partial)
+        try:
+            record_sample(loads(job["toml"]["crushable"], source=job["name"]), partial)
+        except (*build_failures(), UnstableRun) as exc:  # this sample fails, not the ensemble
+            partial.unlink(missing_ok=True)
+            return {**member, "skipped": False,
+                    **{twin: {"status": f"failed: its sample: {exc}"} for twin in TWINS}}
         partial.replace(sample)
-    member = {"name": job["name"], "seed": job["seed"], "skipped": True}
     for twin in TWINS:
         path = Path(job[twin])
         done = run_to_end(loads(job["toml"][twin], source=job["name"]), path, sample=sample)
@@ -74,7 +80,9 @@ def run_member(job: dict) -> dict:
 
 
 def _say(progress, job: dict, member: dict) -> None:
-    states = ", ".join(f"{t} {member[t]['status']}" for t in TWINS)
+    statuses = [member[t]["status"] for t in TWINS]
+    states = (f"both {statuses[0]}" if len(set(statuses)) == 1
+              else ", ".join(f"{t} {s}" for t, s in zip(TWINS, statuses)))
     progress(f"{job['name']}: {states}{' (already finished)' if member['skipped'] else ''}")
 
 
@@ -215,6 +223,14 @@ def markdown(result: dict, figures: list[Path]) -> str:
             f"| {_g(e['p_sign_flip'])} | {verdict} "
             f"| {_g(c['samples_for_5pct'])} / {_g(u['samples_for_5pct'])} / "
             f"{_g(e['samples_for_5pct'])} |")
+    failed = [m for m in result["members"]
+              if any(m[t].get("status") != "completed" for t in TWINS)]
+    if failed:
+        lines += ["", "Left out (the statistics are over the completed members):", ""]
+        for m in failed:
+            statuses = [m[t].get("status") for t in TWINS]
+            lines.append(f"- {m['name']}: " + (f"both twins {statuses[0]}" if len(set(statuses)) == 1
+                         else "; ".join(f"{t} {s}" for t, s in zip(TWINS, statuses))))
     w = st["wall_seconds"]
     lines += ["", "'n for 5 %' is given for the crushable twin / the unbreakable twin / the "
               "effect.", "",

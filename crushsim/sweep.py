@@ -174,21 +174,27 @@ def read_sweep(path: Path) -> tuple[dict, list[Variant]]:
 
 # --- one variant: what a worker runs --------------------------------------------------------------
 
+def build_failures() -> tuple[type[Exception], ...]:
+    """What stops a run before its study begins: a placement, settling, consolidation or
+    construction that fails, or a scenario the checks refuse. In a sweep or an ensemble such a
+    run is a row of the table, not the end of the batch."""
+    from crushsim.build.packing import PackingError
+    from crushsim.protocols.consolidate import NotConsolidated
+    from crushsim.protocols.construct import ConstructionError
+    from crushsim.protocols.settle import NotSettled
+
+    return PackingError, NotSettled, NotConsolidated, ConstructionError, ScenarioError
+
+
 def run_to_end(sc, path: Path, sample: Path | None = None) -> dict:
     """Run ``sc`` into ``path`` unless it is finished there already (then skip it), resuming an
     interrupted run from its last checkpoint; returns {"skipped": bool} and, for a run that
     could not be built or settled, "failed": the message. A finished run of another scenario is
     a SweepError. Shared by sweeps and ensembles, on local processes and Dask workers alike."""
-    from crushsim.build.packing import PackingError
     from crushsim.checkpoints import ResumeError
     from crushsim.engine import UnstableRun
     from crushsim.output.hdf5 import read_attrs
-    from crushsim.protocols.consolidate import NotConsolidated
-    from crushsim.protocols.construct import ConstructionError
-    from crushsim.protocols.settle import NotSettled
     from crushsim.runner import finished_run, run_scenario
-
-    RUN_FAILURES = (PackingError, NotSettled, NotConsolidated, ConstructionError, ScenarioError)
 
     skipped = finished_run(path) is not None if path.exists() else False
     if skipped:
@@ -204,7 +210,7 @@ def run_to_end(sc, path: Path, sample: Path | None = None) -> dict:
             run_scenario(sc, path, plots=False, overwrite=True, sample=sample)
     except UnstableRun:
         pass  # the file says so: its status is "unstable"
-    except RUN_FAILURES as exc:  # one run that cannot be built stops no other
+    except build_failures() as exc:  # one run that cannot be built stops no other
         return {"skipped": False, "failed": str(exc)}
     return {"skipped": False}
 

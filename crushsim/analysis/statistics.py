@@ -14,8 +14,9 @@ unbreakable on the same sample (the pairing removes the sample-to-sample spread 
   one of the 2^n sign patterns for n <= ``EXACT_UP_TO``, RESAMPLES random ones beyond.
 - An effect is *resolved* when its CI excludes zero and the test rejects zero at 5 %. The
   bootstrap CI alone is narrow for a handful of samples: on normal data it covered the true
-  mean in 88 % of 1000 ensembles of 8, 93 % of 16 and 94 % of 30; the sign-flip test is exact,
-  and with it 4.3 %, 4.6 % and 4.5 % of zero effects were called resolved (1000 ensembles each).
+  mean in 89.8 % of 1000 ensembles of 8, 93.2 % of 16 and 94.0 % of 30; with the exact test,
+  3.8 %, 5.3 % and 5.0 % of zero effects were called resolved
+  (``docs/scripts/statistics_calibration.py``).
 - The samples that would shrink the CI's half-width to ``TARGET`` (5 %) of the mean follow from
   the observed spread, n = (1.96 s / (0.05 |mean|))^2, rounded up.
 """

@@ -9,7 +9,7 @@ from typer.testing import CliRunner
 
 from crushsim.cli import app
 from crushsim.ensemble import EnsembleError, run_ensemble
-from crushsim.scenario import loads
+from crushsim.scenario import loads, with_settings
 from helpers import tiny_text
 
 SAMPLES = 3
@@ -68,3 +68,32 @@ def test_an_ensemble_needs_twins_and_two_samples(tmp_path, tiny):
     result = CliRunner().invoke(app, ["ensemble", str(tiny.scenario), "--samples", "1",
                                       "--out", str(tmp_path)])
     assert result.exit_code == 2 and "Traceback" not in result.output
+
+
+def test_the_statistics_are_calibrated_on_synthetic_ensembles():
+    """The rates docs/ensembles.md quotes (docs/scripts/statistics_calibration.py), on fewer
+    trials: the interval covers the mean nearly 95 % of the time (a little less for 8 samples,
+    as a bootstrap does), and the exact sign-flip test keeps false 'resolved' near 5 %."""
+    import importlib.util
+
+    from helpers import ROOT
+
+    spec = importlib.util.spec_from_file_location(
+        "calibration", ROOT / "docs" / "scripts" / "statistics_calibration.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    for n, lowest in ((8, 0.82), (30, 0.90)):
+        coverage, false = module.calibration(n, 300)
+        assert lowest <= coverage <= 0.99, (n, coverage)
+        assert false <= 0.08, (n, false)
+
+
+def test_a_sample_that_cannot_be_prepared_is_left_out_not_the_end(tmp_path):
+    sc = with_settings(loads(tiny_text()), ["settle.max_steps=2000"])  # it cannot settle so fast
+    result = run_ensemble(sc, 2, tmp_path, workers=1, progress=lambda m: None)
+    assert result["statistics"]["completed_members"] == 0
+    for member in result["members"]:
+        assert member["crushable"]["status"].startswith("failed: its sample: ")
+    text = result["markdown"].read_text()
+    assert "0 of 2 members completed" in text and "Left out" in text and "did not settle" in text
+    assert not list(tmp_path.glob("runs/*.part"))
