@@ -166,3 +166,161 @@ def markdown(sc: Scenario, rows: list[dict]) -> str:
                       for k in names]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+# --- the study in ensemble form: every rung on the same M samples as the reference -------------
+
+def _study_job(job: dict) -> dict:
+    """One rung on one sample (skipped if finished there): its headline figures and wall time.
+    A plain function of plain data, for local processes and Dask workers."""
+    from crushsim.ensemble import ensure_sample
+    from crushsim.output.hdf5 import read_attrs
+    from crushsim.scenario import loads
+    from crushsim.sweep import run_to_end
+
+    out = {"variant": job["variant"], "seed": job["seed"], "headlines": {}}
+    failure = ensure_sample(job["sample_toml"], Path(job["sample"]), job["name"])
+    if failure:
+        return {**out, "status": f"failed: its sample: {failure}"}
+    path = Path(job["path"])
+    done = run_to_end(loads(job["toml"], source=job["name"]), path, sample=Path(job["sample"]),
+                      checkpoints=False)  # (writing them would blur the timings)
+    if "failed" in done:
+        return {**out, "status": f"failed: {done['failed']}"}
+    run = read_attrs(path, "run")
+    out.update(status=run.get("status"), wall_seconds=float(run.get("wall_seconds", math.nan)),
+               skipped=done["skipped"])
+    if out["status"] == "completed":
+        out["headlines"] = headlines(path)
+    return out
+
+
+def _say_job(progress, job: dict, result: dict) -> None:
+    progress(f"{job['name']}: {result['status']}"
+             f"{' (already finished)' if result.get('skipped') else ''}")
+
+
+def run_study_ensemble(sc: Scenario, out: Path, samples: int, scheduler=None, workers: int = 2,
+                       progress=lambda message: None) -> dict:
+    """Every rung of ``variants(sc)`` on the same ``samples`` samples (seeds from the file's
+    up); a rung's error is its paired difference from the reference on each sample (mean,
+    bootstrap CI, sign-flip test: analysis.statistics.paired_effect), its cost its mean wall
+    time. Finished runs are skipped, so a larger ``samples`` adds to a study. Writes
+    ``study.json``, ``study.md`` and ``study.png`` into ``out``; returns {"rows", "knees", "ran",
+    "skipped"}."""
+    from crushsim.scenario import dump
+    from crushsim.sweep import run_jobs
+
+    out = Path(out)
+    (out / "runs").mkdir(parents=True, exist_ok=True)
+    ladder = variants(sc)
+    seeds = [sc.run.seed + k for k in range(samples)]
+    jobs = []
+    for seed in seeds:  # the reference first on every sample: the others need the sample too
+        sample = out / "runs" / f"seed={seed}_sample.h5"
+        sample_toml = dump(dataclasses.replace(sc, run=dataclasses.replace(sc.run, seed=seed)))
+        for k, v in enumerate(ladder):
+            rung = dataclasses.replace(v.scenario, run=dataclasses.replace(v.scenario.run,
+                                                                           seed=seed))
+            jobs.append({"name": f"seed={seed} {v.control} {v.setting}", "variant": k,
+                         "seed": seed, "toml": dump(rung), "sample_toml": sample_toml,
+                         "sample": str(sample), "path": str(out / "runs" / f"seed={seed}_{k:02d}.h5")})
+    # one process records each sample: its reference runs first, the rest after it
+    first = [j for j in jobs if j["variant"] == 0]
+    results = run_jobs(first, _study_job, scheduler, workers, 1, progress, _say_job)
+    unprepared = {r["seed"]: r["status"] for r in results
+                  if r["status"].startswith("failed: its sample")}
+    rest = [j for j in jobs if j["variant"] != 0 and j["seed"] not in unprepared]
+    results += run_jobs(rest, _study_job, scheduler, workers, 1, progress, _say_job)
+    results += [{"variant": j["variant"], "seed": j["seed"], "headlines": {},
+                 "status": unprepared[j["seed"]]} for j in jobs
+                if j["variant"] != 0 and j["seed"] in unprepared]
+    rows = compare_ensemble(ladder, seeds, results)
+    knees = find_knees(rows)
+    (out / "study.json").write_text(json.dumps(json_safe(
+        {"scenario": dump(sc), "samples": samples, "seeds": seeds, "rows": rows,
+         "knees": knees, "runs": results}), indent=1))
+    (out / "study.md").write_text(markdown_ensemble(sc, samples, rows, knees))
+    from crushsim.output.report_figures import study_ensemble_figure
+
+    save_figure(study_ensemble_figure(rows, f"{sc.run.name}, {samples} samples"),
+                out / "study.png")
+    skipped = sum(bool(r.get("skipped")) for r in results)
+    return {"rows": rows, "knees": knees, "ran": len(results) - skipped, "skipped": skipped}
+
+
+def compare_ensemble(ladder: list[Variant], seeds: list[int], results: list[dict]) -> list[dict]:
+    """Per rung: its runs' statuses, mean wall time, and per headline figure the paired effect
+    of the rung against the reference over the samples where both completed."""
+    from crushsim.analysis.statistics import describe, paired_effect
+
+    by = {(r["variant"], r["seed"]): r for r in results}
+    names = list(dict.fromkeys(k for r in results if r["variant"] == 0 for k in r["headlines"]))
+    rows = []
+    for k, v in enumerate(ladder):
+        runs = [by[(k, s)] for s in seeds]
+        completed = sum(r["status"] == "completed" for r in runs)
+        row = {"control": v.control, "setting": v.setting, "completed": completed,
+               "unstable": sum(r["status"] == "unstable" for r in runs),
+               "failed": [r["status"] for r in runs if r["status"].startswith("failed")],
+               "wall_seconds": describe([r.get("wall_seconds", math.nan) for r in runs
+                                         if r["status"] == "completed"]),
+               "bias": {}}
+        for name in names:
+            x = [by[(k, s)]["headlines"].get(name, math.nan) for s in seeds]
+            ref = [by[(0, s)]["headlines"].get(name, math.nan) for s in seeds]
+            row["bias"][name] = paired_effect(x, ref)
+        row["resolved"] = [n for n, b in row["bias"].items() if b["resolved"]] if k else []
+        rows.append(row)
+    return rows
+
+
+def find_knees(rows: list[dict]) -> dict[str, str]:
+    """Per control with rungs, its knee: the cheapest rung (by mean wall time) whose bias is
+    resolved on no headline figure and that completed on every sample; "none" if every rung
+    has a resolved bias or failed somewhere. Below 6 samples no bias can be resolved, so no
+    knee is named."""
+    from crushsim.analysis.statistics import ALPHA
+
+    knees = {}
+    samples = rows[0]["completed"] + rows[0]["unstable"] + len(rows[0]["failed"])
+    if 2.0 / 2 ** samples >= ALPHA:  # the smallest p of the sign-flip test: 2 / 2^n
+        return {"all": f"not told: with {samples} samples no bias can be resolved (6 at least)"}
+    for control in dict.fromkeys(r["control"] for r in rows[1:] if r["control"] != "noise floor"):
+        rungs = [r for r in rows if r["control"] == control]
+        good = [r for r in rungs if not r["resolved"] and r["completed"] == samples]
+        good.sort(key=lambda r: r["wall_seconds"]["mean"])
+        knees[control] = good[0]["setting"] if good else "none"
+    return knees
+
+
+def markdown_ensemble(sc: Scenario, samples: int, rows: list[dict], knees: dict) -> str:
+    from crushsim.analysis.statistics import RESAMPLES
+
+    names = list(rows[0]["bias"])
+    lines = [f"# Error against run time: {sc.run.name}, {samples} samples", "",
+             f"Every rung runs on the same {samples} samples as the reference (the first row). A "
+             "rung's bias in a figure is the mean over the samples of its paired difference from "
+             f"the reference, relative to the reference's mean, with its 95 % bootstrap interval "
+             f"({RESAMPLES} resamples); ** marks a bias resolved (interval excludes zero and "
+             "sign-flip p < 0.05). Wall time: the mean over the completed runs.", "",
+             "| control | setting | completed | wall s | resolved in | "
+             + " | ".join(names) + " |", "|" + "---|" * (5 + len(names))]
+    for k, r in enumerate(rows):
+        cells = [r["control"], r["setting"], f"{r['completed']}/{samples}"
+                 + (f" ({r['unstable']} unstable)" if r["unstable"] else ""),
+                 f"{r['wall_seconds']['mean']:.1f}" if r["completed"] else "-",
+                 ", ".join(r["resolved"]) or ("-" if k else "(reference)")]
+        for name in names:
+            b = r["bias"][name]
+            if k == 0 or not math.isfinite(b["relative"]):
+                cells.append("-")
+                continue
+            low, high = b["relative_ci"]
+            cells.append(f"{'**' if b['resolved'] else ''}{100 * b['relative']:+.1f} % "
+                         f"[{100 * low:+.1f}, {100 * high:+.1f}]{'**' if b['resolved'] else ''}")
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += ["", "Knees (the cheapest rung of each control with no resolved bias that ran on "
+              "every sample):", ""]
+    lines += [f"- {control}: {setting}" for control, setting in knees.items()]
+    return "\n".join(lines) + "\n"

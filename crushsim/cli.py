@@ -249,15 +249,41 @@ def study(
     scenario: ScenarioFile,
     out: Annotated[Path | None, typer.Option("--out", help="folder to write into [default: "
                                              "results/study_<run.name>]")] = None,
+    samples: Annotated[int, typer.Option(min=1, help="samples every rung runs on: 1, the "
+                                                      "rungs against the reference on one "
+                                                      "sample; more, paired biases with "
+                                                      "intervals")] = 1,
+    scheduler: Annotated[str | None, typer.Option(
+        help="with --samples: run on this Dask cluster instead of local processes")] = None,
+    workers: Annotated[int, typer.Option(min=1, help="with --samples: local processes at a "
+                                                      "time")] = 2,
     settings: Settings = None,
 ) -> None:
     """Error against run time: the timestep, loading speed, mass scaling and comminution limit
-    ladders from one recorded sample against the finest run; study.md, study.json, study.png."""
-    from crushsim.accuracy import run_study
+    ladders from recorded samples against the finest run; study.md, study.json, study.png."""
+    from crushsim.accuracy import run_study, run_study_ensemble
     from crushsim.runner import RunInterrupted
+    from crushsim.sweep import SweepError
 
     sc = read(scenario, settings)
     folder = out or Path("results") / f"study_{sc.run.name}"
+    if samples > 1:
+        try:
+            result = run_study_ensemble(sc, folder, samples, scheduler=scheduler,
+                                        workers=workers,
+                                        progress=lambda m: typer.echo(m, err=True))
+        except SweepError as exc:
+            fail(f"{scenario}: {exc}", 2)
+        except OSError as exc:
+            fail(f"{scenario}: {exc}; check the --scheduler address or the --out folder", 2)
+        for row in result["rows"]:
+            typer.echo(f"{row['control']} {row['setting']}: {row['completed']}/{samples} "
+                       f"completed, {row['wall_seconds']['mean']:.1f} s, bias resolved in: "
+                       f"{', '.join(row['resolved']) or '-'}")
+        for control, setting in result["knees"].items():
+            typer.echo(f"knee of {control}: {setting}")
+        typer.echo(f"wrote {folder / 'study.md'}, {folder / 'study.json'}, {folder / 'study.png'}")
+        return
     try:
         with stop_on_signals():
             result = run_study(sc, folder, progress=lambda m: typer.echo(m, err=True))

@@ -44,27 +44,41 @@ def member_scenarios(sc: Scenario, seed: int) -> dict[str, str]:
             "unbreakable": dump(dataclasses.replace(crushable, breakage=None))}
 
 
+def ensure_sample(toml: str, sample: Path, name: str) -> str:
+    """Record the sample of scenario ``toml`` into ``sample`` unless it is there (the state is
+    written whole or not at all: output.states); returns "" or, when it cannot be prepared
+    (placement, settling, an unstable run) or the file there is of another scenario, why."""
+    from crushsim.engine import UnstableRun
+    from crushsim.output.hdf5 import read_attrs
+    from crushsim.runner import record_sample
+    from crushsim.sweep import build_failures
+
+    if sample.is_file():
+        if read_attrs(sample, "state").get("scenario") != toml:
+            return (f"{sample} was recorded from another scenario (the file or its --set "
+                    "changed since); give another --out")
+        return ""
+    try:
+        record_sample(loads(toml, source=name), sample)
+    except (*build_failures(), UnstableRun) as exc:
+        return str(exc)
+    return ""
+
+
 def run_member(job: dict) -> dict:
     """Record member ``job``'s sample (unless recorded), then run (or skip, or resume) both
     twins from it; returns the member's figures. A plain function of plain data, for local
     processes and Dask workers."""
     from crushsim.analysis.report import member_figures
     from crushsim.output.hdf5 import read_attrs
-    from crushsim.engine import UnstableRun
-    from crushsim.runner import record_sample
-    from crushsim.sweep import build_failures, run_to_end
+    from crushsim.sweep import run_to_end
 
     sample = Path(job["sample"])
     member = {"name": job["name"], "seed": job["seed"], "skipped": True}
-    if not sample.is_file():  # recorded under another name, so a killed recording leaves none
-        partial = sample.with_name(sample.name + ".part")
-        try:
-            record_sample(loads(job["toml"]["crushable"], source=job["name"]), partial)
-        except (*build_failures(), UnstableRun) as exc:  # this sample fails, not the ensemble
-            partial.unlink(missing_ok=True)
-            return {**member, "skipped": False,
-                    **{twin: {"status": f"failed: its sample: {exc}"} for twin in TWINS}}
-        partial.replace(sample)
+    failure = ensure_sample(job["toml"]["crushable"], sample, job["name"])
+    if failure:  # this sample fails, not the ensemble
+        return {**member, "skipped": False,
+                **{twin: {"status": f"failed: its sample: {failure}"} for twin in TWINS}}
     for twin in TWINS:
         path = Path(job[twin])
         done = run_to_end(loads(job["toml"][twin], source=job["name"]), path, sample=sample)
@@ -114,7 +128,8 @@ def run_ensemble(sc: Scenario, samples: int, out: Path, scheduler=None, workers:
     progress(f"{len(members)} members ({skipped} already finished) in "
              f"{time.perf_counter() - start:.1f} s")
     statistics = summarise(members)
-    curves = {twin: [main_curve_of(Path(job[twin])) for job in jobs] for twin in TWINS}
+    curves = {twin: [main_curve_of(Path(job[twin])) for job, m in zip(jobs, members)
+                     if m[twin].get("status") == "completed"] for twin in TWINS}
     result = {"scenario": dump(sc), "name": sc.run.name, "protocol": sc.run.protocol,
               "samples": samples, "seeds": [j["seed"] for j in jobs], "members": members,
               "statistics": statistics}

@@ -186,7 +186,7 @@ def build_failures() -> tuple[type[Exception], ...]:
     return PackingError, NotSettled, NotConsolidated, ConstructionError, ScenarioError
 
 
-def run_to_end(sc, path: Path, sample: Path | None = None) -> dict:
+def run_to_end(sc, path: Path, sample: Path | None = None, checkpoints: bool = True) -> dict:
     """Run ``sc`` into ``path`` unless it is finished there already (then skip it), resuming an
     interrupted run from its last checkpoint; returns {"skipped": bool} and, for a run that
     could not be built or settled, "failed": the message. A finished run of another scenario is
@@ -205,9 +205,11 @@ def run_to_end(sc, path: Path, sample: Path | None = None) -> dict:
         return {"skipped": True}
     try:
         try:
-            run_scenario(sc, path, plots=False, resume=True, sample=sample)
-        except ResumeError:  # stopped before its first checkpoint: begin again
-            run_scenario(sc, path, plots=False, overwrite=True, sample=sample)
+            run_scenario(sc, path, plots=False, resume=True, sample=sample,
+                         checkpoints=checkpoints)
+        except ResumeError:  # stopped before its first checkpoint (or without): begin again
+            run_scenario(sc, path, plots=False, overwrite=True, sample=sample,
+                         checkpoints=checkpoints)
     except UnstableRun:
         pass  # the file says so: its status is "unstable"
     except build_failures() as exc:  # one run that cannot be built stops no other

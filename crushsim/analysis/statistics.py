@@ -80,7 +80,7 @@ def sign_flip_p(differences, seed: int = 0) -> float:
     d = _finite(differences)
     if len(d) == 0:
         return math.nan
-    if np.all(d == 0.0):
+    if len(d) == 1 or np.all(d == 0.0):  # one pair: both signs give the same |mean|
         return 1.0
     n_patterns = 2 ** len(d)
     res = stats.permutation_test(

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.ticker import FuncFormatter
 
 from crushsim.output.plots import snapshot_figure
 
@@ -192,4 +193,51 @@ def effects_figure(effects: dict, title: str) -> Figure:
     ax.set_xlabel("crushable minus unbreakable, % of the unbreakable mean (95 % CI)")
     ax.set_title(title + " (filled: resolved)", fontsize=10)
     ax.grid(True, axis="x", alpha=0.3)
+    return fig
+
+
+def study_ensemble_figure(rows: list[dict], title: str) -> Figure:
+    """Work against precision with error bars: one panel per headline figure, each rung's bias
+    relative to the reference (%, 95 % CI) against its mean wall time (log), a colour per
+    control, filled where the bias is resolved; the reference at zero."""
+    names = list(rows[0]["bias"])
+    cols = min(len(names), 2) or 1
+    nrows = max(math.ceil(len(names) / cols), 1)
+    fig = Figure(figsize=(6.0 * cols, 3.6 * nrows), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(nrows, cols, squeeze=False).ravel())
+    controls = list(dict.fromkeys(r["control"] for r in rows[1:]))
+    colours = {c: f"C{k}" for k, c in enumerate(controls)}
+    ref_time = rows[0]["wall_seconds"]["mean"]
+    for ax, name in zip(axes, names):
+        ax.axhline(0.0, color="grey", linewidth=0.8)
+        if math.isfinite(ref_time):
+            ax.plot([ref_time], [0.0], "k*", markersize=10, label="reference")
+        for control in controls:
+            first = True
+            for r in rows[1:]:
+                b = r["bias"][name]
+                t = r["wall_seconds"]["mean"]
+                if r["control"] != control or not (math.isfinite(b["relative"])
+                                                   and math.isfinite(t)):
+                    continue
+                mid = 100.0 * b["relative"]
+                low, high = (100.0 * v for v in b["relative_ci"])
+                ax.errorbar([t], [mid], yerr=[[mid - low], [high - mid]], fmt="o", capsize=3,
+                            color=colours[control], label=control if first else None,
+                            markerfacecolor=colours[control] if b["resolved"] else "white")
+                ax.annotate(r["setting"], (t, mid), fontsize=7, color=colours[control],
+                            xytext=(4, 3), textcoords="offset points")
+                first = False
+        ax.set_xscale("log")
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+        ax.xaxis.set_minor_formatter(FuncFormatter(lambda v, _: ""))
+        ax.set_xlabel("mean wall-clock time of a run [s]")
+        ax.set_ylabel(f"bias of {name} [%]")
+        ax.grid(True, which="both", alpha=0.3)
+    for ax in axes[len(names):]:
+        ax.set_visible(False)
+    if names:
+        axes[0].legend(fontsize=8)
+    fig.suptitle(f"{title}: bias against the reference (95 % CI; filled: resolved)",
+                 fontsize=10)
     return fig

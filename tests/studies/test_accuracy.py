@@ -59,3 +59,30 @@ def test_study_writes_its_table_and_figure(tmp_path):
     assert table.count("\n| ") == len(rows) + 1  # header and one line a run
     assert json.loads((tmp_path / "study.json").read_text())[0]["control"] == "reference"
     assert (tmp_path / "study.png").stat().st_size > 10_000
+
+
+def test_the_study_on_several_samples_pairs_every_rung_with_the_reference(tmp_path):
+    from crushsim.accuracy import run_study_ensemble
+
+    text = (ROOT / "scenarios" / "oedometer.toml").read_text()
+    text = text.replace("count = 120", "count = 30").replace("width = 0.05", "width = 0.03")
+    sc = loads(text.replace("stop_force = 5e4", "stop_force = 3e3") + "\n[settle]\nratio = 1e-2\n")
+    first = run_study_ensemble(sc, tmp_path, 2, workers=2)
+    ladder = variants(sc)
+    assert first["ran"] == 2 * len(ladder) and first["skipped"] == 0
+    rows = first["rows"]
+    assert [r["control"] for r in rows] == [v.control for v in ladder]
+    reference = rows[0]
+    assert reference["completed"] == 2 and reference["resolved"] == []
+    for row in rows[1:]:
+        assert set(row["bias"]) == set(reference["bias"]) != set()
+        for bias in row["bias"].values():
+            assert bias["n"] <= row["completed"] and not bias["resolved"]  # 2 pairs: p >= 1/2
+    assert "no bias can be resolved" in first["knees"]["all"]
+    more = run_study_ensemble(sc, tmp_path, 3, workers=2)
+    assert (more["ran"], more["skipped"]) == (len(ladder), 2 * len(ladder))
+    table = (tmp_path / "study.md").read_text()
+    assert table.count("\n| ") == len(ladder) + 1 and "3 samples" in table
+    saved = json.loads((tmp_path / "study.json").read_text())
+    assert saved["seeds"] == [sc.run.seed, sc.run.seed + 1, sc.run.seed + 2]
+    assert (tmp_path / "study.png").stat().st_size > 10_000

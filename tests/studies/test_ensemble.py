@@ -96,4 +96,12 @@ def test_a_sample_that_cannot_be_prepared_is_left_out_not_the_end(tmp_path):
         assert member["crushable"]["status"].startswith("failed: its sample: ")
     text = result["markdown"].read_text()
     assert "0 of 2 members completed" in text and "Left out" in text and "did not settle" in text
-    assert not list(tmp_path.glob("runs/*.part"))
+    assert not list(tmp_path.glob("runs/*.h5*"))  # no sample, whole or in part
+
+
+def test_a_sample_of_another_scenario_is_not_reused(local):
+    sc, folder, _, more = local
+    changed = with_settings(sc, ["oedometer.stop_force=2e4"])
+    again = run_ensemble(changed, 1 + 1, folder / "local", workers=1, progress=lambda m: None)
+    for member in again["members"]:
+        assert "recorded from another scenario" in member["crushable"]["status"]

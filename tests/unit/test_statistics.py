@@ -38,6 +38,7 @@ def test_the_sign_flip_test_is_exact_for_small_ensembles():
     assert sign_flip_p(np.arange(1.0, 9.0)) == pytest.approx(2 / 256)  # all 8 signs agree
     assert sign_flip_p([1.0, -1.0, 2.0, -2.0]) == 1.0
     assert sign_flip_p(np.zeros(5)) == 1.0
+    assert sign_flip_p([3.0]) == 1.0 and math.isnan(sign_flip_p([]))
 
 
 def test_describe_and_the_samples_for_a_five_percent_interval():
