@@ -277,13 +277,13 @@ def compare_ensemble(ladder: list[Variant], seeds: list[int], results: list[dict
 
 def find_knees(rows: list[dict]) -> dict[str, str]:
     """Per control with rungs, its knee: the cheapest rung (by mean wall time) whose bias is
-    resolved on no headline figure and that completed on every sample; "none" if every rung
-    has a resolved bias or failed somewhere. Below 6 samples no bias can be resolved, so no
+    resolved on no headline figure and that completed on every sample the reference completed
+    on; "none" if every rung has a resolved bias or stopped somewhere. Below 6 samples no bias can be resolved, so no
     knee is named."""
     from crushsim.analysis.statistics import ALPHA
 
     knees = {}
-    samples = rows[0]["completed"] + rows[0]["unstable"] + len(rows[0]["failed"])
+    samples = rows[0]["completed"]  # the samples that could be prepared and whose reference ran
     if 2.0 / 2 ** samples >= ALPHA:  # the smallest p of the sign-flip test: 2 / 2^n
         return {"all": f"not told: with {samples} samples no bias can be resolved (6 at least)"}
     for control in dict.fromkeys(r["control"] for r in rows[1:] if r["control"] != "noise floor"):
@@ -320,7 +320,10 @@ def markdown_ensemble(sc: Scenario, samples: int, rows: list[dict], knees: dict)
             cells.append(f"{'**' if b['resolved'] else ''}{100 * b['relative']:+.1f} % "
                          f"[{100 * low:+.1f}, {100 * high:+.1f}]{'**' if b['resolved'] else ''}")
         lines.append("| " + " | ".join(cells) + " |")
+    failed = sorted({f for r in rows for f in r["failed"]})
+    if failed:
+        lines += ["", "Left out: " + "; ".join(failed)]
     lines += ["", "Knees (the cheapest rung of each control with no resolved bias that ran on "
-              "every sample):", ""]
+              "every sample the reference ran on):", ""]
     lines += [f"- {control}: {setting}" for control, setting in knees.items()]
     return "\n".join(lines) + "\n"
