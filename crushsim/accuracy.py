@@ -14,6 +14,12 @@ energy-closure error, the inertial number of the loading and the run's wall-cloc
 
 A run that goes unstable is kept in the table as such, with the reason: a setting that gives
 nonsense is reported, not averaged in.
+
+One sample cannot rank the controls (the noise floor is often as large as the errors), so
+``run_study_ensemble`` (``crushsim study --samples M``) runs every rung on the same M samples
+as the reference, on local processes or Dask (``sweep.run_jobs``), and gives each rung's bias
+as a paired difference with its interval and test (``analysis.statistics.paired_effect``) and
+each control's knee.
 """
 
 from __future__ import annotations
@@ -30,7 +36,7 @@ import numpy as np
 from crushsim.analysis.report import headlines, json_safe, open_run
 from crushsim.engine import UnstableRun
 from crushsim.output.plots import save_figure
-from crushsim.output.report_figures import work_precision_figure
+from crushsim.output.report_figures import study_ensemble_figure, work_precision_figure
 from crushsim.runner import record_sample, run_scenario
 from crushsim.scenario import Scenario, Speed
 
@@ -241,8 +247,6 @@ def run_study_ensemble(sc: Scenario, out: Path, samples: int, scheduler=None, wo
         {"scenario": dump(sc), "samples": samples, "seeds": seeds, "rows": rows,
          "knees": knees, "runs": results}), indent=1))
     (out / "study.md").write_text(markdown_ensemble(sc, samples, rows, knees))
-    from crushsim.output.report_figures import study_ensemble_figure
-
     save_figure(study_ensemble_figure(rows, f"{sc.run.name}, {samples} samples"),
                 out / "study.png")
     skipped = sum(bool(r.get("skipped")) for r in results)

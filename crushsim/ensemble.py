@@ -206,8 +206,10 @@ def write_figures(sc: Scenario, statistics: dict, curves: dict, out: Path) -> li
 
 
 def _g(value) -> str:
-    return "-" if value is None or (isinstance(value, float) and not math.isfinite(value)) \
-        else f"{value:.4g}"
+    """A number for the table; "-" for none."""
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "-"
+    return f"{value:.4g}"
 
 
 def markdown(result: dict, figures: list[Path]) -> str:
