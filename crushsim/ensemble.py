@@ -205,16 +205,9 @@ def write_figures(sc: Scenario, statistics: dict, curves: dict, out: Path) -> li
     return figures
 
 
-def _g(value) -> str:
-    """A number for the table; "-" for none."""
-    if value is None or (isinstance(value, float) and not math.isfinite(value)):
-        return "-"
-    return f"{value:.4g}"
-
-
 def markdown(result: dict, figures: list[Path]) -> str:
     """ensemble.md: per figure, both twins and the effect, with their intervals."""
-    from crushsim.analysis.statistics import LEVEL, RESAMPLES
+    from crushsim.analysis.statistics import LEVEL, RESAMPLES, effects_table
 
     st = result["statistics"]
     lines = [f"# Ensemble: {result['name']} ({result['protocol']})", "",
@@ -224,22 +217,10 @@ def markdown(result: dict, figures: list[Path]) -> str:
              "the mean over samples; the effect is the paired difference crushable minus "
              "unbreakable, called resolved when its interval excludes zero and the sign-flip "
              "test gives p < 0.05. 'n for 5 %': samples for an interval of +-5 % of the mean, "
-             "from the observed spread.", "",
-             "| figure | crushable mean [CI] | unbreakable mean [CI] | effect [CI] | relative "
-             "| p | verdict | n for 5 % |", "|---|---|---|---|---|---|---|---|"]
-    for name, f in st["figures"].items():
-        c, u, e = f["crushable"], f["unbreakable"], f["effect"]
-        verdict = "resolved" if e["resolved"] else "not resolved"
-        if not math.isfinite(e["mean"]):
-            verdict = "crushable only"
-        lines.append(
-            f"| {name} | {_g(c['mean'])} [{_g(c['ci_low'])}, {_g(c['ci_high'])}] "
-            f"| {_g(u['mean'])} [{_g(u['ci_low'])}, {_g(u['ci_high'])}] "
-            f"| {_g(e['mean'])} [{_g(e['ci_low'])}, {_g(e['ci_high'])}] "
-            f"| {_g(100 * e['relative']) if math.isfinite(e['relative']) else '-'} % "
-            f"| {_g(e['p_sign_flip'])} | {verdict} "
-            f"| {_g(c['samples_for_5pct'])} / {_g(u['samples_for_5pct'])} / "
-            f"{_g(e['samples_for_5pct'])} |")
+             "from the observed spread.", ""]
+    header, rows = effects_table(st["figures"])
+    lines += ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(row) + " |" for row in rows]
     failed = [m for m in result["members"]
               if any(m[t].get("status") != "completed" for t in TWINS)]
     if failed:
@@ -251,8 +232,8 @@ def markdown(result: dict, figures: list[Path]) -> str:
     w = st["wall_seconds"]
     lines += ["", "'n for 5 %' is given for the crushable twin / the unbreakable twin / the "
               "effect.", "",
-              f"Cost per member: crushable {_g(w['crushable']['mean'])} s, unbreakable "
-              f"{_g(w['unbreakable']['mean'])} s of wall time (means over the members; the "
+              f"Cost per member: crushable {w['crushable']['mean']:.4g} s, unbreakable "
+              f"{w['unbreakable']['mean']:.4g} s of wall time (means over the members; the "
               "sample's preparation not included).", ""]
     lines += [f"![{p.stem}]({p.name})" for p in figures]
     return "\n".join(lines) + "\n"

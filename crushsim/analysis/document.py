@@ -285,7 +285,8 @@ def _scenario_part(doc: Document, protocol: str, name: str, twins: dict, folder:
                 for label, path, scale in KEY_FIGURES.get(protocol, [])]
     rows += [[label, *(number(lookup(twins[v][1], path), scale) for v in variants)]
              for label, path, scale in COMMON_FIGURES]
-    doc.table(["", *variants], rows)
+    doc.table(["", *(f"{v} (one sample)" for v in variants)], rows)
+    _ensemble_part(doc, name, folder)
     figures = []
     stem = twins[variants[0]][0].stem
     twin_plot = analysis / f"twins_{stem}" / f"{stem}_twins.png"
@@ -299,6 +300,34 @@ def _scenario_part(doc: Document, protocol: str, name: str, twins: dict, folder:
             if png.is_file() and (variant == "crushable" or suffix == "_snapshot"):
                 figures.append((_rel(png, folder), f"{name}, {variant}: {what}"))
     doc.images(figures)
+
+
+def _ensemble_part(doc: Document, name: str, folder: Path) -> None:
+    """The scenario's ensemble, where ``folder/ensembles/<name>`` holds one (crushsim
+    ensemble ... --out there; make ensembles): every figure with its interval and the crushing
+    effect with its verdict, and the ensemble's figures."""
+    from crushsim.analysis.statistics import RESAMPLES, effects_table
+
+    found = folder / "ensembles" / name / "ensemble.json"
+    if not found.is_file():
+        doc.para("No ensemble of this scenario in this folder: the figures above are of one "
+                 f"sample (`crushsim ensemble scenarios/{name}.toml --samples N --out "
+                 f"{folder / 'ensembles' / name}` gives their spread).")
+        return
+    result = json.loads(found.read_text())
+    st = result["statistics"]
+    doc.para(f"Ensemble: {st['completed_members']} of {result['samples']} samples completed "
+             f"(seeds {result['seeds'][0]} to {result['seeds'][-1]}), both twins on each. "
+             f"95 % bootstrap intervals ({RESAMPLES} resamples); the effect is crushable minus "
+             "unbreakable on each sample, resolved when its interval excludes zero and the "
+             "sign-flip test gives p < 0.05.", link=("ensemble.md", _rel(found.with_suffix(".md"),
+                                                                           folder)))
+    header, rows = effects_table(st["figures"])
+    doc.table(header, rows)
+    doc.images([(_rel(png, folder), f"{name}, ensemble: {what}")
+                for png, what in ((found.parent / "ensemble_curve.png", "mean curves, 95 % band"),
+                                  (found.parent / "ensemble_effects.png", "crushing effects"))
+                if png.is_file()])
 
 
 def _natural(name: str) -> list:

@@ -131,3 +131,30 @@ def mean_band(x_grid: np.ndarray, curves: list[tuple[np.ndarray, np.ndarray]]) -
     mean = np.where(n == every, mean, np.nan)
     half = np.where((n == every) & (n >= 2), half, np.nan)
     return {"x": x_grid, "mean": mean, "low": mean - half, "high": mean + half, "n": n}
+
+
+def _number(value) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "-"
+    return f"{value:.4g}"
+
+
+def effects_table(figures: dict) -> tuple[list[str], list[list[str]]]:
+    """(header, rows) of an ensemble's figures, as ``crushsim ensemble`` summarises them
+    (figure name -> {"crushable", "unbreakable": describe(), "effect": paired_effect()}), for
+    ensemble.md and the report alike."""
+    header = ["figure", "crushable mean [95 % CI]", "unbreakable mean [95 % CI]",
+              "effect [95 % CI]", "relative", "p", "verdict", "n for 5 %"]
+    rows = []
+    for name, f in figures.items():
+        c, u, e = f["crushable"], f["unbreakable"], f["effect"]
+        finite = e["mean"] is not None and math.isfinite(e["mean"])
+        relative = e.get("relative")
+        rel = (f"{100 * relative:+.1f} %" if relative is not None and math.isfinite(relative)
+               else "-")
+        verdict = ("resolved" if e["resolved"] else "not resolved") if finite else "crushable only"
+        rows.append([name, *(f"{_number(d['mean'])} [{_number(d['ci_low'])}, "
+                             f"{_number(d['ci_high'])}]" for d in (c, u, e)),
+                     rel, _number(e["p_sign_flip"]), verdict,
+                     " / ".join(_number(d["samples_for_5pct"]) for d in (c, u, e))])
+    return header, rows

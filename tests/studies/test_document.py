@@ -49,8 +49,8 @@ def short(name: str, tmp: Path) -> Path:
 
 @pytest.fixture(scope="module")
 def results(tmp_path_factory):
-    """Two short studies run as make all runs them (sample, then each twin on its own), and
-    an interrupted run, in one folder; then the report."""
+    """Two short studies run as make all runs them (sample, then each twin on its own), an
+    interrupted run, and an ensemble of one of them, in one folder; then the report."""
     tmp = tmp_path_factory.mktemp("document")
     scenarios, folder = tmp / "scenarios", tmp / "all"
     scenarios.mkdir()
@@ -69,6 +69,9 @@ def results(tmp_path_factory):
     assert stopped.exit_code == 0
     with __import__("h5py").File(folder / "stopped.h5", "r+") as f:  # as if it was interrupted
         f["run"].attrs["status"] = "interrupted"
+    ensemble = runner.invoke(app, ["ensemble", str(scenarios / "oedometer.toml"), "--samples",
+                                   "2", "--out", str(folder / "ensembles" / "oedometer")])
+    assert ensemble.exit_code == 0, ensemble.output
     result = runner.invoke(app, ["report", str(folder), "--scenarios", str(scenarios)])
     assert result.exit_code == 0, result.output
     return folder, result.output
@@ -111,4 +114,16 @@ def test_every_figure_the_report_shows_exists_in_markdown_and_html(results):
     for src in images:
         assert (folder / src).stat().st_size > 1000, src
         assert f"src='{src}'" in page
-    assert page.count("<table>") == len(re.findall(r"^\|---", md, re.M)) == 3
+    assert page.count("<table>") == len(re.findall(r"^\|---", md, re.M)) == 4
+    assert any(i.endswith("ensembles/oedometer/ensemble_curve.png") for i in images)
+
+
+def test_an_ensemble_is_shown_where_there_is_one_and_single_runs_say_so(results):
+    folder, _ = results
+    md = (folder / "report.md").read_text()
+    oedometer = md[md.index("### oedometer"):md.index("### direct_shear")
+                   if md.index("### direct_shear") > md.index("### oedometer") else None]
+    shear = md[md.index("### direct_shear"):]
+    assert "| crushable (one sample) | unbreakable (one sample) |" in oedometer
+    assert "Ensemble: 2 of 2 samples completed" in oedometer and "| n_broken |" in oedometer
+    assert "No ensemble of this scenario" in shear.split("\n## ")[0]
