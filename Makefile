@@ -82,9 +82,10 @@ $(RESULTS)/.done/%.unbreakable: scenarios/%.toml $(RESULTS)/$$(or $$(SAMPLE_OF_$
 # --- ensembles of the laboratory studies: `make ensembles`, then `make report` shows them ---------
 # Samples per study, sized for about an hour on two cores from the cost of a member (a sample
 # and both twins): 24 s of one core for the oedometer, 13 s of twins plus the sample for the
-# high direct shear (docs/ensembles.md); the others from make all's run times (biaxial runs
-# under 130 s, the crushable ring shear 330 s). 6 is the fewest samples for which the
-# sign-flip test can resolve an effect. Not yet run as a whole: its wall time is unmeasured.
+# high direct shear (docs/ensembles.md); the others from the README's make all run times
+# (biaxial runs under 130 s, the crushable ring shear 330 s), not measured as ensembles. 6 is
+# the fewest samples for which the sign-flip test can resolve an effect. Not yet run as a
+# whole: its wall time is unmeasured.
 ENSEMBLE_SAMPLES := oedometer:16 direct_shear:16 direct_shear_high:16 biaxial_100kPa:6 \
 	biaxial_500kPa:6 biaxial_1000kPa:6 biaxial_isotropic:6 ring_shear:6
 WORKERS ?= 2

@@ -230,7 +230,8 @@ def run_study_ensemble(sc: Scenario, out: Path, samples: int, scheduler=None, wo
                                                                            seed=seed))
             jobs.append({"name": f"seed={seed} {v.control} {v.setting}", "variant": k,
                          "seed": seed, "toml": dump(rung), "sample_toml": sample_toml,
-                         "sample": str(sample), "path": str(out / "runs" / f"seed={seed}_{k:02d}.h5")})
+                         "sample": str(sample),
+                         "path": str(out / "runs" / f"seed={seed}_{k:02d}.h5")})
     # one process records each sample: its reference runs first, the rest after it
     first = [j for j in jobs if j["variant"] == 0]
     results = run_jobs(first, _study_job, scheduler, workers, 1, progress, _say_job)
@@ -282,8 +283,8 @@ def compare_ensemble(ladder: list[Variant], seeds: list[int], results: list[dict
 def find_knees(rows: list[dict]) -> dict[str, str]:
     """Per control with rungs, its knee: the cheapest rung (by mean wall time) whose bias is
     resolved on no headline figure and that completed on every sample the reference completed
-    on; "none" if every rung has a resolved bias or stopped somewhere. Below 6 samples no bias can be resolved, so no
-    knee is named."""
+    on; "none" if every rung has a resolved bias or stopped somewhere. Below 6 samples no bias
+    can be resolved, so no knee is named."""
     from crushsim.analysis.statistics import ALPHA
 
     knees = {}

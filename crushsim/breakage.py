@@ -1,4 +1,4 @@
-"""Disk breakage: the 8-fragment template of Lobo-Guerrero & Vallejo (2005), SPEC section 2.
+"""Disk breakage: the 8-fragment template of Lobo-Guerrero & Vallejo (2005).
 
 The step loop flags the disks the Brazilian criterion overloads (``Disks.util`` > 1, see
 ``kernels.step.breakage_check``); ``break_batch`` replaces them all, in a deterministic order

@@ -117,7 +117,8 @@ def run_ensemble(sc: Scenario, samples: int, out: Path, scheduler=None, workers:
         seed = sc.run.seed + k
         name = f"seed={seed}"
         jobs.append({"name": name, "seed": seed, "toml": member_scenarios(sc, seed),
-                     "sample": str(runs / f"{name}_sample.h5"), "crushable": str(runs / f"{name}.h5"),
+                     "sample": str(runs / f"{name}_sample.h5"),
+                     "crushable": str(runs / f"{name}.h5"),
                      "unbreakable": str(runs / f"{name}_unbreakable.h5")})
     from crushsim.sweep import run_jobs
 
@@ -159,7 +160,8 @@ def figure_names(members: list[dict]) -> list[str]:
     for m in members:
         for twin in TWINS:
             for key, value in m.get(twin, {}).items():
-                if key not in ("status", "wall_seconds", "steps") and isinstance(value, (int, float)):
+                if key not in ("status", "wall_seconds", "steps") and isinstance(
+                        value, (int, float)):
                     names.setdefault(key, None)
     return list(names)
 
@@ -227,8 +229,9 @@ def markdown(result: dict, figures: list[Path]) -> str:
         lines += ["", "Left out (the statistics are over the completed members):", ""]
         for m in failed:
             statuses = [m[t].get("status") for t in TWINS]
-            lines.append(f"- {m['name']}: " + (f"both twins {statuses[0]}" if len(set(statuses)) == 1
-                         else "; ".join(f"{t} {s}" for t, s in zip(TWINS, statuses))))
+            both = len(set(statuses)) == 1
+            lines.append(f"- {m['name']}: " + (f"both twins {statuses[0]}" if both else "; ".join(
+                f"{t} {s}" for t, s in zip(TWINS, statuses))))
     w = st["wall_seconds"]
     lines += ["", "'n for 5 %' is given for the crushable twin / the unbreakable twin / the "
               "effect.", "",

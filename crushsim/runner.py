@@ -8,7 +8,7 @@ and raises RunInterrupted. This module installs no signal handler, so a library 
 process, a Dask worker) keeps its own; the command line turns SIGINT and SIGTERM into stop
 requests (``crushsim.cli.stop_on_signals``). A request is used up by the run it stops.
 
-Twins (SPEC section 2): the crushable run and its unbreakable twin start from one recorded
+Twins: the crushable run and its unbreakable twin start from one recorded
 sample, the state after the protocol's ``prepare`` stages, settled with breakage off and saved
 to ``<name>_sample.h5``; each twin's ``/run`` attrs name the sample file and its SHA-256.
 """

@@ -232,7 +232,7 @@ class Oedometer:
 
 @dataclass(frozen=True)
 class Breakage:
-    """[breakage]: disks break as in a Brazilian test (SPEC section 2); left out: unbreakable."""
+    """[breakage]: disks break as in a Brazilian test; left out: unbreakable."""
     sigma_ref: float = _key("tensile strength of a disk of radius r_ref, Pa", 3e6, gt=0.0)
     r_ref: float = _key("reference radius of sigma_ref, m", 1e-3, gt=0.0)
     size_exponent: float = _key("b in sigma_max = sigma_ref * (r / r_ref)^-b", 1.0, ge=0.0)

@@ -2,8 +2,8 @@
 
 From whatever finished runs the folder holds (``make all`` writes them to results/all), it runs
 ``crushsim analyze`` into ``RESULTS_DIR/analysis`` and writes ``RESULTS_DIR/report.md`` and
-``report.html``: one section per study, in the order of SPEC section 3, and within it one
-part per scenario file: what was run (the scenario file's own description and its key numbers),
+``report.html``: one section per study, in the order of the README's studies, and within it
+one part per scenario file: what was run (the scenario file's own description and its key numbers),
 the crushable run against its unbreakable twin (the study's key figures, breakage, grading,
 packing, cost), and the figures of ``analyze`` (both twins' main curve, snapshot, study plot,
 grading). A study with no run in the folder says so.
@@ -22,7 +22,7 @@ from pathlib import Path
 from crushsim import __version__
 from crushsim.analysis.report import analyze, open_run
 
-#: the studies in the order of SPEC section 3: protocol -> title
+#: the studies in the order of the README's studies: protocol -> title
 STUDIES = {
     "oedometer": "Oedometer (confined compression)",
     "direct_shear": "Direct shear",

@@ -207,7 +207,7 @@ def einav_breakage(r0, r1, D_ultimate: float = 1.5, d_min: float | None = None) 
 
     on a linear ``d`` axis (Einav's choice; Hardin's is logarithmic). ``Fu`` is the mass
     grading of disks following the count law with ``D = D_ultimate`` (:func:`mass_exponent`);
-    the default 1.5 is the 2D counterpart of the 3D ultimate ``D3 ~ 2.5`` (``D = D3 - 1``, SPEC).
+    the default 1.5 is the 2D counterpart of the 3D ultimate ``D3 ~ 2.5`` (``D = D3 - 1``).
     ``d_M`` is the largest diameter of both sets, ``d_m`` the smallest (or ``d_min`` [m] if
     given, e.g. the smallest fragment the breakage model can make); ``Fu(d_m) > 0`` is the mass
     at ``d_m`` and below, as Einav's truncated power law has it.

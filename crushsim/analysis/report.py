@@ -10,7 +10,7 @@ same recorded sample, by SHA-256) get ``<out>/twins_<stem>/`` with their numbers
 the study curve of both on one plot; biaxial runs of several confining stresses (same twin
 variant) get their Mohr-Coulomb envelope in ``<out>/mohr_coulomb.json``.
 
-Measures (SPEC section 4) come from ``analysis.grading``, ``analysis.strength`` and ``analysis.geometry``
+Measures come from ``analysis.grading``, ``analysis.strength`` and ``analysis.geometry``
 (exact disk-region areas, coordination).
 """
 

@@ -5,8 +5,9 @@ largest first, is tried at uniformly random centres until it overlaps nothing, c
 a cell grid; the placement loop is compiled (kernels/placement.py). Sequential addition jams
 near an area fraction of 0.55 for equal disks, so the generation region is made taller than the
 box when the box is too full: its height is chosen for an area fraction of
-``PLACEMENT_FRACTION``, and the sample settles down into the box under gravity. Whether the settled sample can fit at all is checked from the densest packing when the
-scenario is read (scenario.py).
+``PLACEMENT_FRACTION``, and the sample settles down into the box under gravity. Whether the
+settled sample can fit at all is checked from the densest packing when the scenario is read
+(scenario.py).
 """
 
 import math

@@ -1,6 +1,6 @@
 """One HDF5 file per run: writer and readers.
 
-Layout (DESIGN.md, "Output"):
+Layout:
 
 ``/scenario``
     attrs ``toml`` (the resolved scenario text), ``crushsim_version`` and every item passed as

@@ -1,4 +1,4 @@
-"""Railway ballast under cyclic sleeper loads, SPEC section 3, seventh row.
+"""Railway ballast under cyclic sleeper loads.
 
 ``prepare``: settle the ballast; compact it with a temporary top wall until the largest contact
 force is ``compact_to`` of the break force, unload, delete the wall (construct.compact); embed

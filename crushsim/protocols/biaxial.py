@@ -1,4 +1,4 @@
-"""Biaxial test, SPEC section 3, fourth row.
+"""Biaxial test.
 
 Geometry: a box ``[box] width`` x ``height`` (5 cm x 13 cm) of frictionless walls; the bottom
 (fixed) and top walls are ``platen_length`` (7 cm) long, centred, so the box can widen; the side
@@ -13,10 +13,11 @@ wall (unit thickness). The state at sigma3 is the recorded sample of the twins; 
 isotropic test itself (``axial_strain = 0``) the compression is what is studied, so its twins'
 sample is the settled one and the compression belongs to ``load``.
 
-The SPEC's one isotropic compression to 18e5 Pa with copies saved at 1e5, 5e5 and 10e5 Pa is run
-as one file per sigma3 (``biaxial_100kPa.toml`` ...): each passes the same levels from the same
-seed, so it reaches exactly the state the copy would hold; ``biaxial_isotropic.toml`` (sigma3 =
-18e5 Pa, ``axial_strain = 0``) records the whole isotropic curve.
+The source study's one isotropic compression to 18e5 Pa with copies saved at 1e5, 5e5 and
+10e5 Pa is run as one file per sigma3 (``biaxial_100kPa.toml`` ...): each passes the same
+levels from the same seed, so it reaches exactly the state the copy would hold;
+``biaxial_isotropic.toml`` (sigma3 = 18e5 Pa, ``axial_strain = 0``) records the whole isotropic
+curve.
 
 ``load``: the top wall moves down at ``axial_speed`` while the side walls hold sigma3, to
 ``axial_strain`` (with ``axial_strain = 0``: the isotropic compression).

@@ -1,4 +1,4 @@
-"""Construction steps of the field studies (SPEC section 3, pile to pavement).
+"""Construction steps of the field studies (pile, footing, ballast, pavement).
 
 Compaction by a temporary top wall (``compact``): the wall is placed just above the surface and
 moved down at a set speed until a stop condition holds (the largest contact force a fraction of

@@ -1,4 +1,4 @@
-"""Direct shear, SPEC section 3, second row: a split box, a constant normal force, a sideways
+"""Direct shear: a split box, a constant normal force, a sideways
 displacement of the upper half.
 
 Geometry: the lower half (body ``lower``: bottom, the lower parts of the side walls) is fixed;

@@ -1,4 +1,4 @@
-"""Strip footing, SPEC section 3, sixth row.
+"""Strip footing.
 
 ``prepare``: settle the sample in the box; set the disk friction to zero and compact it with a
 temporary top wall until the largest contact force is ``compact_to`` of the break force, unload

@@ -1,4 +1,4 @@
-"""Oedometer (confined uniaxial compression), SPEC section 3, first row.
+"""Oedometer (confined uniaxial compression).
 
 ``prepare`` (stage 0): settle the random sample under gravity in an open box, cut the side
 walls to the box height. The state after it is the recorded sample twins start from.

@@ -1,4 +1,4 @@
-"""Flexible pavement under a rolling wheel, SPEC section 3, eighth row.
+"""Flexible pavement under a rolling wheel.
 
 ``prepare``: settle the granular base; compact it with a temporary top wall until
 ``compact_breaks`` base disks meet the breakage criterion (the shared sample is made with

@@ -1,4 +1,4 @@
-"""Driven pile, SPEC section 3, fifth row.
+"""Driven pile.
 
 ``prepare``: settle the sample in the container; compact it with a temporary top wall until the
 largest contact force is ``compact_to`` of the break force and unload (construct.compact); set

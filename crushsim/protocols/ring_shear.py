@@ -1,4 +1,4 @@
-"""Ring shear, SPEC section 3, third row: a strip periodic in x between two rough walls.
+"""Ring shear: a strip periodic in x between two rough walls.
 
 Geometry: the x axis is periodic with period ``[box] width`` (15 cm; the scenario needs a
 ``[periodic]`` table). The bottom and top walls are waves y = y0 + h/2 sin(2 pi x / lambda)
@@ -11,8 +11,8 @@ above the bottom wave (taller when too full) and settles under gravity.
 
 ``prepare``: settle; bring the top wall down just above the sample and servo it to the vertical
 ``normal_force`` until it holds within ``tolerance``: the recorded sample.
-``load``: raise the target to ``raise_to`` when given (the SPEC's 1.5e5 N run, raised from the
-1e5 N state) and consolidate again; mark a vertical strip of disks (``marked`` in the
+``load``: raise the target to ``raise_to`` when given (the source study's 1.5e5 N run, raised
+from the 1e5 N state) and consolidate again; mark a vertical strip of disks (``marked`` in the
 snapshots); move the top wall at ``shear_speed`` for ``shear_distance`` while the servo holds
 the vertical force.
 

@@ -39,7 +39,8 @@ def test_the_compiled_placement_draws_what_the_interpreted_one_draws():
     radii = np.sort(draw_radii(np.random.default_rng(1), 150, 0.003, 0.5))[::-1]
     a, b = np.random.default_rng(9), np.random.default_rng(9)
     compiled = place_sequentially(a, radii, 0.01, 0.09, 0.02, 0.2, 2000)
-    interpreted = getattr(place_sequentially, "py_func", place_sequentially)(b, radii, 0.01, 0.09, 0.02, 0.2, 2000)
+    interpreted = getattr(place_sequentially, "py_func", place_sequentially)(
+        b, radii, 0.01, 0.09, 0.02, 0.2, 2000)
     assert compiled[2] == interpreted[2] == len(radii)
     np.testing.assert_array_equal(compiled[0], interpreted[0])
     np.testing.assert_array_equal(compiled[1], interpreted[1])
