@@ -86,8 +86,8 @@ $(RESULTS)/.done/%.unbreakable: scenarios/%.toml $(RESULTS)/$$(or $$(SAMPLE_OF_$
 # (biaxial runs under 130 s, the crushable ring shear 330 s), not measured as ensembles. 6 is
 # the fewest samples for which the sign-flip test can resolve an effect. Not yet run as a
 # whole: its wall time is unmeasured.
-ENSEMBLE_SAMPLES := oedometer:16 direct_shear:16 direct_shear_high:16 biaxial_100kPa:6 \
-	biaxial_500kPa:6 biaxial_1000kPa:6 biaxial_isotropic:6 ring_shear:6
+ENSEMBLE_SAMPLES := oedometer:24 direct_shear:16 direct_shear_high:16 biaxial_100kPa:8 \
+	biaxial_500kPa:8 biaxial_1000kPa:8 biaxial_isotropic:8 ring_shear:6
 WORKERS ?= 2
 .PHONY: ensembles
 ensembles: $(STAMP)  ## every laboratory study as an ensemble, into $(RESULTS)/ensembles/<name>
