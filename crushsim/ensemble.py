@@ -75,7 +75,11 @@ def run_member(job: dict) -> dict:
 
     sample = Path(job["sample"])
     member = {"name": job["name"], "seed": job["seed"], "skipped": True}
+    recorded = not sample.is_file()
+    start = time.perf_counter()
     failure = ensure_sample(job["toml"]["crushable"], sample, job["name"])
+    if recorded:  # a sample recorded earlier: its time is in the earlier ensemble.json
+        member["sample_seconds"] = time.perf_counter() - start
     if failure:  # this sample fails, not the ensemble
         return {**member, "skipped": False,
                 **{twin: {"status": f"failed: its sample: {failure}"} for twin in TWINS}}
@@ -125,6 +129,7 @@ def run_ensemble(sc: Scenario, samples: int, out: Path, scheduler=None, workers:
     start = time.perf_counter()
     threads = sc.numerics.threads or 1  # "all of numba's" would make the workers compete
     members = run_jobs(jobs, run_member, scheduler, workers, threads, progress, _say)
+    _carry_sample_times(members, out / "ensemble.json")
     skipped = sum(m["skipped"] for m in members)
     progress(f"{len(members)} members ({skipped} already finished) in "
              f"{time.perf_counter() - start:.1f} s")
@@ -143,6 +148,20 @@ def run_ensemble(sc: Scenario, samples: int, out: Path, scheduler=None, workers:
     md.write_text(markdown(result, figures))
     return {"members": members, "statistics": statistics, "ran": len(members) - skipped,
             "skipped": skipped, "json": json_path, "markdown": md, "figures": figures}
+
+
+def _carry_sample_times(members: list[dict], earlier: Path) -> None:
+    """Give members whose sample an earlier call recorded that call's recording time."""
+    if not earlier.is_file():
+        return
+    try:
+        before = {m["name"]: m.get("sample_seconds") for m in
+                  json.loads(earlier.read_text()).get("members", [])}
+    except (ValueError, KeyError, TypeError, AttributeError):
+        return  # an unreadable earlier summary: only its times are lost, it is rewritten
+    for m in members:
+        if "sample_seconds" not in m and before.get(m["name"]) is not None:
+            m["sample_seconds"] = before[m["name"]]
 
 
 def main_curve_of(path: Path) -> tuple[np.ndarray, np.ndarray]:
@@ -180,6 +199,7 @@ def summarise(members: list[dict]) -> dict:
                                                         values["unbreakable"])}
     out["wall_seconds"] = {t: describe([m[t].get("wall_seconds", math.nan) for m in done])
                            for t in TWINS}
+    out["wall_seconds"]["sample"] = describe([m.get("sample_seconds", math.nan) for m in done])
     return out
 
 
@@ -205,6 +225,13 @@ def write_figures(sc: Scenario, statistics: dict, curves: dict, out: Path) -> li
         figures.append(save_figure(effects_figure(effects, f"{sc.run.name}: crushing effect"),
                                    out / "ensemble_effects.png"))
     return figures
+
+
+def _seconds(d: dict) -> str:
+    mean = d.get("mean")
+    if mean is None or not math.isfinite(mean):
+        return "not timed (recorded before timing was kept)"
+    return f"{mean:.4g} s" + (f" ({d['n']} timed)" if d.get("n") else "")
 
 
 def markdown(result: dict, figures: list[Path]) -> str:
@@ -236,7 +263,7 @@ def markdown(result: dict, figures: list[Path]) -> str:
     lines += ["", "'n for 5 %' is given for the crushable twin / the unbreakable twin / the "
               "effect.", "",
               f"Cost per member: crushable {w['crushable']['mean']:.4g} s, unbreakable "
-              f"{w['unbreakable']['mean']:.4g} s of wall time (means over the members; the "
-              "sample's preparation not included).", ""]
+              f"{w['unbreakable']['mean']:.4g} s of the twins' own wall time; recording the "
+              f"sample {_seconds(w.get('sample', {}))} (means over the completed members).", ""]
     lines += [f"![{p.stem}]({p.name})" for p in figures]
     return "\n".join(lines) + "\n"

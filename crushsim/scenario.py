@@ -24,7 +24,7 @@ the defaults; a protocol table ([oedometer]) is required exactly when run.protoc
                 (of the smaller radius); max_energy_error = 0.05 (relative budget closure error);
                 threads = 0 (0: all of numba's threads above PARALLEL_MIN_DISKS disks)
     [settle]    ratio = 1e-3 (mean unbalanced / mean contact force at quiescence);
-                max_steps = 2000000, check_every = 1000 [steps]
+                max_steps = 5000000, check_every = 1000 [steps]
     [output]    history_every = 200, snapshot_every = 20000, checkpoint_every = 100000 (0: none)
                 [steps]
     [oedometer] wall_speed = "1e-7 m/step"; stop_force > 0 [N] and/or stop_strain in (0, 1)
@@ -207,7 +207,7 @@ class Numerics:
 class Settle:
     """[settle]: settling under gravity to quiescence."""
     ratio: float = _key("quiescent when mean unbalanced / mean contact force < ratio", 1e-3, gt=0.0)
-    max_steps: int = _key("most steps spent settling", 2_000_000, ge=1)
+    max_steps: int = _key("most steps spent settling", 5_000_000, ge=1)
     check_every: int = _key("steps between quiescence checks", 1000, ge=1)
 
 

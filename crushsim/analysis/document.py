@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from crushsim import __version__
+from crushsim.analysis import source_study
 from crushsim.analysis.report import analyze, open_run
 
 #: the studies in the order of the README's studies: protocol -> title
@@ -243,9 +244,12 @@ def write_report(folder: Path, scenarios: Path = Path("scenarios"),
     doc.table(["study", "scenario files"],
               [[title_of, ", ".join(sorted(by_study.get(p, {}), key=_natural)) or "not run"]
                for p, title_of in STUDIES.items()])
+    against = source_study.compare(folder)
     for protocol, study_title in STUDIES.items():
         doc.heading(2, study_title, anchor=protocol)
         if protocol not in by_study:
+            _source_part(doc, protocol, [r for r in against
+                                         if r["finding"].protocol == protocol])
             doc.para(f"Not run: {folder} holds no finished run of this study "
                      f"(`make all` runs every scenario file).")
             continue
@@ -253,6 +257,7 @@ def write_report(folder: Path, scenarios: Path = Path("scenarios"),
             _scenario_part(doc, protocol, name, twins, folder, scenarios, analysis)
         if protocol == "biaxial" and (analysis / "mohr_coulomb.json").is_file():
             _mohr_coulomb(doc, json.loads((analysis / "mohr_coulomb.json").read_text()))
+        _source_part(doc, protocol, [r for r in against if r["finding"].protocol == protocol])
     md, page = folder / "report.md", folder / "report.html"
     md.write_text(doc.markdown(), encoding="utf-8")
     page.write_text(doc.html(title), encoding="utf-8")
@@ -328,6 +333,20 @@ def _ensemble_part(doc: Document, name: str, folder: Path) -> None:
                 for png, what in ((found.parent / "ensemble_curve.png", "mean curves, 95 % band"),
                                   (found.parent / "ensemble_effects.png", "crushing effects"))
                 if png.is_file()])
+
+
+def _source_part(doc: Document, protocol: str, rows: list[dict]) -> None:
+    """The study's findings in the source study against this folder's runs, with verdicts."""
+    if not rows:
+        return
+    doc.heading(3, "Against the source study", anchor=f"{protocol}-source")
+    doc.para("Each finding of the source study (Lobo-Guerrero's PFC2D study of this breakage "
+             "model) as a band of values, against the 95 % interval of our ensemble's mean: "
+             "reproduced when the interval lies inside the band, not reproduced when it misses "
+             "the band, not resolved when it straddles an edge; a single run decides nothing "
+             "('one sample'). 'About X' is X +- 15 %, a relative effect of about r is r +- 10 "
+             "points.")
+    doc.table(*source_study.table(rows))
 
 
 def _natural(name: str) -> list:

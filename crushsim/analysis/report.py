@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from crushsim.analysis import geometry, grading, strength
+from crushsim.analysis.source_study import source_figures
 from crushsim.output.hdf5 import (read_attrs, read_history, read_snapshot, read_table,
                                   snapshot_count)
 from crushsim.output.plots import plot_run, save_figure
@@ -278,7 +279,8 @@ def headlines(path: Path) -> dict[str, float]:
 def member_figures(path: Path, cutoff: float = grading.HARDIN_CUTOFF) -> dict[str, float]:
     """An ensemble member's figures: the headlines, and breaks, Hardin's relative breakage,
     porosity and coordination of the last snapshot (the same for both twins, so that each
-    has its paired difference)."""
+    has its paired difference), and the figures the source comparison tests
+    (``analysis.source_study``)."""
     rf = open_run(path)
     out = headlines(path)
     out["n_broken"] = float(rf.run.get("n_broken", 0))
@@ -290,7 +292,7 @@ def member_figures(path: Path, cutoff: float = grading.HARDIN_CUTOFF) -> dict[st
     for key in ("porosity_whole", "coordination"):
         if key in packing:
             out[key] = float(packing[key])
-    return out
+    return out | source_figures(rf)
 
 
 # --- figures ----------------------------------------------------------------------------------

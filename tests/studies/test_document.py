@@ -114,7 +114,8 @@ def test_every_figure_the_report_shows_exists_in_markdown_and_html(results):
     for src in images:
         assert (folder / src).stat().st_size > 1000, src
         assert f"src='{src}'" in page
-    assert page.count("<table>") == len(re.findall(r"^\|---", md, re.M)) == 4
+    # the run list, two parts' twins, the ensemble, and one source table per study
+    assert page.count("<table>") == len(re.findall(r"^\|---", md, re.M)) == 4 + len(STUDIES)
     assert any(i.endswith("ensembles/oedometer/ensemble_curve.png") for i in images)
 
 
@@ -127,3 +128,16 @@ def test_an_ensemble_is_shown_where_there_is_one_and_single_runs_say_so(results)
     assert "| crushable (one sample) | unbreakable (one sample) |" in oedometer
     assert "Ensemble: 2 of 2 samples completed" in oedometer and "| n_broken |" in oedometer
     assert "No ensemble of this scenario" in shear.split("\n## ")[0]
+
+
+def test_every_study_is_held_against_the_source_study(results):
+    folder, _ = results
+    md = (folder / "report.md").read_text()
+    assert md.count("### Against the source study") == len(STUDIES)
+    oedometer = md[md.index("## Oedometer"):md.index("## Direct shear")]
+    assert "| oedometer: final fractal dimension about 1.0 |" in oedometer
+    assert "| ensemble of 2 |" in oedometer
+    shear = md[md.index("## Direct shear"):md.index("## Ring shear")]
+    assert "| one sample |" in shear and "| nothing in the folder | not run |" in shear
+    pile = md[md.index("## Driven pile"):md.index("## Strip footing")]
+    assert "| nothing in the folder | not run |" in pile and "one sample" not in pile

@@ -102,7 +102,7 @@ def test_minimal_defaults_filled():
     assert (sc.walls.kn, sc.walls.ks, sc.walls.mu) == (1e9, 1e9, 0.7)
     assert sc.numerics == scenario.Numerics(safety=0.2, dt=None, skin_over_radius=0.5,
                                             max_overlap_over_radius=1.0, max_energy_error=0.05, threads=0)
-    assert sc.settle == scenario.Settle(ratio=1e-3, max_steps=2_000_000, check_every=1000)
+    assert sc.settle == scenario.Settle(ratio=1e-3, max_steps=5_000_000, check_every=1000)
     assert sc.output == scenario.Output(history_every=200, snapshot_every=20_000)
     assert sc.oedometer.wall_speed == Speed(1e-7, "m/step")
     assert sc.oedometer.stop_strain == 0.2 and sc.oedometer.stop_force is None
