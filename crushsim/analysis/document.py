@@ -241,20 +241,24 @@ def write_report(folder: Path, scenarios: Path = Path("scenarios"),
              "Figures and summaries per run are in analysis/.")
     for line in left_out:
         doc.para(f"Left out: {line}.")
+    ensembles = ensembles_in(folder)
     doc.table(["study", "scenario files"],
-              [[title_of, ", ".join(sorted(by_study.get(p, {}), key=_natural)) or "not run"]
+              [[title_of, ", ".join(_listed(n, by_study.get(p, {}), ensembles)
+                                    for n in _names(p, by_study, ensembles)) or "not run"]
                for p, title_of in STUDIES.items()])
     against = source_study.compare(folder)
     for protocol, study_title in STUDIES.items():
         doc.heading(2, study_title, anchor=protocol)
-        if protocol not in by_study:
-            _source_part(doc, protocol, [r for r in against
-                                         if r["finding"].protocol == protocol])
+        names = _names(protocol, by_study, ensembles)
+        if not names:
             doc.para(f"Not run: {folder} holds no finished run of this study "
                      f"(`make all` runs every scenario file).")
-            continue
-        for name, twins in sorted(by_study[protocol].items(), key=lambda kv: _natural(kv[0])):
-            _scenario_part(doc, protocol, name, twins, folder, scenarios, analysis)
+        for name in names:
+            if name in by_study.get(protocol, {}):
+                _scenario_part(doc, protocol, name, by_study[protocol][name], folder, scenarios,
+                               analysis)
+            else:
+                _ensemble_only_part(doc, name, folder, scenarios)
         if protocol == "biaxial" and (analysis / "mohr_coulomb.json").is_file():
             _mohr_coulomb(doc, json.loads((analysis / "mohr_coulomb.json").read_text()))
         _source_part(doc, protocol, [r for r in against if r["finding"].protocol == protocol])
@@ -305,6 +309,40 @@ def _scenario_part(doc: Document, protocol: str, name: str, twins: dict, folder:
             if png.is_file() and (variant == "crushable" or suffix == "_snapshot"):
                 figures.append((_rel(png, folder), f"{name}, {variant}: {what}"))
     doc.images(figures)
+
+
+def ensembles_in(folder: Path) -> dict[str, dict]:
+    """The ensembles ``folder/ensembles/<name>/ensemble.json`` holds: name -> its summary."""
+    found = {}
+    for path in sorted((folder / "ensembles").glob("*/ensemble.json")):
+        try:
+            found[path.parent.name] = json.loads(path.read_text())
+        except ValueError:
+            continue  # being written, or damaged: the report goes on without it
+    return found
+
+
+def _names(protocol: str, by_study: dict, ensembles: dict) -> list[str]:
+    """The scenarios of a study with single runs or an ensemble in the folder."""
+    names = set(by_study.get(protocol, {})) | {n for n, e in ensembles.items()
+                                                if e.get("protocol") == protocol}
+    return sorted(names, key=_natural)
+
+
+def _listed(name: str, runs: dict, ensembles: dict) -> str:
+    what = (["twins"] if name in runs else []) + (
+        [f"ensemble of {ensembles[name]['statistics']['completed_members']}"]
+        if name in ensembles else [])
+    return f"{name} ({', '.join(what)})"
+
+
+def _ensemble_only_part(doc: Document, name: str, folder: Path, scenarios: Path) -> None:
+    doc.heading(3, name, anchor=name)
+    source = scenarios / f"{name}.toml"
+    if source.is_file():
+        doc.para(scenario_description(source), link=("scenario file", _rel(source, folder)))
+    doc.para("No single run of this scenario in this folder, only its ensemble.")
+    _ensemble_part(doc, name, folder)
 
 
 def _ensemble_part(doc: Document, name: str, folder: Path) -> None:

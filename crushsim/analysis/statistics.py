@@ -92,14 +92,17 @@ def sign_flip_p(differences, seed: int = 0) -> float:
 
 def paired_effect(crushable, unbreakable, seed: int = 0) -> dict:
     """The crushing effect: crushable minus unbreakable on the same samples (pairs where both
-    are finite), its mean, relative size (to the unbreakable mean), CI, test and verdict."""
+    are finite), its mean, relative size (to the unbreakable mean, where every unbreakable value
+    has one sign), CI, test and verdict."""
     a, b = np.asarray(crushable, dtype=float), np.asarray(unbreakable, dtype=float)
     both = np.isfinite(a) & np.isfinite(b)
     d = a[both] - b[both]
     out = describe(d, seed)
-    base = float(b[both].mean()) if both.any() else math.nan
-    out["relative"] = out["mean"] / abs(base) if base else math.nan
-    out["relative_ci"] = ([out["ci_low"] / abs(base), out["ci_high"] / abs(base)] if base
+    # relative to the unbreakable mean only where that is a magnitude: one sign on every sample
+    one_sign = both.any() and (np.all(b[both] > 0) or np.all(b[both] < 0))
+    base = abs(float(b[both].mean())) if one_sign else math.nan
+    out["relative"] = out["mean"] / base if one_sign else math.nan
+    out["relative_ci"] = ([out["ci_low"] / base, out["ci_high"] / base] if one_sign
                           else [math.nan, math.nan])
     out["p_sign_flip"] = sign_flip_p(d, seed)
     excludes_zero = out["ci_low"] > 0.0 or out["ci_high"] < 0.0

@@ -69,3 +69,13 @@ def test_the_mean_band_of_known_curves():
     assert math.isnan(band["mean"][2])  # the third member does not reach 0.75
     half = 4.302653 * 0.1 / math.sqrt(3)  # t(0.975, 2) sd / sqrt(n)
     assert band["high"][0] - band["mean"][0] == pytest.approx(half, rel=1e-5)
+
+
+def test_an_effect_is_relative_only_to_an_unbreakable_figure_of_one_sign():
+    from crushsim.analysis.statistics import paired_effect
+
+    e = paired_effect([-0.05, -0.02, -0.04], [-0.01, 0.02, 0.0])  # a gap that crosses zero
+    assert e["mean"] == pytest.approx(-0.04) and math.isnan(e["relative"])
+    assert all(math.isnan(x) for x in e["relative_ci"])
+    e = paired_effect([-3.0, -4.0], [-1.0, -3.0])  # negative throughout: a magnitude of 2
+    assert e["relative"] == pytest.approx(-1.5 / 2.0)
