@@ -94,7 +94,9 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
         writer = RunWriter(path, dump(sc), {"name": sc.run.name, "protocol": sc.run.protocol,
                                             "seed": sc.run.seed}, overwrite=overwrite or resume)
         shutil.rmtree(folder, ignore_errors=True)  # those of a run this one replaces
-    status, failure, sim, cp = "completed", None, None, None
+    # "failed" until the run ends one of the known ways: a run killed by an unexpected error
+    # must not read as completed (a sweep or an ensemble would skip it, analyze would use it)
+    status, failure, unexpected, sim, cp = "failed", None, None, None, None
     ended, energy_error = False, float("nan")  # ended: the run is over (its checkpoints too)
     first_step = start_state.get("step", 0)
     try:
@@ -112,7 +114,7 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
             raise ResumeError(f"the replay ended before it reached the checkpoint at step "
                               f"{point.step}: it was written by other code; run it again "
                               "with --overwrite")
-        ended = True
+        status, ended = "completed", True
     except StepLimit:
         status, ended = "step limit reached", True
     except UnstableRun as exc:
@@ -125,6 +127,9 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
                 and not cp.replaying else "")
         failure = RunInterrupted(f"interrupted by {exc or 'SIGINT'} {where}; {path} holds the "
                                  f"run up to there{then}")
+    except Exception as exc:  # recorded as failed in the file, then raised as it was
+        unexpected = exc
+        raise
     finally:
         if sim is not None and sim.writer is not None:  # (a replay that failed adds nothing)
             if sim.step > first_step and not sim.history_every.due(sim.step):
@@ -138,7 +143,8 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
                 mass_conserved=bool(sc.breakage and sc.breakage.conserve_mass),
                 wall_seconds=time.perf_counter() - start, kernel_seconds=sim.kernel_seconds,
                 particle_steps=sim.particle_steps, dt0=sim.dt0, dt=sim.dt, dt_crit=sim.dt_crit, energy_error=energy_error,
-                message=str(failure) if failure else "",
+                message=(str(failure) if failure else
+                         f"{type(unexpected).__name__}: {unexpected}" if unexpected else ""),
                 resumed_at_step=point.step if point is not None else -1,
                 **sim.notes, **(attrs or {}))
         writer.close()

@@ -77,3 +77,23 @@ def test_a_run_from_a_sample_does_not_overwrite_unless_asked(tiny, tmp_path):
     twice = runner.invoke(app, ["sample", str(tiny.scenario), "-o", str(tiny.sample), "--quiet"])
     assert twice.exit_code == 2 and "--overwrite" in twice.output
     assert tiny.sample.read_bytes() == before
+
+
+def test_a_run_killed_by_an_unexpected_error_is_recorded_as_failed_not_completed(
+        tiny, tmp_path, monkeypatch):
+    from crushsim.output.hdf5 import read_attrs
+    from crushsim.protocols import oedometer
+    from crushsim.runner import finished_run
+
+    def broken_load(sim):
+        sim.run(500)
+        raise ValueError("a bug in a protocol")
+
+    monkeypatch.setattr(oedometer, "load", broken_load)
+    path = tmp_path / "broken.h5"
+    with pytest.raises(ValueError, match="a bug in a protocol"):
+        run_scenario(load(tiny.scenario), path, sample=tiny.sample, plots=False)
+    run = read_attrs(path, "run")
+    assert run["status"] == "failed" and run["steps"] == 500
+    assert run["message"] == "ValueError: a bug in a protocol"
+    assert finished_run(path) is None  # a sweep, an ensemble or --resume does not skip it
