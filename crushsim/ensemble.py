@@ -15,7 +15,8 @@ mean of each twin with its 95 % band.
 
 Output folder (``--out``, default ``results/ensemble_<run.name>``): ``runs/seed=<s>_sample.h5``,
 ``runs/seed=<s>.h5`` and ``runs/seed=<s>_unbreakable.h5``, ``ensemble.json`` (members,
-statistics, settings), ``ensemble.md`` and ``ensemble_curve.png``, ``ensemble_effects.png``.
+statistics, settings), ``ensemble.md`` and ``ensemble_curve.png``, ``ensemble_effects.png`` and,
+for the compression tests, ``ensemble_compression.png`` (void ratio against log stress).
 """
 
 from __future__ import annotations
@@ -134,8 +135,10 @@ def run_ensemble(sc: Scenario, samples: int, out: Path, scheduler=None, workers:
     progress(f"{len(members)} members ({skipped} already finished) in "
              f"{time.perf_counter() - start:.1f} s")
     statistics = summarise(members)
-    curves = {twin: [main_curve_of(Path(job[twin])) for job, m in zip(jobs, members)
-                     if m[twin].get("status") == "completed"] for twin in TWINS}
+    done = {twin: [Path(job[twin]) for job, m in zip(jobs, members)
+                   if m[twin].get("status") == "completed"] for twin in TWINS}
+    curves = {twin: [main_curve_of(p) for p in done[twin]] for twin in TWINS}
+    compression = {twin: [main_curve_of(p, "compression") for p in done[twin]] for twin in TWINS}
     result = {"scenario": dump(sc), "name": sc.run.name, "protocol": sc.run.protocol,
               "samples": samples, "seeds": [j["seed"] for j in jobs], "members": members,
               "statistics": statistics}
@@ -143,7 +146,7 @@ def run_ensemble(sc: Scenario, samples: int, out: Path, scheduler=None, workers:
     from crushsim.analysis.report import json_safe
 
     json_path.write_text(json.dumps(json_safe(result), indent=1))
-    figures = write_figures(sc, statistics, curves, out)
+    figures = write_figures(sc, statistics, curves, out, compression)
     md = out / "ensemble.md"
     md.write_text(markdown(result, figures))
     return {"members": members, "statistics": statistics, "ran": len(members) - skipped,
@@ -164,13 +167,15 @@ def _carry_sample_times(members: list[dict], earlier: Path) -> None:
             m["sample_seconds"] = before[m["name"]]
 
 
-def main_curve_of(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    from crushsim.analysis.report import main_curve, open_run
+def main_curve_of(path: Path, which: str = "main") -> tuple[np.ndarray, np.ndarray]:
+    """The study's main curve of a finished run, or its compression curve (void ratio against
+    stress, for the compression tests)."""
+    from crushsim.analysis.report import compression_curve, main_curve, open_run
     from crushsim.runner import finished_run
 
     if not path.is_file() or finished_run(path) is None:
         return np.zeros(0), np.zeros(0)
-    return main_curve(open_run(path))
+    return (main_curve if which == "main" else compression_curve)(open_run(path))
 
 
 def figure_names(members: list[dict]) -> list[str]:
@@ -203,7 +208,8 @@ def summarise(members: list[dict]) -> dict:
     return out
 
 
-def write_figures(sc: Scenario, statistics: dict, curves: dict, out: Path) -> list[Path]:
+def write_figures(sc: Scenario, statistics: dict, curves: dict, out: Path,
+                  compression: dict | None = None) -> list[Path]:
     from crushsim.analysis.report import DEFORMATION, MAIN_CURVE
     from crushsim.analysis.statistics import mean_band
     from crushsim.output.plots import save_figure
@@ -219,6 +225,16 @@ def write_figures(sc: Scenario, statistics: dict, curves: dict, out: Path) -> li
         figures.append(save_figure(ensemble_curve_figure(bands, x_label, y_label,
                                                          f"{sc.run.name}: ensemble mean, 95 % "
                                                          "band"), out / "ensemble_curve.png"))
+    xs = [x for twin in TWINS for x, _ in (compression or {}).get(twin, []) if len(x)]
+    if xs:
+        grid = np.geomspace(min(float(x.min()) for x in xs), max(float(x.max()) for x in xs),
+                            200)
+        bands = {twin: mean_band(grid, compression[twin]) for twin in TWINS}
+        figures.append(save_figure(ensemble_curve_figure(
+            bands, "vertical stress [kPa]" if sc.run.protocol == "oedometer"
+            else "mean stress [kPa]", "void ratio [-]",
+            f"{sc.run.name}: ensemble mean, 95 % band", xscale="log"),
+            out / "ensemble_compression.png"))
     effects = {name: f["effect"] for name, f in statistics["figures"].items()
                if math.isfinite(f["effect"]["relative"])}
     if effects:

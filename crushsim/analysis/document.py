@@ -369,6 +369,8 @@ def _ensemble_part(doc: Document, name: str, folder: Path) -> None:
     doc.table(header, rows)
     doc.images([(_rel(png, folder), f"{name}, ensemble: {what}")
                 for png, what in ((found.parent / "ensemble_curve.png", "mean curves, 95 % band"),
+                                  (found.parent / "ensemble_compression.png",
+                                   "void ratio against stress, 95 % band"),
                                   (found.parent / "ensemble_effects.png", "crushing effects"))
                 if png.is_file()])
 

@@ -308,6 +308,23 @@ def main_curve(rf: RunFile) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(h[xk]) * xscale, np.asarray(h[yk]) * yscale
 
 
+def compression_curve(rf: RunFile) -> tuple[np.ndarray, np.ndarray]:
+    """Void ratio against the compressive stress (kPa) of a compression test: the oedometer's
+    loading (top force over the box width) and the isotropic biaxial test's mean stress; empty
+    for the other studies. Every member of an ensemble reaches the same stress, where they
+    reach the stop force at different strains."""
+    h, sc = rf.last_stage, rf.scenario
+    if rf.protocol == "oedometer":
+        stress = np.asarray(h.get("top_force", [])) / sc.box.width
+    elif rf.protocol == "biaxial" and sc.biaxial.axial_strain == 0:
+        stress = 0.5 * (np.asarray(h["sigma_xx"]) + np.asarray(h["sigma_yy"]))
+    else:
+        return np.zeros(0), np.zeros(0)
+    e = np.asarray(h.get("void_ratio", np.full(len(stress), np.nan)))
+    ok = np.isfinite(e) & np.isfinite(stress) & (stress > 0)
+    return stress[ok] * 1e-3, e[ok]
+
+
 def run_figures(rf: RunFile, summary: dict, out: Path) -> list[Path]:
     written = list(plot_run(rf.path, out))
     stem = rf.path.stem

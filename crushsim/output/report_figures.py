@@ -155,7 +155,8 @@ def sweep_figure(series: dict, x_key: str) -> Figure:
 TWIN_COLOURS = {"crushable": "tab:red", "unbreakable": "tab:blue"}
 
 
-def ensemble_curve_figure(bands: dict, xlabel: str, ylabel: str, title: str) -> Figure:
+def ensemble_curve_figure(bands: dict, xlabel: str, ylabel: str, title: str,
+                          xscale: str = "linear") -> Figure:
     """Each twin's ensemble mean of the study's main curve with its pointwise 95 % band;
     ``bands[twin]`` holds x, mean, low, high and n (members present at each x) as from
     analysis.statistics.mean_band."""
@@ -167,10 +168,11 @@ def ensemble_curve_figure(bands: dict, xlabel: str, ylabel: str, title: str) -> 
         ax.fill_between(band["x"], band["low"], band["high"], color=colour, alpha=0.25,
                         linewidth=0)
         ax.plot(band["x"], band["mean"], color=colour, label=f"{twin} ({members} samples)")
+    ax.set_xscale(xscale)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(title, fontsize=10)
-    ax.grid(True, alpha=0.3)
+    ax.grid(True, which="both" if xscale == "log" else "major", alpha=0.3)
     ax.legend()
     return fig
 
