@@ -32,6 +32,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from crushsim import __version__
+from crushsim.errors import InputError
 from crushsim.output.checkpoints import read_meta, read_state, write_state
 
 LATEST = "latest.h5"
@@ -40,7 +41,7 @@ ENTRY_PATTERN = re.compile(r"call_(\d{6})\.h5$")
 ENTRY_FRACTION = 10  # calls of at least interval / ENTRY_FRACTION steps get an end checkpoint
 
 
-class ResumeError(RuntimeError):
+class ResumeError(InputError):
     """A run cannot be resumed (no checkpoint, another scenario, diverging replay)."""
 
 

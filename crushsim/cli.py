@@ -14,11 +14,8 @@ from typing import Annotated
 import typer
 
 from crushsim import __version__
-from crushsim.build.packing import PackingError
-from crushsim.engine import UnstableRun, clear_stop_requests, request_stop, stop_pending
-from crushsim.protocols.consolidate import NotConsolidated
-from crushsim.protocols.construct import ConstructionError
-from crushsim.protocols.settle import NotSettled
+from crushsim.engine import clear_stop_requests, request_stop, stop_pending
+from crushsim.errors import InputError, RunFailure, RunInterrupted, exit_status
 from crushsim.scenario import ScenarioError, dump, load, with_settings
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
@@ -32,6 +29,11 @@ Settings = Annotated[list[str] | None, typer.Option(
 def fail(message: str, code: int) -> None:
     typer.echo(f"error: {message}", err=True)
     raise typer.Exit(code)
+
+
+#: what a command reports as "error: ..." with its exit status (crushsim.errors), never as a
+#: traceback
+FAILURES = (InputError, RunFailure, RunInterrupted)
 
 
 def _ask_to_stop(signum, frame):
@@ -134,8 +136,7 @@ def run(
 def _run(sc, scenario: Path, path: Path, report, *, overwrite, plots, max_steps, twins, sample,
          resume):
     """The run or twins behind ``run``; every failure is one line (logged, then exit status)."""
-    from crushsim.checkpoints import ResumeError
-    from crushsim.runner import RunInterrupted, run_scenario, run_twins  # numba compiles on use
+    from crushsim.runner import run_scenario, run_twins  # numba compiles on use
 
     def stop(message: str, code: int) -> None:
         report.write(f"error: {message}")
@@ -148,13 +149,12 @@ def _run(sc, scenario: Path, path: Path, report, *, overwrite, plots, max_steps,
                                  progress=report, resume=resume)
             return [run_scenario(sc, path, overwrite=overwrite, plots=plots, max_steps=max_steps,
                                  sample=sample, progress=report, resume=resume)]
-    except (FileExistsError, PackingError, NotSettled, NotConsolidated, ConstructionError,
-            ScenarioError, ResumeError) as exc:
-        stop(f"{scenario}: {exc}", 2)
-    except UnstableRun as exc:
+    except RunFailure as exc:
         stop(f"{scenario}: {exc}; the file {path} holds the run up to that point", 3)
-    except RunInterrupted as exc:
-        stop(f"{scenario}: {exc}", 130)
+    except FAILURES as exc:
+        stop(f"{scenario}: {exc}", exit_status(exc))
+    except FileExistsError as exc:
+        stop(f"{scenario}: {exc}", 2)
     except OSError as exc:  # e.g. the output file is open in another process
         stop(f"{scenario}: cannot write {path}: {exc}; close whatever holds it or pick another "
              "--output", 2)
@@ -173,7 +173,7 @@ def sample(
     """Record the sample both twins start from (the protocol's preparation, breakage off), so
     that `run --sample` and `run --unbreakable --sample` can run the twins as separate jobs."""
     from crushsim.progress import Reporter
-    from crushsim.runner import RunInterrupted, record_sample
+    from crushsim.runner import record_sample
 
     sc = read(scenario, settings)
     path = output or Path("results") / f"{sc.run.name}_sample.h5"
@@ -185,12 +185,9 @@ def sample(
         try:
             with stop_on_signals():
                 record_sample(sc, path, progress=report)
-        except (PackingError, NotSettled, NotConsolidated, ConstructionError, ScenarioError,
-                UnstableRun, RunInterrupted) as exc:
-            code = 3 if isinstance(exc, UnstableRun) else 130 if isinstance(
-                exc, RunInterrupted) else 2
+        except FAILURES as exc:
             report.write(f"error: {scenario}: {exc}")
-            fail(f"{scenario}: {exc}", code)
+            fail(f"{scenario}: {exc}", exit_status(exc))
         report.write(f"wrote {path}")
     typer.echo(f"wrote {path}")
 
@@ -262,8 +259,6 @@ def study(
     """Error against run time: the timestep, loading speed, mass scaling and comminution limit
     ladders from recorded samples against the finest run; study.md, study.json, study.png."""
     from crushsim.accuracy import run_study, run_study_ensemble
-    from crushsim.runner import RunInterrupted
-    from crushsim.sweep import SweepError
 
     sc = read(scenario, settings)
     folder = out or Path("results") / f"study_{sc.run.name}"
@@ -272,8 +267,8 @@ def study(
             result = run_study_ensemble(sc, folder, samples, scheduler=scheduler,
                                         workers=workers,
                                         progress=lambda m: typer.echo(m, err=True))
-        except SweepError as exc:
-            fail(f"{scenario}: {exc}", 2)
+        except FAILURES as exc:
+            fail(f"{scenario}: {exc}", exit_status(exc))
         except OSError as exc:
             fail(f"{scenario}: {exc}; check the --scheduler address or the --out folder", 2)
         for row in result["rows"]:
@@ -287,10 +282,8 @@ def study(
     try:
         with stop_on_signals():
             result = run_study(sc, folder, progress=lambda m: typer.echo(m, err=True))
-    except (PackingError, NotSettled, NotConsolidated, ConstructionError, ScenarioError) as exc:
-        fail(f"{scenario}: {exc}", 2)
-    except RunInterrupted as exc:
-        fail(f"{scenario}: {exc}", 130)
+    except FAILURES as exc:
+        fail(f"{scenario}: {exc}", exit_status(exc))
     for row in result["rows"]:
         typer.echo(f"{row['control']} {row['setting']}: {row['status']}, "
                    f"{row['wall_seconds']:.1f} s, largest error {row.get('max_error', float('nan')):.3g}")
@@ -313,14 +306,14 @@ def sweep(
 ) -> None:
     """Run every variant of a base scenario (lists, ranges, seeds), skip the finished ones, and
     gather their headline figures into sweep.csv and sweep.png."""
-    from crushsim.sweep import SweepError, run_sweep
+    from crushsim.sweep import run_sweep
 
     folder = out or Path("results") / f"sweep_{sweep_file.stem}"
     try:
         result = run_sweep(sweep_file, folder, scheduler=scheduler, workers=workers,
                            overwrite=overwrite, progress=lambda m: typer.echo(m, err=True))
-    except SweepError as exc:
-        fail(str(exc), 2)
+    except FAILURES as exc:
+        fail(str(exc), exit_status(exc))
     except OSError as exc:  # e.g. no scheduler at that address
         fail(f"{sweep_file}: {exc}; check the --scheduler address or the --out folder", 2)
     typer.echo(f"{result['ran']} variants run, {result['skipped']} already finished; wrote "
@@ -343,16 +336,15 @@ def ensemble(
     """N samples of a scenario, both twins from each: every headline figure with its 95 %
     confidence interval, and the crushing effect as paired differences; ensemble.json,
     ensemble.md and figures. Finished members are skipped, so a larger --samples adds to it."""
-    from crushsim.ensemble import EnsembleError, run_ensemble
-    from crushsim.sweep import SweepError
+    from crushsim.ensemble import run_ensemble
 
     sc = read(scenario, settings)
     folder = out or Path("results") / f"ensemble_{sc.run.name}"
     try:
         result = run_ensemble(sc, samples, folder, scheduler=scheduler, workers=workers,
                               progress=lambda m: typer.echo(m, err=True))
-    except (EnsembleError, SweepError) as exc:
-        fail(f"{scenario}: {exc}", 2)
+    except FAILURES as exc:
+        fail(f"{scenario}: {exc}", exit_status(exc))
     except OSError as exc:  # e.g. no scheduler at that address
         fail(f"{scenario}: {exc}; check the --scheduler address or the --out folder", 2)
     typer.echo(f"{result['ran']} members run, {result['skipped']} already finished; wrote "

@@ -28,6 +28,7 @@ import numpy as np
 
 from crushsim.breakage import break_batch, strengths
 from crushsim.editing import Editing
+from crushsim.errors import RunFailure
 from crushsim.kernels import layout as L
 from crushsim.kernels.energy import strain_energy
 from crushsim.kernels.neighbours import relabel_pairs
@@ -49,7 +50,7 @@ _SCALARS = ("step", "t", "kernel_seconds", "particle_steps", "dt_crit", "dt", "d
             "records_bonds", "stage", "sorted_at", "calls")
 
 
-class UnstableRun(RuntimeError):
+class UnstableRun(RunFailure):
     """The run went numerically unstable; the message says how and what to change."""
 
 

@@ -29,12 +29,13 @@ from pathlib import Path
 
 import numpy as np
 
+from crushsim.errors import InputError, RunFailure
 from crushsim.scenario import Scenario, dump, loads
 
 TWINS = ("crushable", "unbreakable")
 
 
-class EnsembleError(ValueError):
+class EnsembleError(InputError):
     """An ensemble that cannot be run; the message names the problem and the fix."""
 
 
@@ -49,10 +50,8 @@ def ensure_sample(toml: str, sample: Path, name: str) -> str:
     """Record the sample of scenario ``toml`` into ``sample`` unless it is there (the state is
     written whole or not at all: output.states); returns "" or, when it cannot be prepared
     (placement, settling, an unstable run) or the file there is of another scenario, why."""
-    from crushsim.engine import UnstableRun
     from crushsim.output.hdf5 import read_attrs
     from crushsim.runner import record_sample
-    from crushsim.sweep import build_failures
 
     if sample.is_file():
         if read_attrs(sample, "state").get("scenario") != toml:
@@ -61,7 +60,7 @@ def ensure_sample(toml: str, sample: Path, name: str) -> str:
         return ""
     try:
         record_sample(loads(toml, source=name), sample)
-    except (*build_failures(), UnstableRun) as exc:
+    except (InputError, RunFailure) as exc:  # this sample fails, not the ensemble
         return str(exc)
     return ""
 

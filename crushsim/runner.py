@@ -26,11 +26,8 @@ from crushsim.output.plots import plot_run
 from crushsim.output.states import file_digest, load_state, save_state
 from crushsim.output.xdmf import write_xdmf
 from crushsim.protocols import PROTOCOLS
+from crushsim.errors import RunInterrupted  # noqa: F401 (raised here; callers import it here)
 from crushsim.scenario import Scenario, ScenarioError, dump
-
-
-class RunInterrupted(RuntimeError):
-    """Ctrl-C or SIGTERM ended the run; its file was closed with all it had."""
 
 
 @dataclass(frozen=True)

@@ -73,6 +73,8 @@ from typing import Any, get_args
 
 import tomli_w
 
+from crushsim.errors import InputError
+
 PROTOCOL_NAMES = ("oedometer", "direct_shear", "biaxial", "ring_shear", "pile", "footing",
                   "ballast", "pavement")
 SPEED_UNITS = ("m/step", "m/s")
@@ -81,7 +83,7 @@ NAME_PATTERN = r"[A-Za-z0-9_.-]+"
 SPEED_EXAMPLE = 'write e.g. "1e-7 m/step" or "0.025 m/s"'
 
 
-class ScenarioError(ValueError):
+class ScenarioError(InputError):
     """A scenario defect. The message is one line: source, table and key, value, and the fix."""
 
 

@@ -40,13 +40,14 @@ from pathlib import Path
 import numpy as np
 import tomli_w
 
+from crushsim.errors import InputError
 from crushsim.scenario import ScenarioError, dump, load, with_settings
 
 SPACINGS = ("range", "linspace", "logspace")
 RUN_COLUMNS = ("status", "steps", "n_broken", "energy_error")  # after the varied keys
 
 
-class SweepError(ValueError):
+class SweepError(InputError):
     """A sweep file that cannot be run; the message names the key, the value and the fix."""
 
 
@@ -174,18 +175,6 @@ def read_sweep(path: Path) -> tuple[dict, list[Variant]]:
 
 # --- one variant: what a worker runs --------------------------------------------------------------
 
-def build_failures() -> tuple[type[Exception], ...]:
-    """What stops a run before its study begins: a placement, settling, consolidation or
-    construction that fails, or a scenario the checks refuse. In a sweep or an ensemble such a
-    run is a row of the table, not the end of the batch."""
-    from crushsim.build.packing import PackingError
-    from crushsim.protocols.consolidate import NotConsolidated
-    from crushsim.protocols.construct import ConstructionError
-    from crushsim.protocols.settle import NotSettled
-
-    return PackingError, NotSettled, NotConsolidated, ConstructionError, ScenarioError
-
-
 def run_to_end(sc, path: Path, sample: Path | None = None, checkpoints: bool = True) -> dict:
     """Run ``sc`` into ``path`` unless it is finished there already (then skip it), resuming an
     interrupted run from its last checkpoint; returns {"skipped": bool} and, for a run that
@@ -212,7 +201,7 @@ def run_to_end(sc, path: Path, sample: Path | None = None, checkpoints: bool = T
                          checkpoints=checkpoints)
     except UnstableRun:
         pass  # the file says so: its status is "unstable"
-    except build_failures() as exc:  # one run that cannot be built stops no other
+    except InputError as exc:  # one run that cannot be prepared stops no other
         return {"skipped": False, "failed": str(exc)}
     return {"skipped": False}
 

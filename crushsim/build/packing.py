@@ -14,13 +14,14 @@ import math
 
 import numpy as np
 
+from crushsim.errors import PreparationFailure
 from crushsim.kernels.placement import place_sequentially
 
 PLACEMENT_FRACTION = 0.35  # area fraction of the generation region
 TRIES_PER_DISK = 2000
 
 
-class PackingError(ValueError):
+class PackingError(PreparationFailure):
     """The placement failed; the message says which scenario key to change."""
 
 

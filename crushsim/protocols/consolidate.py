@@ -1,9 +1,10 @@
 """Consolidation: run a servo-controlled body until it holds its target force."""
 
 from crushsim.engine import Simulation, Tally
+from crushsim.errors import PreparationFailure
 
 
-class NotConsolidated(RuntimeError):
+class NotConsolidated(PreparationFailure):
     """The servo could not bring the force to its target."""
 
 

@@ -18,6 +18,7 @@ from crushsim.breakage import strengths
 from crushsim.build.packing import random_sample
 from crushsim.build.walls import open_box
 from crushsim.engine import Simulation, Tally
+from crushsim.errors import PreparationFailure
 from crushsim.protocols.platen import place_above
 from crushsim.scenario import Breakage
 from crushsim.state import THICKNESS, make_disks, make_walls
@@ -25,7 +26,7 @@ from crushsim.state import THICKNESS, make_disks, make_walls
 PLATEN = "platen"  # name of the temporary top wall
 
 
-class ConstructionError(RuntimeError):
+class ConstructionError(PreparationFailure):
     """A construction step did not reach its end; the message says what to change."""
 
 

@@ -7,9 +7,10 @@ catch a creeping pile in a quiet moment). With no contact at all the ratio is in
 """
 
 from crushsim.engine import Simulation, Tally
+from crushsim.errors import PreparationFailure
 
 
-class NotSettled(RuntimeError):
+class NotSettled(PreparationFailure):
     """The sample did not come to rest within the allowed steps."""
 
 

@@ -29,8 +29,10 @@ def test_layer_rules(path):
         if rel == "kernels/_jit.py":  # it names the compile cache folder
             allowed |= {"hashlib", "os", "pathlib"}
         assert found <= allowed, found - allowed
+    if rel == "errors.py":
+        assert not found, f"the error kinds import nothing: {found}"
     if rel in ("scenario.py", "state.py"):
-        assert not crushsim - {"crushsim"}, f"layer 1 imports {crushsim}"
+        assert not crushsim - {"crushsim", "crushsim.errors"}, f"layer 1 imports {crushsim}"
     if not rel.startswith("output/"):
         assert not any(n.split(".")[0] in ("h5py", "matplotlib") for n in found), rel
     if rel in ("analysis/geometry.py", "analysis/grading.py", "analysis/strength.py"):
