@@ -20,6 +20,7 @@ The step loop flags the disks the Brazilian criterion overloads (``Disks.util`` 
 
 import numpy as np
 
+from crushsim.kernels.disks import counted_contacts, tensile_stress
 from crushsim.scenario import Breakage
 from crushsim.state import Contacts, Disks, forget_contacts, grow_disks
 
@@ -75,9 +76,9 @@ def break_batch(d: Disks, c: Contacts, cfg: Breakage, seed: int, step: int, t: f
     for k, i in enumerate(parents):
         R, m = d.radius[i], d.mass[i]
         P = d.pmax[i]
-        coordination = d.coord[i] - (0 if cfg.count_walls else d.wcoord[i])
+        coordination = counted_contacts(d.coord[i], d.wcoord[i], cfg.count_walls)
         event = dict(step=step, t=t, id=d.ids[i], parent=d.parent[i], generation=d.generation[i],
-                     r=R, x=d.pos[i, 0], y=d.pos[i, 1], P=P, sigma_t=P / (np.pi * R),
+                     r=R, x=d.pos[i, 0], y=d.pos[i, 1], P=P, sigma_t=tensile_stress(P, R),
                      sigma_max=d.strength[i], coordination=coordination)
         xs, ys, rs = fragments(d.pos[i, 0], d.pos[i, 1], R, d.pdir[i, 0], d.pdir[i, 1])
         kept = m * (rs / R) ** 2 * (1.0 / AREA_KEPT if cfg.conserve_mass else 1.0)

@@ -11,7 +11,8 @@ from contextlib import contextmanager
 import numpy as np
 
 from crushsim.kernels import layout as L
-from crushsim.kernels.neighbours import relabel_pairs
+from crushsim.kernels.disks import disk_mass
+from crushsim.kernels.neighbours import min_image_of, relabel_pairs
 from crushsim.state import add_body, allocate_bonds, delete_disks, grow_disks, remove_body
 
 
@@ -89,7 +90,7 @@ class Editing:
             d.pos_ref[new] = d.pos[new]
             d.vel[new], d.spin[new], d.force[new], d.torque[new] = 0.0, 0.0, 0.0, 0.0
             d.radius[new] = r
-            d.mass[new] = density * np.pi * r**2
+            d.mass[new] = disk_mass(density, r)
             d.inertia[new] = 0.5 * d.mass[new] * r**2
             d.kn[new], d.ks[new], d.mu[new] = kn, ks, mu
             d.ids[new] = int(d.ids[:n0].max(initial=-1)) + 1 + np.arange(k)
@@ -115,10 +116,7 @@ class Editing:
         n_pairs = int(c.rowptr[n])
         i = np.repeat(np.arange(n), np.diff(c.rowptr[: n + 1]))
         j = c.col[:n_pairs]
-        dx = d.pos[j, 0] - d.pos[i, 0]
-        if self.params[L.PERIOD] > 0:
-            period = self.params[L.PERIOD]
-            dx -= period * np.floor(dx / period + 0.5)
+        dx = min_image_of(d.pos[j, 0] - d.pos[i, 0], self.params[L.PERIOD])
         dist = np.hypot(dx, d.pos[j, 1] - d.pos[i, 1])
         near = pick[i] & pick[j] & (dist - d.radius[i] - d.radius[j] < gap)
         c.bn[:n_pairs][near] = normal_strength

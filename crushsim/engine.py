@@ -30,6 +30,7 @@ from crushsim.breakage import break_batch, strengths
 from crushsim.editing import Editing
 from crushsim.errors import RunFailure
 from crushsim.kernels import layout as L
+from crushsim.kernels.contacts import series_of
 from crushsim.kernels.energy import strain_energy
 from crushsim.kernels.neighbours import relabel_pairs
 from crushsim.kernels.step import advance, rebuild
@@ -107,10 +108,7 @@ def effective_stiffness(disks: Disks, walls: Walls) -> tuple[np.ndarray, np.ndar
     n = disks.n
     kn_max = max(disks.kn[:n].max(), walls.kn.max(initial=0.0))
     ks_max = max(disks.ks[:n].max(), walls.ks.max(initial=0.0))
-    kn = disks.kn[:n] * kn_max / (disks.kn[:n] + kn_max)
-    ks_sum = disks.ks[:n] + ks_max
-    ks = np.divide(disks.ks[:n] * ks_max, ks_sum, out=np.zeros(n), where=ks_sum > 0)
-    return kn, ks
+    return series_of(disks.kn[:n], kn_max), series_of(disks.ks[:n], ks_max)
 
 
 def critical_timestep(disks: Disks, walls: Walls) -> float:

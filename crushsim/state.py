@@ -33,7 +33,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-THICKNESS = 1.0  # m, out-of-plane length L of every disk (as in PFC2D)
+from crushsim.kernels.disks import THICKNESS, disk_mass  # noqa: F401 (THICKNESS: for importers)
 
 
 @dataclass
@@ -97,7 +97,7 @@ def make_disks(x, y, r, density, kn, ks, mu, spare=0.0) -> Disks:
     d.pos[:n, 0] = x
     d.pos[:n, 1] = y
     d.radius[:n] = r
-    d.mass[:n] = density * np.pi * np.asarray(r) ** 2 * THICKNESS
+    d.mass[:n] = disk_mass(density, r)
     d.inertia[:n] = 0.5 * d.mass[:n] * np.asarray(r) ** 2
     d.kn[:n] = kn
     d.ks[:n] = ks

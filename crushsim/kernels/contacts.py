@@ -14,6 +14,8 @@ incremental shear law in 3D codes.
 
 import math
 
+import numba
+
 from crushsim.kernels._jit import jit
 
 
@@ -22,6 +24,10 @@ def series(k_a, k_b):
     """Stiffness of two springs in series, k = k_a k_b / (k_a + k_b) (N/m); 0 if both are 0."""
     total = k_a + k_b
     return k_a * k_b / total if total > 0.0 else 0.0
+
+
+#: ``series`` lifted over arrays (the stiffness of each disk against the stiffest body)
+series_of = numba.vectorize(["float64(float64, float64)"], cache=True)(series.py_func)
 
 
 @jit

@@ -12,9 +12,13 @@ carries it over to the new list by merging the sorted rows, so a contact that pe
 its shear force however often the list is rebuilt.
 """
 
+import math
+
+import numba
 import numpy as np
 
 from crushsim.kernels._jit import jit
+from crushsim.kernels.contacts import series
 
 
 @jit
@@ -28,6 +32,18 @@ def segment_closest_point(px, py, x0, y0, x1, y1):
         s = ((px - x0) * ex + (py - y0) * ey) / length2
         s = min(1.0, max(0.0, s))
     return x0 + s * ex, y0 + s * ey
+
+
+@jit
+def distance_to_segments(px, py, seg):
+    """Distance (m) from each point (px[k], py[k]) to the nearest of the segments ``seg``
+    (m, 4): ``segment_closest_point`` over arrays."""
+    out = np.full(len(px), np.inf)
+    for k in range(len(px)):
+        for w in range(seg.shape[0]):
+            qx, qy = segment_closest_point(px[k], py[k], seg[w, 0], seg[w, 1], seg[w, 2], seg[w, 3])
+            out[k] = min(out[k], math.hypot(px[k] - qx, py[k] - qy))
+    return out
 
 
 @jit
@@ -47,6 +63,10 @@ def min_image(dx, period):
     if period > 0.0:
         return dx - period * np.floor(dx / period + 0.5)
     return dx
+
+
+#: ``min_image`` lifted over arrays
+min_image_of = numba.vectorize(["float64(float64, float64)"], cache=True)(min_image.py_func)
 
 
 @jit
@@ -161,9 +181,8 @@ def pair_materials(n, rowptr, col, kn, ks, mu, kn_p, ks_p, mu_p):
     for i in range(n):
         for k in range(rowptr[i], rowptr[i + 1]):
             j = col[k]
-            kn_p[k] = kn[i] * kn[j] / (kn[i] + kn[j])
-            s = ks[i] + ks[j]
-            ks_p[k] = ks[i] * ks[j] / s if s > 0.0 else 0.0
+            kn_p[k] = series(kn[i], kn[j])
+            ks_p[k] = series(ks[i], ks[j])
             mu_p[k] = min(mu[i], mu[j])
 
 

@@ -29,6 +29,7 @@ import numpy as np
 
 from crushsim.kernels import layout as L
 from crushsim.kernels._jit import jit
+from crushsim.kernels.disks import counted_contacts, tensile_stress
 from crushsim.kernels.forces import wall_forces
 from crushsim.kernels.motion import boundary_work, cycle_loading, integrate, move_walls, servo
 from crushsim.kernels.parallel import (balance, parallel_contact_forces, parallel_integrate,
@@ -120,12 +121,11 @@ def breakage_check(n, radius, coord, wcoord, pmax, strength, born, util, step, i
     break. Returns the number of disks with util > 1."""
     over = 0
     for i in range(n):
-        c = coord[i] if iparams[L.COUNT_WALLS] == 1 else coord[i] - wcoord[i]
+        c = counted_contacts(coord[i], wcoord[i], iparams[L.COUNT_WALLS] == 1)
         util[i] = 0.0
         if (c <= iparams[L.MAX_COORD] and radius[i] >= min_radius
                 and step - born[i] >= iparams[L.FRAGMENT_DELAY]):
-            sigma_t = 2.0 * pmax[i] / (math.pi * 2.0 * radius[i])
-            util[i] = sigma_t / strength[i]
+            util[i] = tensile_stress(pmax[i], radius[i]) / strength[i]
             if util[i] > 1.0:
                 over += 1
     return over

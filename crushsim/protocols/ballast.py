@@ -24,6 +24,7 @@ import numpy as np
 
 from crushsim.build.walls import rectangle
 from crushsim.engine import Simulation
+from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.construct import (ConstructionError, compact_to_force, container, embed,
                                           force_ratio, layer_report)
 from crushsim.protocols.settle import settle
@@ -91,7 +92,7 @@ def prepare(sim: Simulation) -> None:
     b = w.body_index(SLEEPERS)
     speed = cfg.seat_speed.per_second(sim.dt0)
     w.vel[b] = (0.0, -speed)
-    budget = int(cfg.bed / (speed * sim.dt0)) * 50 + 1  # room for breakage to shrink dt
+    budget = travel_steps(cfg.bed, speed, sim.dt0)
     sim.run(budget, until=lambda s: force_ratio(s) >= cfg.seat_to, check_every=10)
     w.vel[b] = (0.0, speed)
     sim.run(budget, until=lambda s: s.walls.body_force(SLEEPERS)[1] <= 0.0, check_every=10)

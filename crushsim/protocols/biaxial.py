@@ -36,6 +36,7 @@ import numpy as np
 from crushsim.analysis import geometry
 from crushsim.build.packing import random_sample
 from crushsim.engine import Simulation, Tally
+from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.consolidate import NotConsolidated
 from crushsim.protocols.platen import place_above
 from crushsim.protocols.settle import settle
@@ -174,7 +175,7 @@ def load(sim: Simulation) -> None:
         hold(s, sigma3, ("left", "right"))
         return (top - box_extent(s)[2]) / top >= cfg.axial_strain
 
-    steps = int(cfg.axial_strain * top / (speed * sim.dt0)) * 50 + 1  # room for dt to shrink
+    steps = travel_steps(cfg.axial_strain * top, speed, sim.dt0)
     sim.run(steps, until=done)
 
 

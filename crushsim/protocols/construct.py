@@ -19,9 +19,12 @@ from crushsim.build.packing import random_sample
 from crushsim.build.walls import open_box
 from crushsim.engine import Simulation, Tally
 from crushsim.errors import PreparationFailure
+from crushsim.kernels.disks import THICKNESS, break_force, counted_contacts
+from crushsim.kernels.neighbours import distance_to_segments
+from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.platen import place_above
 from crushsim.scenario import Breakage
-from crushsim.state import THICKNESS, make_disks, make_walls
+from crushsim.state import make_disks, make_walls
 
 PLATEN = "platen"  # name of the temporary top wall
 
@@ -42,7 +45,7 @@ def break_forces(sim: Simulation) -> np.ndarray:
         return cached[1]
     model = sim.strength_model or Breakage()
     sigma = strengths(model, sim.sc.run.seed, d.radius[:n], d.ids[:n])
-    forces = np.where(d.crushable[:n] == 1, np.pi * d.radius[:n] * THICKNESS * sigma, np.inf)
+    forces = np.where(d.crushable[:n] == 1, break_force(sigma, d.radius[:n]), np.inf)
     sim._break_forces = (key, forces)
     return forces
 
@@ -59,7 +62,7 @@ def overloaded(sim: Simulation) -> int:
     d = sim.disks
     n = d.n
     model = sim.strength_model or Breakage()
-    coord = d.coord[:n] - (0 if model.count_walls else d.wcoord[:n])
+    coord = counted_contacts(d.coord[:n], d.wcoord[:n], model.count_walls)
     return int(((d.pmax[:n] > break_forces(sim)) & (coord <= model.max_coordination)).sum())
 
 
@@ -80,7 +83,7 @@ def compact(sim: Simulation, speed: float, until, width: float, check_every: int
         peak.value = max(peak.value, float(s.walls.body_force(PLATEN)[1]))
         return until(s)
 
-    budget = int(start / (speed * sim.dt0)) * 50 + 1  # room for breakage to shrink dt
+    budget = travel_steps(start, speed, sim.dt0)
     if not sim.run(budget, until=reached, check_every=check_every):
         raise ConstructionError(
             f"the compaction wall travelled the whole sample height ({start:.3g} m) without "
@@ -129,23 +132,14 @@ def inside_polygon(px: np.ndarray, py: np.ndarray, segments: np.ndarray) -> np.n
     return ((straddles & (px_ < cross_x)).sum(axis=1) % 2) == 1
 
 
-def distance_to_segments(px: np.ndarray, py: np.ndarray, segments: np.ndarray) -> np.ndarray:
-    """Distance from each point to the nearest of ``segments`` (k, 4), m."""
-    x0, y0, x1, y1 = (segments[:, c][None, :] for c in range(4))
-    ex, ey = x1 - x0, y1 - y0
-    length2 = ex * ex + ey * ey
-    s = np.clip(((px[:, None] - x0) * ex + (py[:, None] - y0) * ey) / np.where(length2 > 0, length2, 1),
-                0.0, 1.0)
-    return np.hypot(px[:, None] - x0 - s * ex, py[:, None] - y0 - s * ey).min(axis=1)
-
-
 def overlapping(sim: Simulation, segments: np.ndarray) -> np.ndarray:
     """The live disks that overlap the closed structure made of ``segments``: centre inside it,
     or closer to its outline than their radius."""
     d = sim.disks
     x, y, r = d.pos[: d.n, 0], d.pos[: d.n, 1], d.radius[: d.n]
     segments = np.asarray(segments, np.float64).reshape(-1, 4)
-    return inside_polygon(x, y, segments) | (distance_to_segments(x, y, segments) < r)
+    return inside_polygon(x, y, segments) | (distance_to_segments(np.ascontiguousarray(x),
+                                                                  np.ascontiguousarray(y), segments) < r)
 
 
 def embed(sim: Simulation, name: str, segments: list, mu: float | None = None) -> int:

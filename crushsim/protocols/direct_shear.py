@@ -30,6 +30,7 @@ import numpy as np
 from crushsim.analysis import geometry
 from crushsim.build.packing import random_sample
 from crushsim.engine import Simulation
+from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.consolidate import consolidate
 from crushsim.protocols.platen import place_above
 from crushsim.protocols.settle import settle
@@ -115,7 +116,7 @@ def load(sim: Simulation) -> None:
     sim.snapshot()
     upper = walls.body_index("upper")
     sim.begin_stage("shear", lambda s: (s.walls.disp[upper, 0] - start) / cfg.shear_distance)
-    steps = int(cfg.shear_distance / (speed * sim.dt0)) * 50 + 1  # room for dt to shrink
+    steps = travel_steps(cfg.shear_distance, speed, sim.dt0)
     sim.run(steps, until=lambda s: s.walls.disp[upper, 0] - start >= cfg.shear_distance)
 
 

@@ -20,6 +20,7 @@ import numpy as np
 
 from crushsim.build.walls import rectangle
 from crushsim.engine import Simulation
+from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.construct import (compact_to_force, container, embed, layer_report,
                                           surface_height)
 from crushsim.protocols.settle import settle
@@ -86,7 +87,7 @@ def load(sim: Simulation) -> None:
     w.vel[b] = (0.0, -speed)
     sim.snapshot()
     sim.begin_stage("loading", lambda s: (start - s.walls.disp[b, 1]) / cfg.settlement)
-    steps = int(cfg.settlement / (speed * sim.dt0)) * 50 + 1  # room for dt to shrink
+    steps = travel_steps(cfg.settlement, speed, sim.dt0)
     sim.run(steps, until=lambda s: start - s.walls.disp[b, 1] >= cfg.settlement)
 
 

@@ -21,6 +21,7 @@ from crushsim.analysis import geometry
 from crushsim.build.packing import random_sample
 from crushsim.build.walls import open_box, platen
 from crushsim.engine import Simulation
+from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.platen import place_above
 from crushsim.protocols.settle import settle
 from crushsim.scenario import Scenario
@@ -108,9 +109,9 @@ def load(sim: Simulation) -> None:
                 or (cfg.stop_strain is not None and row["strain"] >= cfg.stop_strain))
 
     # at most the steps to travel the stop strain (or 90 % of the height) at dt0, with room
-    # for breakage to shrink dt by 50 times; `done` ends it much sooner
+    # for breakage to shrink dt (budget.DT_ROOM); `done` ends it much sooner
     travel = (cfg.stop_strain or 0.9) * place_at
-    sim.run(int(travel / (speed * sim.dt0)) * 50 + 1, until=done)
+    sim.run(travel_steps(travel, speed, sim.dt0), until=done)
 
 
 def run(sim: Simulation) -> None:

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from crushsim.engine import Simulation
+from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.construct import compact, container, layer_report, overloaded
 from crushsim.protocols.settle import settle
 from crushsim.scenario import Scenario
@@ -131,7 +132,7 @@ def wheel_pass(sim: Simulation, test: Passes, force: float) -> dict:
     speed = cfg.wheel_speed.per_second(sim.dt0)
     sim.drive_disk(test.wheel, (0.0, -force), speed)
     end = width - cfg.wheel_margin - cfg.wheel_radius
-    steps = int((end - cfg.wheel_margin) / (speed * sim.dt0)) * 50 + 1
+    steps = travel_steps(end - cfg.wheel_margin, speed, sim.dt0)
     sim.run(steps, until=lambda s: s.disks.pos[rows_of(s, [test.wheel])[0], 0] >= end,
             check_every=50)
     d = sim.disks

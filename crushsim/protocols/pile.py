@@ -21,6 +21,7 @@ import numpy as np
 
 from crushsim.build.walls import pile as pile_segments
 from crushsim.engine import Simulation
+from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.construct import (compact_to_force, container, layer_report,
                                           surface_height)
 from crushsim.protocols.settle import settle
@@ -97,7 +98,7 @@ def load(sim: Simulation) -> None:
     sim.begin_stage("driving", lambda s: (tip0 - s.walls.segments(PILE)[0, 1]) /
                     (tip0 - surface + cfg.penetration))
     travel = tip0 - surface + cfg.penetration
-    steps = int(travel / (speed * sim.dt0)) * 50 + 1  # room for dt to shrink
+    steps = travel_steps(travel, speed, sim.dt0)
     sim.run(steps, until=lambda s: surface - s.walls.segments(PILE)[0, 1] >= cfg.penetration)
 
 

@@ -30,6 +30,7 @@ import numpy as np
 from crushsim.analysis import geometry, grading
 from crushsim.build.packing import draw_radii, generation_height, place_disks
 from crushsim.engine import Simulation
+from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.consolidate import consolidate
 from crushsim.protocols.platen import place_above
 from crushsim.protocols.settle import settle
@@ -120,7 +121,7 @@ def load(sim: Simulation) -> None:
     start = float(walls.disp[top, 0])
     sim.snapshot()
     sim.begin_stage("shear", lambda s: (s.walls.disp[top, 0] - start) / cfg.shear_distance)
-    steps = int(cfg.shear_distance / (speed * sim.dt0)) * 50 + 1  # room for dt to shrink
+    steps = travel_steps(cfg.shear_distance, speed, sim.dt0)
     sim.run(steps, until=lambda s: s.walls.disp[top, 0] - start >= cfg.shear_distance)
 
 

@@ -31,8 +31,9 @@ def test_layer_rules(path):
         assert found <= allowed, found - allowed
     if rel == "errors.py":
         assert not found, f"the error kinds import nothing: {found}"
-    if rel in ("scenario.py", "state.py"):
-        assert not crushsim - {"crushsim", "crushsim.errors"}, f"layer 1 imports {crushsim}"
+    if rel in ("scenario.py", "state.py"):  # layer 1: the ground floor (errors, a disk's laws)
+        allowed = {"crushsim", "crushsim.errors", "crushsim.kernels.disks"}
+        assert not crushsim - allowed, f"layer 1 imports {crushsim}"
     if not rel.startswith("output/"):
         assert not any(n.split(".")[0] in ("h5py", "matplotlib") for n in found), rel
     if rel in ("analysis/geometry.py", "analysis/grading.py", "analysis/strength.py"):
