@@ -28,7 +28,7 @@ import numpy as np
 
 from crushsim import lammps
 from crushsim.breakage import break_batch
-from crushsim.build.packing import draw_radii, place_disks
+from crushsim.assembly.packing import draw_radii, place_disks
 from crushsim.engine import Simulation
 from crushsim.kernels import layout as L
 from crushsim.output.states import load_state, save_state

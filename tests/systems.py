@@ -69,7 +69,7 @@ def disks_in_box(n, width, height, seed=0, mu=0.5, wall_mu=0.0, extra="[gravity]
                  spread=0.2, r=0.003):
     """``n`` disks placed at random in a closed box of the given size (walls: bottom, left,
     right, top as separate bodies)."""
-    from crushsim.build.packing import draw_radii, place_disks
+    from crushsim.assembly.packing import draw_radii, place_disks
 
     sc = scenario(extra)
     rng = np.random.default_rng(seed)

@@ -1,1 +1,2 @@
-"""Post-processing of run files: measures (grading, strength) and the analyze report."""
+"""Post-processing of run files: strength measures, ensemble statistics, the analyze report,
+the document of the studies and the comparison with the source study."""

@@ -10,7 +10,7 @@ same recorded sample, by SHA-256) get ``<out>/twins_<stem>/`` with their numbers
 the study curve of both on one plot; biaxial runs of several confining stresses (same twin
 variant) get their Mohr-Coulomb envelope in ``<out>/mohr_coulomb.json``.
 
-Measures come from ``analysis.grading``, ``analysis.strength`` and ``analysis.geometry``
+Measures come from ``measures.grading``, ``analysis.strength`` and ``measures.geometry``
 (exact disk-region areas, coordination).
 """
 
@@ -23,7 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from crushsim.analysis import geometry, grading, strength
+from crushsim.analysis import strength
+from crushsim.measures import geometry, grading
 from crushsim.analysis.source_study import source_figures
 from crushsim.output.hdf5 import (read_attrs, read_history, read_snapshot, read_table,
                                   snapshot_count)

@@ -26,7 +26,7 @@ def count_law_points(r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def grading_figure(curves: list[dict]) -> Figure:
     """Left: percent finer by mass (solid) and by count (dotted) against d (log). Right:
     N(R >= r) against r on log-log axes with each snapshot's fitted count law. Each curve is
-    {label, r, fit (analysis.grading.FractalFit), by_mass, by_count ((d, finer) pairs)}."""
+    {label, r, fit (measures.grading.FractalFit), by_mass, by_count ((d, finer) pairs)}."""
     fig = Figure(figsize=(11.0, 4.5), layout="constrained")
     left, right = fig.subplots(1, 2)
     for c in curves:

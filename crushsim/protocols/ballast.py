@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from crushsim.build.walls import rectangle
+from crushsim.assembly.walls import rectangle
 from crushsim.engine import Simulation
 from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.construct import (ConstructionError, compact_to_force, container, embed,

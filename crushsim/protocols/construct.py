@@ -15,8 +15,8 @@ table, or (while the twins' shared sample is made with breakage off) the crushab
 import numpy as np
 
 from crushsim.breakage import strengths
-from crushsim.build.packing import random_sample
-from crushsim.build.walls import open_box
+from crushsim.assembly.packing import random_sample
+from crushsim.assembly.walls import open_box
 from crushsim.engine import Simulation, Tally
 from crushsim.errors import PreparationFailure
 from crushsim.kernels.disks import THICKNESS, break_force, counted_contacts

@@ -27,8 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from crushsim.analysis import geometry
-from crushsim.build.packing import random_sample
+from crushsim.measures import geometry
+from crushsim.assembly.packing import random_sample
 from crushsim.engine import Simulation
 from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.consolidate import consolidate

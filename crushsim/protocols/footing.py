@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from crushsim.build.walls import rectangle
+from crushsim.assembly.walls import rectangle
 from crushsim.engine import Simulation
 from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.construct import (compact_to_force, container, embed, layer_report,

@@ -17,9 +17,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from crushsim.analysis import geometry
-from crushsim.build.packing import random_sample
-from crushsim.build.walls import open_box, platen
+from crushsim.measures import geometry
+from crushsim.assembly.packing import random_sample
+from crushsim.assembly.walls import open_box, platen
 from crushsim.engine import Simulation
 from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.platen import place_above

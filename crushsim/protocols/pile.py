@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from crushsim.build.walls import pile as pile_segments
+from crushsim.assembly.walls import pile as pile_segments
 from crushsim.engine import Simulation
 from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.construct import (compact_to_force, container, layer_report,

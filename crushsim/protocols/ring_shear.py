@@ -27,8 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from crushsim.analysis import geometry, grading
-from crushsim.build.packing import draw_radii, generation_height, place_disks
+from crushsim.measures import geometry, grading
+from crushsim.assembly.packing import draw_radii, generation_height, place_disks
 from crushsim.engine import Simulation
 from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.consolidate import consolidate

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from systems import disk_between_platens, far_wall, scenario
 
-from crushsim.build.packing import draw_radii, place_disks
-from crushsim.build.walls import pile, rectangle
+from crushsim.assembly.packing import draw_radii, place_disks
+from crushsim.assembly.walls import pile, rectangle
 from crushsim.engine import Simulation
 from crushsim.kernels import layout as L
 from crushsim.protocols import construct, pavement

@@ -2,7 +2,7 @@
 
 import pytest
 
-from crushsim.build.packing import PackingError
+from crushsim.assembly.packing import PackingError
 from crushsim.checkpoints import ResumeError
 from crushsim.engine import UnstableRun
 from crushsim.ensemble import EnsembleError

@@ -1,4 +1,4 @@
-"""Tests of crushsim.analysis.geometry on tiny named systems against closed-form answers."""
+"""Tests of crushsim.measures.geometry on tiny named systems against closed-form answers."""
 
 import numpy as np
 import pytest
@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import quad
 
-from crushsim.analysis.geometry import (
+from crushsim.measures.geometry import (
     contact_counts,
     coordination_number,
     disk_area_below,

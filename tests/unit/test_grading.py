@@ -1,11 +1,11 @@
-"""Grading measures (crushsim.analysis.grading) on constructed disk sets with known answers."""
+"""Grading measures (crushsim.measures.grading) on constructed disk sets with known answers."""
 
 import math
 
 import numpy as np
 import pytest
 
-from crushsim.analysis.grading import (
+from crushsim.measures.grading import (
     FractalFit,
     b10,
     einav_breakage,

@@ -36,5 +36,5 @@ def test_layer_rules(path):
         assert not crushsim - allowed, f"layer 1 imports {crushsim}"
     if not rel.startswith("output/"):
         assert not any(n.split(".")[0] in ("h5py", "matplotlib") for n in found), rel
-    if rel in ("analysis/geometry.py", "analysis/grading.py", "analysis/strength.py"):
+    if rel in ("measures/geometry.py", "measures/grading.py", "analysis/strength.py"):
         assert not crushsim, f"{rel} is pure numpy: {crushsim}"

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from crushsim.build.packing import (PLACEMENT_FRACTION, PackingError, draw_radii,
+from crushsim.assembly.packing import (PLACEMENT_FRACTION, PackingError, draw_radii,
                                     generation_height, lowest_gap, place_disks)
 from crushsim.kernels.placement import place_sequentially
 
