@@ -95,5 +95,13 @@ ensembles: $(STAMP)  ## every laboratory study as an ensemble, into $(RESULTS)/e
 	  --samples $(word 2,$(subst :, ,$(e))) --workers $(WORKERS) \
 	  --out $(RESULTS)/ensembles/$(word 1,$(subst :, ,$(e))) &&) true
 
+# one study's ensemble, the field studies' way: make ensemble-ballast SAMPLES=4, on a Dask
+# cluster with SCHEDULER=tcp://host:8786 (then WORKERS is the cluster's business)
+SAMPLES ?= 4
+ensemble-%: scenarios/%.toml | $(STAMP)  ## one study's ensemble: make ensemble-ballast SAMPLES=4
+	$(CRUSHSIM) ensemble $< --samples $(SAMPLES) \
+	  $(if $(SCHEDULER),--scheduler $(SCHEDULER),--workers $(WORKERS)) \
+	  --out $(RESULTS)/ensembles/$*
+
 report: $(STAMP)  ## the eight studies in one document, from whatever runs $(RESULTS) holds
 	$(VENV)/bin/crushsim report $(RESULTS)
