@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from crushsim.analysis.report import headlines, json_safe, open_run
+from crushsim.analysis.studies import STUDIES
 from crushsim.engine import UnstableRun
 from crushsim.output.plots import save_figure
 from crushsim.output.report_figures import study_ensemble_figure, work_precision_figure
@@ -41,9 +42,6 @@ from crushsim.runner import record_sample, run_scenario
 from crushsim.scenario import Scenario, Speed
 
 #: the loading speed of each protocol: its table's field
-LOADING_SPEED = {"oedometer": "wall_speed", "direct_shear": "shear_speed",
-                 "ring_shear": "shear_speed", "biaxial": "axial_speed", "pile": "speed",
-                 "footing": "speed", "ballast": "cycle_speed", "pavement": "wheel_speed"}
 SAFETIES = (0.8, 0.4, 0.2)
 REFERENCE_SAFETY = 0.1
 NOISE = 1e-3  # relative change of the timestep of the noise-floor run
@@ -81,9 +79,10 @@ def variants(sc: Scenario) -> list[Variant]:
                        _with(ref, "numerics", safety=REFERENCE_SAFETY * (1 + NOISE))))
     out += [Variant("safety", f"{s:g}", _with(ref, "numerics", safety=s)) for s in SAFETIES]
     protocol = sc.run.protocol
-    speed: Speed = getattr(getattr(sc, protocol), LOADING_SPEED[protocol])
+    key = STUDIES[protocol].loading_speed
+    speed: Speed = getattr(getattr(sc, protocol), key)
     out += [Variant("speed", f"x{f:g}", _with(ref, protocol, **{
-        LOADING_SPEED[protocol]: Speed(speed.value * f, speed.unit)})) for f in SPEED_FACTORS]
+        key: Speed(speed.value * f, speed.unit)})) for f in SPEED_FACTORS]
     if ref.breakage is not None:
         out.append(Variant("mass scaling", "on", _with(ref, "breakage", mass_scaling=True)))
         out += [Variant("comminution", label, _with(ref, "breakage", min_radius_over_radius=v))

@@ -209,7 +209,7 @@ def summarise(members: list[dict]) -> dict:
 
 def write_figures(sc: Scenario, statistics: dict, curves: dict, out: Path,
                   compression: dict | None = None) -> list[Path]:
-    from crushsim.analysis.report import DEFORMATION, MAIN_CURVE
+    from crushsim.analysis.studies import STUDIES
     from crushsim.analysis.statistics import mean_band
     from crushsim.output.plots import save_figure
     from crushsim.output.report_figures import effects_figure, ensemble_curve_figure
@@ -219,8 +219,8 @@ def write_figures(sc: Scenario, statistics: dict, curves: dict, out: Path,
     if xs:
         grid = np.linspace(min(float(x.min()) for x in xs), max(float(x.max()) for x in xs), 200)
         bands = {twin: mean_band(grid, curves[twin]) for twin in TWINS}
-        _, _, y_label, _ = MAIN_CURVE[sc.run.protocol]
-        x_label = DEFORMATION[sc.run.protocol][1]
+        study = STUDIES[sc.run.protocol]
+        x_label, y_label = study.deformation.label, study.main_curve.label
         figures.append(save_figure(ensemble_curve_figure(bands, x_label, y_label,
                                                          f"{sc.run.name}: ensemble mean, 95 % "
                                                          "band"), out / "ensemble_curve.png"))
@@ -230,8 +230,7 @@ def write_figures(sc: Scenario, statistics: dict, curves: dict, out: Path,
                             200)
         bands = {twin: mean_band(grid, compression[twin]) for twin in TWINS}
         figures.append(save_figure(ensemble_curve_figure(
-            bands, "vertical stress [kPa]" if sc.run.protocol == "oedometer"
-            else "mean stress [kPa]", "void ratio [-]",
+            bands, STUDIES[sc.run.protocol].compression_label, "void ratio [-]",
             f"{sc.run.name}: ensemble mean, 95 % band", xscale="log"),
             out / "ensemble_compression.png"))
     effects = {name: f["effect"] for name, f in statistics["figures"].items()

@@ -22,47 +22,12 @@ from pathlib import Path
 from crushsim import __version__
 from crushsim.analysis import source_study
 from crushsim.analysis.report import analyze, open_run
+from crushsim.analysis.studies import STUDIES as RECORDS
 
-#: the studies in the order of the README's studies: protocol -> title
-STUDIES = {
-    "oedometer": "Oedometer (confined compression)",
-    "direct_shear": "Direct shear",
-    "ring_shear": "Ring shear",
-    "biaxial": "Biaxial compression",
-    "pile": "Driven pile",
-    "footing": "Strip footing",
-    "ballast": "Railway ballast under cyclic sleeper loads",
-    "pavement": "Flexible pavement under a rolling wheel",
-}
+#: the studies in the order of their records (analysis.studies): protocol -> title
+STUDIES = {p: study.title for p, study in RECORDS.items()}
 #: each study's key figures: (label, path into summary.json, scale)
-KEY_FIGURES = {
-    "oedometer": [("largest top force [kN]", ("study", "max_top_force"), 1e-3),
-                  ("yield stress [kPa]", ("study", "yield", "stress"), 1e-3),
-                  ("first break: contact force P [N]", ("breakage", "first_break", "P"), 1.0),
-                  ("first break: axial strain", ("breakage", "first_break", "strain"), 1.0)],
-    "direct_shear": [("peak tau / sigma", ("study", "friction", "peak"), 1.0),
-                     ("residual tau / sigma", ("study", "friction", "residual"), 1.0)],
-    "ring_shear": [("peak mobilised friction", ("study", "friction", "peak"), 1.0),
-                   ("residual mobilised friction", ("study", "friction", "residual"), 1.0)],
-    "biaxial": [("peak deviator stress [kPa]", ("study", "peak_deviator"), 1e-3),
-                ("mobilised friction angle at the peak [deg]", ("study", "phi_deg"), 1.0),
-                ("axial strain at the peak", ("study", "axial_strain_at_peak"), 1.0)],
-    "pile": [("tip force, peak [kN]", ("study", "tip_force", "peak"), 1e-3),
-             ("tip force, mean [kN]", ("study", "tip_force", "mean"), 1e-3),
-             ("shaft force, peak [kN]", ("study", "shaft_force", "peak"), 1e-3),
-             ("shaft force, mean [kN]", ("study", "shaft_force", "mean"), 1e-3),
-             ("penetration [m]", ("study", "penetration"), 1.0)],
-    "footing": [("bearing capacity q_ult [kPa]", ("study", "bearing_capacity", "q_ult"), 1e-3),
-                ("settlement at q_ult [mm]", ("study", "bearing_capacity", "settlement"), 1e3),
-                ("N_gamma", ("study", "n_gamma"), 1.0)],
-    "ballast": [("load cycles", ("study", "cycles"), 1.0),
-                ("permanent deformation after the last cycle [mm]",
-                 ("study", "permanent_deformation_final"), 1e3)],
-    "pavement": [("wheel passes (the first seats the wheel)", ("study", "pass", "count"), 1.0),
-                 ("surface settlement after the last pass [mm]",
-                  ("study", "surface_settlement", -1), 1e3),
-                 ("breaks in the passes", ("study", "n_broken", "sum"), 1.0)],
-}
+KEY_FIGURES = {p: list(study.key_figures) for p, study in RECORDS.items()}
 #: the isotropic compression (biaxial, axial_strain = 0): from its history
 ISOTROPIC_FIGURES = [
     ("isotropic stress reached [kPa]", lambda h: float(h["sigma_target"].max()), 1e-3),

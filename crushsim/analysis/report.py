@@ -25,7 +25,7 @@ import numpy as np
 
 from crushsim.analysis import strength
 from crushsim.measures import geometry, grading
-from crushsim.analysis.source_study import source_figures
+from crushsim.analysis.studies import STUDIES
 from crushsim.output.hdf5 import (read_attrs, read_history, read_snapshot, read_table,
                                   snapshot_count)
 from crushsim.output.plots import plot_run, save_figure
@@ -34,27 +34,12 @@ from crushsim.output.report_figures import (fractal_evolution_figure, grading_fi
 from crushsim.scenario import Scenario, loads
 
 #: each study's deformation measure: history column, axis label, scale to the label's unit
-DEFORMATION = {
-    "oedometer": ("strain", "axial strain [-]", 1.0),
-    "direct_shear": ("shear_displacement", "shear displacement [mm]", 1e3),
-    "ring_shear": ("shear_displacement", "shear displacement [cm]", 1e2),
-    "biaxial": ("axial_strain", "axial strain [-]", 1.0),
-    "pile": ("penetration", "penetration [cm]", 1e2),
-    "footing": ("settlement", "settlement [mm]", 1e3),
-    "ballast": ("cycle", "load cycle", 1.0),
-    "pavement": ("pass", "wheel pass", 1.0),
-}
-#: each study's main curve for the twin plot: (x column, y column, y label, y scale)
-MAIN_CURVE = {
-    "oedometer": ("strain", "top_force", "top wall force [kN]", 1e-3),
-    "direct_shear": ("shear_displacement", "tau_over_sigma", "tau / sigma [-]", 1.0),
-    "ring_shear": ("shear_displacement", "friction", "mobilised friction [-]", 1.0),
-    "biaxial": ("axial_strain", "deviator", "deviator stress [kPa]", 1e-3),
-    "pile": ("penetration", "pile_force", "pile resistance [kN]", 1e-3),
-    "footing": ("settlement", "footing_pressure", "footing pressure [kPa]", 1e-3),
-    "ballast": ("cycle", "permanent_deformation", "permanent deformation [mm]", 1e3),
-    "pavement": ("pass", "surface_settlement", "surface settlement [mm]", 1e3),
-}
+#: each study's deformation axis and main curve, from its record (analysis.studies):
+#: protocol -> (column, label, scale) and (x column, y column, y label, y scale)
+DEFORMATION = {p: (st.deformation.column, st.deformation.label, st.deformation.scale)
+               for p, st in STUDIES.items()}
+MAIN_CURVE = {p: (st.deformation.column, st.main_curve.column, st.main_curve.label,
+                  st.main_curve.scale) for p, st in STUDIES.items()}
 ANIMATION_FRAMES = 40  # at most, spread evenly over the snapshots
 RATTLER_CONTACTS = 2  # disks with fewer force-carrying contacts are rattlers (Thornton 2000)
 
@@ -184,47 +169,11 @@ def packing_summary(rf: RunFile) -> dict:
 
 
 def study_summary(rf: RunFile) -> dict:
-    """The numbers each study is run for."""
-    h, sc, p = rf.last_stage, rf.scenario, rf.protocol
+    """The numbers each study is run for (its record's ``summary``; {} before it began)."""
+    h = rf.last_stage
     if not h or "step" not in h or not len(h["step"]):
         return {}
-    if p == "oedometer":
-        stress = h["top_force"] / sc.box.width
-        ok = stress > 0
-        out = {"max_top_force": float(h["top_force"].max())}
-        if ok.sum() >= 6:
-            out["yield"] = strength.yield_point(stress[ok], h["void_ratio"][ok])
-        return out
-    if p in ("direct_shear", "ring_shear"):
-        y = "tau_over_sigma" if p == "direct_shear" else "friction"
-        return {"friction": strength.peak_and_residual(h["shear_displacement"], h[y])}
-    if p == "biaxial":
-        k = int(np.nanargmax(h["deviator"]))
-        s3, s1 = float(h["sigma_xx"][k]), float(h["sigma_yy"][k])
-        return {"peak_deviator": float(h["deviator"][k]), "sigma3": s3, "sigma1": s1,
-                "axial_strain_at_peak": float(h["axial_strain"][k]),
-                "phi_deg": math.degrees(math.asin((s1 - s3) / (s1 + s3)))}
-    if p == "pile":
-        return {name: {"peak": float(np.nanmax(h[name])), "mean": float(np.nanmean(h[name])),
-                       "final": float(h[name][-1])}
-                for name in ("tip_force", "shaft_force", "pile_force")} | {
-                "penetration": float(h["penetration"][-1])}
-    if p == "footing":
-        cap = strength.bearing_capacity(h["settlement"], h["footing_pressure"], sc.footing.width)
-        gamma = rf.run.get("unit_weight", math.nan)
-        return {"bearing_capacity": cap, "unit_weight": gamma,
-                "n_gamma": strength.n_gamma(cap["q_ult"], gamma, sc.footing.width)}
-    if p == "ballast":
-        cycles = read_table(rf.path, "events/cycles") or {}
-        perm = cycles.get("permanent_deformation", np.zeros(0))
-        return {"cycles": len(perm), "permanent_deformation": perm,
-                "permanent_deformation_final": float(perm[-1]) if len(perm) else math.nan,
-                "breaks_by_cycle": cycles.get("n_broken", np.zeros(0))}
-    if p == "pavement":
-        passes = read_table(rf.path, "events/passes") or {}
-        return {k: passes.get(k, np.zeros(0)) for k in ("pass", "force", "n_broken",
-                                                        "surface_settlement", "break_depth")}
-    return {}
+    return STUDIES[rf.protocol].summary(rf)
 
 
 def summarize(rf: RunFile, cutoff: float) -> dict:
@@ -248,29 +197,7 @@ def headlines(path: Path) -> dict[str, float]:
     """The study's headline figures of one run file (the error study's and a sweep's columns)."""
     rf = open_run(path)
     study = study_summary(rf)
-    out: dict[str, float] = {}
-    p = rf.protocol
-    events = read_table(path, "events/breakage")
-    if events is not None and len(events["step"]) and p == "oedometer":
-        out["first_break_top_force"] = float(np.interp(events["step"].min(), rf.history["step"],
-                                                       rf.history["top_force"]))
-    if p == "oedometer" and "yield" in study:
-        out["yield_stress"] = study["yield"]["stress"]
-    if p in ("direct_shear", "ring_shear"):
-        out["peak_friction"] = study["friction"]["peak"]
-        out["residual_friction"] = study["friction"]["residual"]
-    if p == "biaxial":
-        out["phi_deg"] = study["phi_deg"]
-    if p == "pile":
-        out["peak_tip_force"] = study["tip_force"]["peak"]
-        out["mean_tip_force"] = study["tip_force"]["mean"]
-    if p == "footing":
-        out["bearing_capacity"] = study["bearing_capacity"]["q_ult"]
-    if p == "ballast":
-        out["permanent_deformation"] = study["permanent_deformation_final"]
-    if p == "pavement":
-        settlement = study["surface_settlement"]
-        out["surface_settlement"] = float(settlement[-1]) if len(settlement) else math.nan
+    out = dict(STUDIES[rf.protocol].headlines(rf, study)) if study else {}
     if rf.scenario.breakage is not None and rf.snapshots:
         out["final_fractal_dimension"] = grading.fractal_fit(
             material_radii(read_snapshot(path, -1))).D
@@ -281,7 +208,7 @@ def member_figures(path: Path, cutoff: float = grading.HARDIN_CUTOFF) -> dict[st
     """An ensemble member's figures: the headlines, and breaks, Hardin's relative breakage,
     porosity and coordination of the last snapshot (the same for both twins, so that each
     has its paired difference), and the figures the source comparison tests
-    (``analysis.source_study``)."""
+    (``analysis.source_study``, from the study's record)."""
     rf = open_run(path)
     out = headlines(path)
     out["n_broken"] = float(rf.run.get("n_broken", 0))
@@ -293,16 +220,17 @@ def member_figures(path: Path, cutoff: float = grading.HARDIN_CUTOFF) -> dict[st
     for key in ("porosity_whole", "coordination"):
         if key in packing:
             out[key] = float(packing[key])
-    return out | source_figures(rf)
+    return out | (STUDIES[rf.protocol].findings_figures(rf) if study_summary(rf) else {})
 
 
 # --- figures ----------------------------------------------------------------------------------
 def main_curve(rf: RunFile) -> tuple[np.ndarray, np.ndarray]:
     """The study's main curve (x, y) in the units of DEFORMATION and MAIN_CURVE; the ballast's
     comes from its per-cycle table (a history row's cycle is the one under way)."""
-    xk, yk, _, yscale = MAIN_CURVE[rf.protocol]
-    xscale = DEFORMATION[rf.protocol][2]
-    table = read_table(rf.path, "events/cycles") if rf.protocol == "ballast" else None
+    study = STUDIES[rf.protocol]
+    xk, xscale = study.deformation.column, study.deformation.scale
+    yk, yscale = study.main_curve.column, study.main_curve.scale
+    table = read_table(rf.path, study.curve_table) if study.curve_table else None
     h = table if table is not None else rf.last_stage
     if xk not in h or yk not in h:
         return np.zeros(0), np.zeros(0)
@@ -310,18 +238,12 @@ def main_curve(rf: RunFile) -> tuple[np.ndarray, np.ndarray]:
 
 
 def compression_curve(rf: RunFile) -> tuple[np.ndarray, np.ndarray]:
-    """Void ratio against the compressive stress (kPa) of a compression test: the oedometer's
-    loading (top force over the box width) and the isotropic biaxial test's mean stress; empty
-    for the other studies. Every member of an ensemble reaches the same stress, where they
-    reach the stop force at different strains."""
-    h, sc = rf.last_stage, rf.scenario
-    if rf.protocol == "oedometer":
-        stress = np.asarray(h.get("top_force", [])) / sc.box.width
-    elif rf.protocol == "biaxial" and sc.biaxial.axial_strain == 0:
-        stress = 0.5 * (np.asarray(h["sigma_xx"]) + np.asarray(h["sigma_yy"]))
-    else:
-        return np.zeros(0), np.zeros(0)
-    e = np.asarray(h.get("void_ratio", np.full(len(stress), np.nan)))
+    """Void ratio against the compressive stress (kPa) of a compression test (its record's
+    ``compression``); empty for the other studies. Every member of an ensemble reaches the same
+    stress, where they reach the stop force at different strains."""
+    curve = STUDIES[rf.protocol].compression
+    stress, e = curve(rf) if curve is not None else (np.zeros(0), np.zeros(0))
+    stress, e = np.asarray(stress, dtype=float), np.asarray(e, dtype=float)
     ok = np.isfinite(e) & np.isfinite(stress) & (stress > 0)
     return stress[ok] * 1e-3, e[ok]
 

@@ -2,8 +2,9 @@
 
 The eight studies re-run those of Lobo-Guerrero's PFC2D study of this breakage model. Each
 finding it reports that a run's figures can test is one ``Finding``: the scenario whose runs
-test it, the figure (a key of ``analysis.report.member_figures``), which twin (or the paired
-crushing effect, absolute or relative) and the band of values that count as the source's figure.
+test it, the figure (a key of ``analysis.report.member_figures``; the figures only a finding
+needs come from the study's record, ``analysis.studies``), which twin (or the paired crushing
+effect, absolute or relative) and the band of values that count as the source's figure.
 
 How a band is drawn from the source's words (one rule for all):
 
@@ -26,11 +27,8 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 
 INF = math.inf
-#: the oedometer's halves are compared once the top force passes this share of its largest
-LOADED = 0.1
 
 
 @dataclass(frozen=True)
@@ -136,47 +134,6 @@ FINDINGS: tuple[Finding, ...] = (
             "breaks_share_after_pass_11", "crushable", (0.0, 0.1),
             compared="at most a tenth of the breaks after pass 11"),
 )
-
-
-# --- the figures the findings need beyond the headlines ------------------------------------------
-def source_figures(rf) -> dict[str, float]:
-    """Figures of run ``rf`` (an ``analysis.report.RunFile``) that only the source comparison
-    needs; ``member_figures`` adds them to the headlines."""
-    from crushsim.analysis.report import read_table, study_summary
-
-    out: dict[str, float] = {}
-    h, p = rf.history, rf.protocol
-    events = read_table(rf.path, "events/breakage") or {}
-    steps = np.asarray(events.get("step", np.zeros(0)))
-    order = np.argsort(steps, kind="stable")
-    if p == "oedometer":
-        # once the platen carries load: at first the upper band holds the platen's gap
-        gap = np.asarray(h["void_ratio_upper"]) - np.asarray(h["void_ratio_lower"])
-        force = np.nan_to_num(np.asarray(h["top_force"]))
-        loaded = np.isfinite(gap) & (force >= LOADED * force.max()) & (force > 0)
-        if loaded.any():
-            out["upper_minus_lower_void_ratio"] = float(gap[loaded].max())
-            out["final_upper_minus_lower_void_ratio"] = float(gap[loaded][-1])
-        if len(steps):
-            first = order[:5]
-            mid = 0.5 * np.interp(steps[first], h["step"], h["top_y"])
-            out["upper_share_first_breaks"] = float(np.mean(np.asarray(events["y"])[first] > mid))
-    if p == "biaxial" and len(steps):
-        mean_stress = 0.5 * (np.asarray(h["sigma_xx"]) + np.asarray(h["sigma_yy"]))
-        out["first_break_mean_stress"] = float(np.interp(steps.min(), h["step"], mean_stress))
-    study = study_summary(rf)
-    if p == "pile" and study:
-        out["mean_shaft_force"] = study["shaft_force"]["mean"]
-    if p == "footing" and study:
-        out["bearing_force"] = study["bearing_capacity"]["q_ult"] * rf.scenario.footing.width
-    if p == "pavement" and study and len(study["pass"]):
-        passes, breaks = np.asarray(study["pass"]), np.asarray(study["n_broken"], dtype=float)
-        counted = passes >= 1  # pass 0 seats the wheel
-        total = breaks[counted].sum()
-        if total > 0:
-            out["breaks_share_passes_1_5"] = float(breaks[counted & (passes <= 5)].sum() / total)
-            out["breaks_share_after_pass_11"] = float(breaks[passes > 11].sum() / total)
-    return out
 
 
 # --- verdicts --------------------------------------------------------------------------------

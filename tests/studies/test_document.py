@@ -140,4 +140,4 @@ def test_every_study_is_held_against_the_source_study(results):
     shear = md[md.index("## Direct shear"):md.index("## Ring shear")]
     assert "| one sample |" in shear and "| nothing in the folder | not run |" in shear
     pile = md[md.index("## Driven pile"):md.index("## Strip footing")]
-    assert "| nothing in the folder | not run |" in pile and "one sample" not in pile
+    assert "| nothing in the folder | not run |" in pile and "| one sample |" not in pile

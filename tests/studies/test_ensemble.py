@@ -17,8 +17,8 @@ SAMPLES = 3
 
 def without_timing(members: list[dict]) -> list[dict]:
     return [{k: ({kk: vv for kk, vv in v.items() if kk != "wall_seconds"}
-                 if isinstance(v, dict) else v) for k, v in m.items() if k != "skipped"}
-            for m in members]
+                 if isinstance(v, dict) else v) for k, v in m.items()
+             if k not in ("skipped", "sample_seconds")} for m in members]
 
 
 @pytest.fixture(scope="module")
@@ -36,6 +36,10 @@ def test_a_larger_ensemble_runs_only_the_new_members(local):
     assert (more["ran"], more["skipped"]) == (1, 2)
     assert [m["seed"] for m in more["members"]] == [sc.run.seed + k for k in range(SAMPLES)]
     assert without_timing(more["members"][:2]) == without_timing(first["members"])
+    # the samples' recording times carry over from the first call, which recorded them
+    assert [m["sample_seconds"] for m in more["members"][:2]] == [
+        m["sample_seconds"] for m in first["members"]]
+    assert all(m["sample_seconds"] > 0 for m in more["members"])
     stats = json.loads(more["json"].read_text())["statistics"]
     assert stats["completed_members"] == SAMPLES
     broken = stats["figures"]["n_broken"]

@@ -1,5 +1,6 @@
 """Against the source study: the verdict rule, the comparison of a folder's ensembles and single
-runs with the findings, and the figures the findings need, on the session's tiny oedometer."""
+runs with the findings, and the figures the findings need (from the study's record), on the
+session's tiny oedometer."""
 
 import json
 import math
@@ -92,16 +93,19 @@ def test_single_runs_are_one_sample_and_say_where_they_fall(tiny, tmp_path):
 
 
 def test_the_oedometer_figures_are_those_of_its_history_and_breaks(tiny):
+    from crushsim.analysis.studies import LOADED, STUDIES
+
     rf = open_run(tiny.crushable)
-    got = ss.source_figures(rf)
+    got = STUDIES["oedometer"].findings_figures(rf)
     h = rf.history
     events = read_table(tiny.crushable, "events/breakage")
     first = np.argsort(events["step"], kind="stable")[:5]
     top = np.interp(events["step"][first], h["step"], h["top_y"])
     assert got["upper_share_first_breaks"] == np.mean(events["y"][first] > top / 2)
     gap = h["void_ratio_upper"] - h["void_ratio_lower"]
-    loaded = np.isfinite(gap) & (h["top_force"] >= ss.LOADED * np.nanmax(h["top_force"]))
+    loaded = np.isfinite(gap) & (h["top_force"] >= LOADED * np.nanmax(h["top_force"]))
     assert got["upper_minus_lower_void_ratio"] == gap[loaded].max()
     assert got["final_upper_minus_lower_void_ratio"] == gap[loaded][-1]
-    assert "upper_share_first_breaks" not in ss.source_figures(open_run(tiny.unbreakable))
+    assert "upper_share_first_breaks" not in STUDIES["oedometer"].findings_figures(
+        open_run(tiny.unbreakable))
     assert set(got) <= set(member_figures(tiny.crushable))
