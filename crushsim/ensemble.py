@@ -78,7 +78,7 @@ def run_member(job: dict) -> dict:
     recorded = not sample.is_file()
     start = time.perf_counter()
     failure = ensure_sample(job["toml"]["crushable"], sample, job["name"])
-    if recorded:  # a sample recorded earlier: its time is in the earlier ensemble.json
+    if recorded:  # recorded now (one an earlier call recorded keeps that call's time)
         member["sample_seconds"] = time.perf_counter() - start
     if failure:  # this sample fails, not the ensemble
         return {**member, "skipped": False,

@@ -295,7 +295,7 @@ def _names(protocol: str, by_study: dict, ensembles: dict) -> list[str]:
 
 
 def _listed(name: str, runs: dict, ensembles: dict) -> str:
-    what = (["twins"] if name in runs else []) + (
+    what = (["one sample"] if name in runs else []) + (
         [f"ensemble of {ensembles[name]['statistics']['completed_members']}"]
         if name in ensembles else [])
     return f"{name} ({', '.join(what)})"
