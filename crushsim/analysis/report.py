@@ -143,19 +143,26 @@ def breakage_summary(rf: RunFile) -> dict:
 
 def packing_summary(rf: RunFile) -> dict:
     """Porosity and void ratio of the last snapshot (the layer from y = 0 up to its surface, the
-    median top of its highest 5 % of disks, whole and by lower and upper half, exact areas; a
-    structure inside the layer counts as void) and coordination with and without rattlers."""
+    median top of its highest 5 % of disks, across the box, or the region the study's record
+    names, e.g. inside the moving walls of the biaxial test; whole and by lower and upper half,
+    exact areas; a structure inside the layer counts as void) and coordination with and
+    without rattlers."""
     if rf.snapshots == 0:
         return {}
     snap = read_snapshot(rf.path, -1)
     x, y, r = snap["x"], snap["y"], snap["r"]
-    width = rf.scenario.box.width
-    surface = float(np.median(np.sort(y + r)[-max(len(r) // 20, 1):]))  # the top 5 %
-    top = min(surface, float((y + r).max()))
+    region = STUDIES[rf.protocol].region
+    if region is not None:
+        left, right, bottom, top = region(rf, snap)
+    else:
+        surface = float(np.median(np.sort(y + r)[-max(len(r) // 20, 1):]))  # the top 5 %
+        left, right, bottom, top = 0.0, rf.scenario.box.width, 0.0, min(surface,
+                                                                         float((y + r).max()))
+    width, mid = right - left, 0.5 * (bottom + top)
     out = {"surface": top}
-    for name, (y0, y1) in {"whole": (0.0, top), "lower": (0.0, top / 2),
-                           "upper": (top / 2, top)}.items():
-        solid = geometry.disk_area_in_rect(x, y, r, 0.0, width, y0, y1).sum()
+    for name, (y0, y1) in {"whole": (bottom, top), "lower": (bottom, mid),
+                           "upper": (mid, top)}.items():
+        solid = geometry.disk_area_in_rect(x, y, r, left, right, y0, y1).sum()
         area = width * (y1 - y0)
         out[f"porosity_{name}"] = geometry.porosity(solid, area)
         out[f"void_ratio_{name}"] = geometry.void_ratio(solid, area)

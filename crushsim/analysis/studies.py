@@ -49,6 +49,10 @@ class Study:
     #: test, labelled ``compression_label``; None for the other studies
     compression: Callable | None = None
     compression_label: str = ""
+    #: region(run, snapshot) -> (x0, x1, y0, y1): where its packing is measured, None for the
+    #: layer from y = 0 up to its surface across the box's width; a study whose walls move
+    #: sideways says where they are
+    region: Callable | None = None
 
 
 def _events(run) -> dict:
@@ -139,6 +143,14 @@ def _biaxial_summary(run) -> dict:
             "phi_deg": math.degrees(math.asin((s1 - s3) / (s1 + s3)))}
 
 
+def _biaxial_headlines(run, summary: dict) -> dict:
+    """The friction angle at the peak; the isotropic test (no shear) has no peak to speak of:
+    its void ratio at the end instead."""
+    if run.scenario.biaxial.axial_strain == 0:
+        return {"final_void_ratio": float(run.last_stage["void_ratio"][-1])}
+    return {"phi_deg": summary["phi_deg"]}
+
+
 def _biaxial_findings(run) -> dict:
     steps = _first_break_steps(run)
     if not len(steps):
@@ -154,6 +166,14 @@ def _isotropic_compression(run):
         return np.zeros(0), np.zeros(0)
     h = run.last_stage
     return 0.5 * (np.asarray(h["sigma_xx"]) + np.asarray(h["sigma_yy"])), h["void_ratio"]
+
+
+def _biaxial_region(run, snap) -> tuple[float, float, float, float]:
+    """Inside the walls of the last snapshot: the side walls move with the confining servo."""
+    seg = np.asarray(snap["walls"], dtype=float).reshape(-1, 4)
+    vertical = np.isclose(seg[:, 0], seg[:, 2])
+    sides, ends = seg[vertical, 0], seg[~vertical][:, [1, 3]].mean(axis=1)
+    return float(sides.min()), float(sides.max()), float(ends.min()), float(ends.max())
 
 
 # --- field studies ---------------------------------------------------------------------------
@@ -231,12 +251,12 @@ STUDIES: dict[str, Study] = {s.protocol: s for s in (
           _friction_figures("mobilised friction")),
     Study("biaxial", "Biaxial compression",
           Axis("axial_strain", "axial strain [-]"), Axis("deviator", "deviator stress [kPa]", 1e-3),
-          "axial_speed", _biaxial_summary, lambda run, s: {"phi_deg": s["phi_deg"]},
+          "axial_speed", _biaxial_summary, _biaxial_headlines,
           (("peak deviator stress [kPa]", ("study", "peak_deviator"), 1e-3),
            ("mobilised friction angle at the peak [deg]", ("study", "phi_deg"), 1.0),
            ("axial strain at the peak", ("study", "axial_strain_at_peak"), 1.0)),
           findings_figures=_biaxial_findings, compression=_isotropic_compression,
-          compression_label="mean stress [kPa]"),
+          compression_label="mean stress [kPa]", region=_biaxial_region),
     Study("pile", "Driven pile",
           Axis("penetration", "penetration [cm]", 1e2), Axis("pile_force", "pile resistance [kN]",
                                                              1e-3),

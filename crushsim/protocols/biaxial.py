@@ -154,6 +154,7 @@ def load(sim: Simulation) -> None:
         vmax = cfg.servo_max_speed.per_second(sim.dt0)
         for body, axis in SERVOS.items():  # a resumed sample: the servos as prepare left them
             sim.set_servo(body, axis, 0.0, vmax, cfg.servo_gain)
+        sim.snapshot()  # the state the twin starts from: the grading's reference
         compress(sim, test)
         return
     sigma3 = cfg.confining_stress

@@ -109,3 +109,16 @@ def test_the_oedometer_figures_are_those_of_its_history_and_breaks(tiny):
     assert "upper_share_first_breaks" not in STUDIES["oedometer"].findings_figures(
         open_run(tiny.unbreakable))
     assert set(got) <= set(member_figures(tiny.crushable))
+
+
+def test_the_packing_of_a_biaxial_test_is_measured_inside_its_moving_walls():
+    from types import SimpleNamespace
+
+    from crushsim.analysis.studies import STUDIES
+
+    # a box narrowed to 4 cm (x from 0.5 to 4.5 cm) and 6 cm tall, as the servos leave it
+    walls = np.array([[0.005, 0.0, 0.005, 0.08], [0.045, 0.0, 0.045, 0.08],
+                      [-0.01, 0.0, 0.06, 0.0], [-0.01, 0.06, 0.06, 0.06]])
+    region = STUDIES["biaxial"].region(SimpleNamespace(), {"walls": walls})
+    assert region == pytest.approx((0.005, 0.045, 0.0, 0.06))
+    assert STUDIES["oedometer"].region is None  # the box's width, up to the surface
