@@ -56,7 +56,12 @@ def about_relative(r: float) -> tuple[float, float]:
 FINDINGS: tuple[Finding, ...] = (
     # --- oedometer -------------------------------------------------------------------------
     Finding("oedometer", "oedometer", "crushing starts between 2e4 and 3e4 N of applied force",
-            "first_break_top_force", "crushable", (2e4, 3e4), 1e-3, "kN"),
+            "first_break_top_force", "crushable", (2e4, 3e4), 1e-3, "kN",
+            compared="the platen force at the first break"),
+    Finding("oedometer", "oedometer", "crushing starts (the yield of the void-ratio curve) "
+            "between 2e4 and 3e4 N", "yield_stress", "crushable", (4e5, 6e5), 1e-3, "kPa",
+            compared="the yield of e against log stress (the two-segment fit) on the 5-cm "
+            "platen: 2e4 to 3e4 N is 400 to 600 kPa"),
     Finding("oedometer", "oedometer", "the upper half's void ratio is always below the lower "
             "half's", "upper_minus_lower_void_ratio", "crushable", (-INF, 0.0),
             compared="the largest e_upper - e_lower once the top force passes a tenth of its "
@@ -91,7 +96,11 @@ FINDINGS: tuple[Finding, ...] = (
             "final_fractal_dimension", "crushable", about(1.06)),
     # --- biaxial ---------------------------------------------------------------------------
     Finding("biaxial", "biaxial_isotropic", "in isotropic compression crushing starts between "
-            "5e5 and 6e5 Pa", "first_break_mean_stress", "crushable", (5e5, 6e5), 1e-3, "kPa"),
+            "5e5 and 6e5 Pa", "first_break_mean_stress", "crushable", (5e5, 6e5), 1e-3, "kPa",
+            compared="the mean stress at the first break"),
+    Finding("biaxial", "biaxial_isotropic", "... then a normal compression line",
+            "isotropic_yield_stress", "crushable", (5e5, 6e5), 1e-3, "kPa",
+            compared="the yield of e against log mean stress (the two-segment fit)"),
     Finding("biaxial", "biaxial_100kPa", "no crushing at sigma3 = 1e5 Pa", "n_broken",
             "crushable", (0.0, 0.5)),
     Finding("biaxial", "biaxial_100kPa", "friction angle about 27 deg at 1e5 Pa", "phi_deg",

@@ -152,12 +152,16 @@ def _biaxial_headlines(run, summary: dict) -> dict:
 
 
 def _biaxial_findings(run) -> dict:
+    out = {}
+    stress, e = _isotropic_compression(run)
+    if len(stress) >= 6:  # the isotropic test: the yield of its e - log stress curve
+        out["isotropic_yield_stress"] = strength.yield_point(stress, e)["stress"]
     steps = _first_break_steps(run)
-    if not len(steps):
-        return {}
-    h = run.history
-    mean_stress = 0.5 * (np.asarray(h["sigma_xx"]) + np.asarray(h["sigma_yy"]))
-    return {"first_break_mean_stress": float(np.interp(steps.min(), h["step"], mean_stress))}
+    if len(steps):
+        h = run.history
+        mean_stress = 0.5 * (np.asarray(h["sigma_xx"]) + np.asarray(h["sigma_yy"]))
+        out["first_break_mean_stress"] = float(np.interp(steps.min(), h["step"], mean_stress))
+    return out
 
 
 def _isotropic_compression(run):
