@@ -80,12 +80,13 @@ $(RESULTS)/.done/%.unbreakable: scenarios/%.toml $(RESULTS)/$$(or $$(SAMPLE_OF_$
 .PRECIOUS: $(RESULTS)/%_sample.h5
 
 # --- ensembles of the laboratory studies: `make ensembles`, then `make report` shows them ---------
-# Samples per study, sized for about an hour on two cores from the cost of a member (a sample
-# and both twins): 24 s of one core for the oedometer, 13 s of twins plus the sample for the
-# high direct shear (docs/ensembles.md); the others from the README's make all run times
-# (biaxial runs under 130 s, the crushable ring shear 330 s), not measured as ensembles. 6 is
-# the fewest samples for which the sign-flip test can resolve an effect. Not yet run as a
-# whole: its wall time is unmeasured.
+# Samples per study. These counts took 2 h 23 min of wall time on this 2-core machine
+# (docs/ensembles.md, 2026-12-16), beside other runs on the same cores. Per member (a sample
+# and both twins, one core): oedometer 17 s, direct shear 32 s and 45 s at 1.6e4 and 3e4 N,
+# biaxial 92, 297 and 404 s at 1e5, 5e5 and 10e5 Pa, isotropic 49 s, ring shear 1,300 s.
+# The biaxial tests at 5e5 and 10e5 Pa and the ring shear alone need more than an hour at 6
+# samples, the fewest at which the paired test can resolve an effect: "about an hour" waits
+# for cheaper crushed beds (a larger timestep after breaks).
 ENSEMBLE_SAMPLES := oedometer:24 direct_shear:16 direct_shear_high:16 biaxial_100kPa:8 \
 	biaxial_500kPa:8 biaxial_1000kPa:8 biaxial_isotropic:8 ring_shear:6
 WORKERS ?= 2

@@ -348,7 +348,8 @@ def _source_part(doc: Document, protocol: str, rows: list[dict]) -> None:
     doc.para("Each finding of the source study (Lobo-Guerrero's PFC2D study of this breakage "
              "model) as a band of values, against the 95 % interval of our ensemble's mean: "
              "reproduced when the interval lies inside the band, not reproduced when it misses "
-             "the band, not resolved when it straddles an edge; a single run decides nothing "
+             "the band, not resolved when it straddles an edge or rests on fewer than 6 "
+             "samples; a single run decides nothing "
              "('one sample'). 'About X' is X +- 15 %, a relative effect of about r is r +- 10 "
              "points.")
     doc.table(*source_study.table(rows))

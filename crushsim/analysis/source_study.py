@@ -15,7 +15,8 @@ How a band is drawn from the source's words (one rule for all):
 
 The verdict compares the 95 % interval of the ensemble's mean with the band: **reproduced** when
 the interval lies inside it, **not reproduced** when the interval misses it entirely, and **not
-resolved** (at this sample count) when the interval straddles an edge. A scenario with one run
+resolved** (at this sample count) when the interval straddles an edge or rests on fewer than
+``MIN_SAMPLES`` (6) completed members. A scenario with one run
 and no ensemble gets "one sample" and says on which side of the band its value falls: one run
 of a chaotic sample decides nothing.
 """
@@ -29,6 +30,9 @@ from pathlib import Path
 
 
 INF = math.inf
+#: the fewest completed members a verdict rests on: an interval from fewer is no interval, and
+#: six is where the paired sign-flip test can first reject at 5 %
+MIN_SAMPLES = 6
 
 
 @dataclass(frozen=True)
@@ -213,8 +217,8 @@ def compare(folder: Path) -> list[dict]:
         stats = ensemble and ensemble["statistics"]["figures"].get(f.figure)
         if stats:
             row["mean"], row["low"], row["high"], row["n"] = _interval(stats, f.of)
-            row["verdict"] = (verdict(row["low"], row["high"], f.band) if row["n"] >= 2
-                              else NOT_RESOLVED)
+            row["verdict"] = (verdict(row["low"], row["high"], f.band) if row["n"] >= MIN_SAMPLES
+                              else f"{NOT_RESOLVED} ({row['n']} samples)")
             row["source"] = f"ensemble of {ensemble['statistics']['completed_members']}"
             rows.append(row)
             continue
