@@ -27,7 +27,8 @@ def series(k_a, k_b):
 
 
 #: ``series`` lifted over arrays (the stiffness of each disk against the stiffest body)
-series_of = numba.vectorize(["float64(float64, float64)"], cache=True)(series.py_func)
+series_of = numba.vectorize(["float64(float64, float64)"], cache=True)(
+    getattr(series, "py_func", series))  # (the plain function with NUMBA_DISABLE_JIT)
 
 
 @jit

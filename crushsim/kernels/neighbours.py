@@ -66,7 +66,8 @@ def min_image(dx, period):
 
 
 #: ``min_image`` lifted over arrays
-min_image_of = numba.vectorize(["float64(float64, float64)"], cache=True)(min_image.py_func)
+min_image_of = numba.vectorize(["float64(float64, float64)"], cache=True)(
+    getattr(min_image, "py_func", min_image))  # (the plain function with NUMBA_DISABLE_JIT)
 
 
 @jit
