@@ -203,11 +203,14 @@ def summarize(rf: RunFile, cutoff: float) -> dict:
 def headlines(path: Path) -> dict[str, float]:
     """The study's headline figures of one run file (the error study's and a sweep's columns)."""
     rf = open_run(path)
-    study = study_summary(rf)
+    return _headlines(rf, study_summary(rf))
+
+
+def _headlines(rf: RunFile, study: dict) -> dict[str, float]:
     out = dict(STUDIES[rf.protocol].headlines(rf, study)) if study else {}
     if rf.scenario.breakage is not None and rf.snapshots:
         out["final_fractal_dimension"] = grading.fractal_fit(
-            material_radii(read_snapshot(path, -1))).D
+            material_radii(read_snapshot(rf.path, -1))).D
     return out
 
 
@@ -217,7 +220,8 @@ def member_figures(path: Path, cutoff: float = grading.HARDIN_CUTOFF) -> dict[st
     has its paired difference), and the figures the source comparison tests
     (``analysis.source_study``, from the study's record)."""
     rf = open_run(path)
-    out = headlines(path)
+    study = study_summary(rf)  # once: the headlines and the findings' figures both need it
+    out = _headlines(rf, study)
     out["n_broken"] = float(rf.run.get("n_broken", 0))
     if rf.snapshots >= 2:
         r0 = material_radii(read_snapshot(path, 0))
@@ -227,7 +231,7 @@ def member_figures(path: Path, cutoff: float = grading.HARDIN_CUTOFF) -> dict[st
     for key in ("porosity_whole", "coordination"):
         if key in packing:
             out[key] = float(packing[key])
-    return out | (STUDIES[rf.protocol].findings_figures(rf) if study_summary(rf) else {})
+    return out | (STUDIES[rf.protocol].findings_figures(rf) if study else {})
 
 
 # --- figures ----------------------------------------------------------------------------------
