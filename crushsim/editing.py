@@ -13,7 +13,7 @@ import numpy as np
 from crushsim.kernels import layout as L
 from crushsim.kernels.disks import disk_mass
 from crushsim.kernels.neighbours import min_image_of, relabel_pairs
-from crushsim.state import add_body, allocate_bonds, delete_disks, grow_disks, remove_body
+from crushsim.state import add_body, delete_disks, grow_disks, remove_body
 
 
 class Editing:
@@ -106,10 +106,13 @@ class Editing:
     def bond(self, disk_ids: np.ndarray, normal_strength: float, shear_strength: float,
              gap: float) -> int:
         """Bond every pair of the disks ``disk_ids`` whose surfaces are less than ``gap`` (m)
-        apart (or overlap); returns the number of bonds. The bond arrays are made here: a scene
-        that never bonds has none."""
-        d, c = self.disks, self.contacts
-        allocate_bonds(c)
+        apart (or overlap); returns the number of bonds. The bond columns are made here: a scene
+        that never bonds has none; under ``[contact] bonds = "none"`` nothing is bonded."""
+        if self.sc.contact.bonds == "none":
+            return 0
+        d = self.disks
+        self.use_bonds()
+        c = self.contacts
         self.rebuild()
         n = d.n
         pick = np.isin(d.ids[:n], disk_ids)

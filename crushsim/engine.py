@@ -8,9 +8,10 @@ protocol check. Python runs once per chunk, never per step.
 Energy budget (J), sampled with every history row at the last step of the chunk:
 
     E_kin + E_strain + D_friction + D_damping + D_viscous + D_bonds + D_breakage + D_edits
-        - W_boundary - W_gravity = E_0
+        + D_rolling - W_boundary - W_gravity = E_0
 
-E_0 is the kinetic plus strain energy at the start; D_bonds the spring energy released by
+E_0 is the kinetic plus strain energy at the start (E_strain: normal, shear and rolling
+springs); D_rolling what rolling slip dissipated (under [contact] rolling = "spring"); D_bonds the spring energy released by
 contact bonds as they broke; D_breakage the kinetic and strain energy that breakage took out
 (the removed mass, the parent's contacts); D_edits what construction steps took out (deleting
 disks or a wall, lifting the wheel out). W_boundary includes the work of the force and the
@@ -36,7 +37,7 @@ from crushsim.kernels.neighbours import relabel_pairs
 from crushsim.kernels.step import advance, rebuild
 from crushsim.scenario import Scenario
 from crushsim.state import (Contacts, Disks, Walls, grow_pairs, grow_wall_pairs, make_contacts,
-                            permute_disks)
+                            permute_disks, widen_history)
 
 
 PARALLEL_MIN_DISKS = 2000  # measured on the B1 bed: 1 thread wins below ~1800 disks (README)
@@ -212,6 +213,7 @@ class Simulation(Editing):
         p[L.GY] = -sc.gravity.g if sc.gravity is not None else 0.0
         p[L.ALPHA] = sc.damping.alpha if sc.damping is not None else 0.0
         p[L.BETA_N] = sc.viscous.beta_n if sc.viscous is not None else 0.0
+        self._set_models()
         p[L.SKIN] = sc.numerics.skin_over_radius * float(self.disks.radius[: self.disks.n].mean())
         p[L.MAX_OVERLAP] = sc.numerics.max_overlap_over_radius
         p[L.PERIOD] = sc.box.width if sc.periodic is not None else 0.0
@@ -228,6 +230,23 @@ class Simulation(Editing):
         self.set_threads()
         self.iparams[L.SERVO_ON] = int(self.walls.servo_axis.any())  # a resumed state's servos
         self.iparams[L.CYCLIC_ON] = int((self.walls.cycle[:, 2] > 0).any())
+
+    def _set_models(self) -> None:
+        """The contact sub-models of [contact] as kernel codes, with the history columns they
+        need; bonds count as on once the scene has them (``use_bonds``)."""
+        sc, p, ip = self.sc, self.params, self.iparams
+        models = L.MODELS
+        ip[L.DAMPING_MODEL] = models["damping"][sc.contact.damping_model(sc.viscous)]
+        ip[L.ROLLING_MODEL] = models["rolling"][sc.contact.rolling]
+        ip[L.BONDS_MODEL] = L.BONDS_CONTACT if self.contacts.bonded else L.BONDS_NONE
+        p[L.MU_ROLL] = sc.contact.rolling_friction
+        p[L.K_ROLL] = sc.contact.rolling_stiffness
+        widen_history(self.contacts, L.hist_width(ip[L.ROLLING_MODEL], ip[L.BONDS_MODEL]))
+
+    def use_bonds(self) -> None:
+        """Switch the bond sub-model on: the history gets its bond columns (all unbonded)."""
+        self.iparams[L.BONDS_MODEL] = L.BONDS_CONTACT
+        widen_history(self.contacts, L.hist_width(self.iparams[L.ROLLING_MODEL], L.BONDS_CONTACT))
 
     def set_servo(self, body: str, axis: tuple[float, float], force: float, max_speed: float,
                   gain: float) -> None:
@@ -282,13 +301,8 @@ class Simulation(Editing):
 
     def rebuild(self) -> None:
         """Rebuild the neighbour lists now (after a wall or disk was placed by hand)."""
-        d, w, c = self.disks, self.walls, self.contacts
         while True:
-            code, needed = rebuild(d.n, d.pos, d.radius, d.kn, d.ks, d.mu, d.pos_ref, w.n, w.seg,
-                                   w.disp, w.disp_ref, c.rowptr, c.col, c.fs, c.fn, c.bn, c.bs,
-                                   c.kn_p, c.ks_p, c.mu_p, c.wp_count, c.wp_disk, c.wp_wall,
-                                   c.wp_fs, c.wp_fn, self.params[L.SKIN], self.params[L.PERIOD],
-                                   self.iparams)
+            code, needed = rebuild(self.disks.n, *self._bundles(), self.params, self.iparams)
             if code == L.DONE:
                 self.iparams[L.REBUILDS] += 1
                 return
@@ -320,15 +334,18 @@ class Simulation(Editing):
         else:
             grow_wall_pairs(self.contacts, needed)
 
+    def _bundles(self) -> tuple[L.DiskArrays, L.WallArrays, L.PairArrays]:
+        """The state arrays as the kernels take them (made afresh: arrays grow)."""
+        return (self.disks.kernel_arrays(), self.walls.kernel_arrays(),
+                self.contacts.kernel_arrays())
+
     def mechanical_energy(self) -> float:
         """Kinetic energy of the current velocities plus the energy in the contact springs, J."""
-        d, w, c = self.disks, self.walls, self.contacts
+        d = self.disks
         n = d.n
         kinetic = 0.5 * float((d.mass[:n] * (d.vel[:n] ** 2).sum(axis=1)).sum()
                               + (d.inertia[:n] * d.spin[:n] ** 2).sum())
-        return kinetic + strain_energy(n, d.pos, d.radius, d.kn, d.ks, c.rowptr, c.col, c.fs, c.bn,
-                                       int(c.wp_count[0]), c.wp_disk, c.wp_wall, c.wp_fs, w.seg,
-                                       w.kn, w.ks, self.params[L.PERIOD])
+        return kinetic + strain_energy(n, *self._bundles(), self.params, self.iparams)
 
     # --- checkpoint state ------------------------------------------------------------------------
     def keep(self, name: str, obj):
@@ -389,7 +406,7 @@ class Simulation(Editing):
 
     # --- the loop -------------------------------------------------------------------------------
     def _advance(self, n_steps: int) -> None:
-        d, w, c = self.disks, self.walls, self.contacts
+        d = self.disks
         if self.e0 is None:
             self.e0 = self.mechanical_energy()
         remaining = n_steps
@@ -398,15 +415,8 @@ class Simulation(Editing):
                 self.iparams[L.DRIVEN] = int(np.flatnonzero(d.ids[: d.n] == self.driven_id)[0])
             t0 = time.perf_counter()
             self.iparams[L.STEP0] = self.step
-            done, code, info = advance(
-                remaining, d.n, d.pos, d.vel, d.spin, d.force, d.torque, d.radius, d.mass,
-                d.inertia, d.kn, d.ks, d.mu, d.coord, d.wcoord, d.pmax, d.pdir, d.strength,
-                d.born, d.util, d.pos_ref, w.n, w.seg, w.kn, w.ks, w.mu,
-                w.body, w.force, w.vel, w.disp, w.disp_ref, w.servo_axis, w.servo_force,
-                w.servo_vmax, w.cycle, c.rowptr, c.col, c.fs, c.fn, c.bn, c.bs, c.kn_p,
-                c.ks_p, c.mu_p, c.wp_count, c.wp_disk, c.wp_wall, c.wp_fs, c.wp_fn, self.params,
-                self.iparams, self.energy, self.sample,
-            )
+            done, code, info = advance(remaining, d.n, *self._bundles(), self.params,
+                                       self.iparams, self.energy, self.sample)
             self.kernel_seconds += time.perf_counter() - t0
             self.particle_steps += done * d.n
             self.step += done
@@ -537,7 +547,7 @@ class Simulation(Editing):
         e = {
             "e_kin": s[L.E_KIN_TRANS] + s[L.E_KIN_ROT],
             "e_kin_rot": s[L.E_KIN_ROT],
-            "e_strain": s[L.E_STRAIN_N] + s[L.E_STRAIN_S],
+            "e_strain": s[L.E_STRAIN_N] + s[L.E_STRAIN_S] + s[L.E_STRAIN_R],
             "w_boundary": s[own + L.W_BOUNDARY],
             "w_gravity": s[own + L.W_GRAVITY],
             "d_friction": s[own + L.D_FRICTION],
@@ -548,8 +558,10 @@ class Simulation(Editing):
         e["d_bonds"] = s[own + L.D_BONDS]
         e["d_breakage"] = self.d_breakage
         e["d_edits"] = self.d_edits
+        if self.iparams[L.ROLLING_MODEL] != L.ROLLING_NONE:  # a column only where it can be > 0
+            e["d_rolling"] = s[own + L.D_ROLLING]
         held = (e["e_kin"] + e["e_strain"] + e["d_friction"] + e["d_damping"] + e["d_viscous"]
-                + e["d_bonds"] + e["d_breakage"] + e["d_edits"])
+                + e["d_bonds"] + e["d_breakage"] + e["d_edits"] + e.get("d_rolling", 0.0))
         supplied = e0 + e["w_boundary"] + e["w_gravity"]
         scale = e0 + abs(e["w_boundary"]) + abs(e["w_gravity"])
         e["energy_error"] = (held - supplied) / scale if scale > 0 else 0.0

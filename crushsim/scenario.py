@@ -15,6 +15,10 @@ the defaults; a protocol table ([oedometer]) is required exactly when run.protoc
     [gravity]   g = 9.8 [m/s^2], acting in -y
     [damping]   alpha in [0, 1) = 0.7 (local non-viscous damping, F -= alpha*|F|*sign(v))
     [viscous]   beta_n in [0, 1) = 0.05 (normal dashpot, fraction of critical damping)
+    [contact]   one sub-model per mode: normal = "linear"; tangential = "coulomb"; damping =
+                "viscous" | "none" (default: "viscous" with a [viscous] table); rolling = "none"
+                | "spring" (rolling_friction = 0.1, rolling_stiffness = 1.0: k_r = 1.0 k_s r^2);
+                bonds = "contact" | "none" (the pavement's asphalt bonds)
     [breakage]  sigma_ref = 3e6 [Pa], r_ref = 1e-3 [m], size_exponent = 1, weibull_modulus (optional),
                 max_coordination = 3, count_walls = true, check_every = 1, fragment_delay = 100
                 [steps], min_radius_over_radius = 0.4, conserve_mass = false, mass_scaling = false
@@ -184,6 +188,33 @@ class Damping:
 class Viscous:
     """[viscous]: viscous dashpot on the normal contact force; left out means none."""
     beta_n: float = _key("normal dashpot, fraction of critical damping", 0.05, ge=0.0, lt=1.0)
+
+
+@dataclass(frozen=True)
+class Contact:
+    """[contact]: the contact law as one named sub-model per physical mode."""
+    normal: str = _key("normal law: 'linear' (a spring, no tension)", "linear",
+                       choices=("linear",))
+    tangential: str = _key("tangential law: 'coulomb' (an incremental spring capped at mu fn)",
+                           "coulomb", choices=("coulomb",))
+    damping: str | None = _key(
+        "contact damping: 'viscous' (the [viscous] normal dashpot) or 'none'; left out: "
+        "'viscous' where the file has a [viscous] table, 'none' otherwise", None,
+        choices=("none", "viscous"))
+    rolling: str = _key("rolling resistance: 'none' or 'spring' (an elastic-plastic rolling "
+                        "spring)", "none", choices=("none", "spring"))
+    rolling_friction: float = _key(
+        "rolling friction mu_r: the rolling moment is capped at mu_r * rolling radius * fn",
+        0.1, ge=0.0)
+    rolling_stiffness: float = _key(
+        "rolling stiffness k_r = rolling_stiffness * k_s * (rolling radius)^2", 1.0, gt=0.0)
+    bonds: str = _key("contact bonds: 'contact' (where a study makes them: the pavement's "
+                      "asphalt) or 'none' (the study's bonds are left out)", "contact",
+                      choices=("none", "contact"))
+
+    def damping_model(self, viscous: "Viscous | None") -> str:
+        """The damping sub-model in force: the key, or what the [viscous] table implies."""
+        return self.damping or ("viscous" if viscous is not None else "none")
 
 
 @dataclass(frozen=True)
@@ -416,6 +447,7 @@ class Scenario:
     gravity: Gravity | None = _table("mode", "gravity; left out means none")
     damping: Damping | None = _table("mode", "local damping; left out means none")
     viscous: Viscous | None = _table("mode", "viscous contact damping; left out means none")
+    contact: Contact = _table("settings", "the contact sub-models", Contact)
     breakage: Breakage | None = _table("mode", "disk breakage; left out means unbreakable")
     periodic: Periodic | None = _table("mode", "periodic x axis; left out means walls only")
     numerics: Numerics = _table("settings", "timestep and stability limits", Numerics)
@@ -570,6 +602,9 @@ def _check(sc: Scenario) -> None:
     if proto == "oedometer" and sc.oedometer.stop_force is None and sc.oedometer.stop_strain is None:
         raise _Problem("[oedometer] has no stop condition: give stop_force (N) or "
                        "stop_strain (axial strain in (0, 1)), or both")
+    if sc.contact.damping == "none" and sc.viscous is not None:
+        raise _Problem("[contact] damping = 'none' but the file has a [viscous] table (a normal "
+                       "dashpot); remove [viscous] or set [contact] damping = 'viscous'")
     if proto == "ring_shear" and sc.periodic is None:
         raise _Problem("run.protocol = 'ring_shear' needs a [periodic] table (the strip is "
                        "periodic in x); add [periodic]")

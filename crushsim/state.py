@@ -22,17 +22,19 @@ servo_force, servo_vmax``; cyclic loading ``cycle`` (B, 6): axis x, y (unit, int
 speed (m/s, 0 = off), upper and lower force (N) and the current direction (+1 loading along the
 axis, -1 unloading); ``body_names`` (B,).
 
-Contacts (``Contacts``): the half pair list in CSR rows (``rowptr`` (C+1,), ``col``) with the
-shear force ``fs`` and elastic normal force ``fn`` of each pair; disk-wall pairs ``wp_disk,
-wp_wall, wp_fs, wp_fn`` with their count in ``wp_count[0]``. Contact bonds: ``bn, bs`` the
-normal (tensile) and shear strength of each pair's bond, N, 0 for an unbonded pair; both are
-empty (length 0) in a scene without bonds, which is how the kernels know to skip them.
+Contacts (``Contacts``): the half pair list in CSR rows (``rowptr`` (C+1,), ``col``), each pair's
+history row ``hist[k]`` (columns kernels.layout.H_*: shear force, elastic normal force, and, when
+the scene's sub-models need them, the rolling moment and the bond strengths) and its materials
+``mat[k]`` (layout.M_*, derived at each rebuild); disk-wall pairs ``wp_disk, wp_wall, wp_hist``
+with their count in ``wp_count[0]``. ``fs``, ``fn``, ``bn``, ``bs``, ``wp_fs``, ``wp_fn`` are
+views of the history columns by name.
 """
 
 from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+import crushsim.kernels.layout as L
 from crushsim.kernels.disks import THICKNESS, disk_mass  # noqa: F401 (THICKNESS: for importers)
 
 
@@ -75,6 +77,9 @@ class Disks:
     def arrays(self) -> dict[str, np.ndarray]:
         """Every per-disk array by field name."""
         return {k: v for k, v in vars(self).items() if isinstance(v, np.ndarray)}
+
+    def kernel_arrays(self) -> L.DiskArrays:
+        return L.DiskArrays(*(getattr(self, name) for name in L.DiskArrays._fields))
 
 
 def make_disks(x, y, r, density, kn, ks, mu, spare=0.0) -> Disks:
@@ -128,6 +133,9 @@ class Walls:
     def n(self) -> int:
         return self.seg.shape[0]
 
+    def kernel_arrays(self) -> L.WallArrays:
+        return L.WallArrays(*(getattr(self, name) for name in L.WallArrays._fields))
+
     def body_index(self, name: str) -> int:
         return self.body_names.index(name)
 
@@ -165,35 +173,80 @@ def make_walls(bodies: dict[str, list[tuple[float, float, float, float]]], kn, k
 class Contacts:
     rowptr: np.ndarray
     col: np.ndarray
-    fs: np.ndarray
-    fn: np.ndarray
-    kn_p: np.ndarray
-    ks_p: np.ndarray
-    mu_p: np.ndarray
+    hist: np.ndarray  # (pair capacity, width) history rows, columns layout.H_*
+    mat: np.ndarray  # (pair capacity, N_MAT) materials, columns layout.M_*
     wp_count: np.ndarray
     wp_disk: np.ndarray
     wp_wall: np.ndarray
-    wp_fs: np.ndarray
-    wp_fn: np.ndarray
-    bn: np.ndarray
-    bs: np.ndarray
+    wp_hist: np.ndarray  # (wall-pair capacity, width), the same columns as hist
+
+    @property
+    def width(self) -> int:
+        """History columns allocated (kernels.layout.hist_width)."""
+        return self.hist.shape[1]
 
     @property
     def bonded(self) -> bool:
-        """Whether this scene has contact bonds (the bond arrays are allocated)."""
-        return self.bn.shape[0] > 0
+        """Whether this scene has contact bonds (the bond columns are allocated)."""
+        return self.width > L.H_BS
+
+    def kernel_arrays(self) -> L.PairArrays:
+        return L.PairArrays(*(getattr(self, name) for name in L.PairArrays._fields))
+
+    # the history columns by name (views: writing to them writes the history)
+    fs = property(lambda self: self.hist[:, L.H_FS])
+    fn = property(lambda self: self.hist[:, L.H_FN])
+    mr = property(lambda self: self.hist[:, L.H_MR])
+    bn = property(lambda self: self.hist[:, L.H_BN])
+    bs = property(lambda self: self.hist[:, L.H_BS])
+    wp_fs = property(lambda self: self.wp_hist[:, L.H_FS])
+    wp_fn = property(lambda self: self.wp_hist[:, L.H_FN])
+
+    def named_arrays(self) -> dict[str, np.ndarray]:
+        """The lists with each history and material column as an array of its own name, as
+        saved states store them (``contacts_from_arrays`` reads them back)."""
+        out = {"rowptr": self.rowptr, "col": self.col, "wp_count": self.wp_count,
+               "wp_disk": self.wp_disk, "wp_wall": self.wp_wall}
+        for name, column in _HIST_NAMES.items():
+            if column < self.width:
+                out[name] = self.hist[:, column]
+                if column < L.H_BN:  # a wall is never bonded
+                    out[f"wp_{name}"] = self.wp_hist[:, column]
+            elif column >= L.H_BN:
+                out[name] = np.zeros(0)  # empty bond arrays: no bonds (as states always said)
+        for name, column in _MAT_NAMES.items():
+            out[name] = self.mat[:, column]
+        return out
 
 
-def make_contacts(disk_capacity: int, pairs_per_disk: int = 8, wall_pairs: int = 64) -> Contacts:
-    """Empty lists with room for ``pairs_per_disk`` pairs a disk and ``wall_pairs`` wall pairs."""
+_HIST_NAMES = {"fs": L.H_FS, "fn": L.H_FN, "mr": L.H_MR, "bn": L.H_BN, "bs": L.H_BS}
+_MAT_NAMES = {"kn_p": L.M_KN, "ks_p": L.M_KS, "mu_p": L.M_MU}
+PAIR_ARRAYS = ("col", "hist", "mat")  # one row per disk-disk pair
+WALL_PAIR_ARRAYS = ("wp_disk", "wp_wall", "wp_hist")  # one row per disk-wall pair
+
+
+def make_contacts(disk_capacity: int, pairs_per_disk: int = 8, wall_pairs: int = 64,
+                  width: int = L.H_FN + 1) -> Contacts:
+    """Empty lists with room for ``pairs_per_disk`` pairs a disk and ``wall_pairs`` wall pairs,
+    ``width`` history columns (kernels.layout.hist_width)."""
     p = max(pairs_per_disk * disk_capacity, 16)
     return Contacts(
         rowptr=np.zeros(disk_capacity + 1, np.int64), col=np.zeros(p, np.int64),
-        fs=np.zeros(p), fn=np.zeros(p), kn_p=np.zeros(p), ks_p=np.zeros(p), mu_p=np.zeros(p),
-        wp_count=np.zeros(1, np.int64),
+        hist=np.zeros((p, width)), mat=np.zeros((p, L.N_MAT)), wp_count=np.zeros(1, np.int64),
         wp_disk=np.zeros(wall_pairs, np.int64), wp_wall=np.zeros(wall_pairs, np.int64),
-        wp_fs=np.zeros(wall_pairs), wp_fn=np.zeros(wall_pairs), bn=np.zeros(0), bs=np.zeros(0),
+        wp_hist=np.zeros((wall_pairs, width)),
     )
+
+
+def widen_history(c: Contacts, width: int) -> None:
+    """Give the history at least ``width`` columns (zero in the new ones): a sub-model that
+    needs them was switched on (bonds made, rolling resistance)."""
+    if width > c.width:
+        for name in ("hist", "wp_hist"):
+            a = getattr(c, name)
+            wide = np.zeros((a.shape[0], width))
+            wide[:, : a.shape[1]] = a
+            setattr(c, name, wide)
 
 
 def _grown(a: np.ndarray, size: int) -> np.ndarray:
@@ -221,16 +274,8 @@ def grow_pairs(c: Contacts, needed: int) -> None:
     size = c.col.shape[0]
     while size < needed:
         size *= 2
-    c.col, c.fs, c.fn = _grown(c.col, size), _grown(c.fs, size), _grown(c.fn, size)
-    c.kn_p, c.ks_p, c.mu_p = _grown(c.kn_p, size), _grown(c.ks_p, size), _grown(c.mu_p, size)
-    if c.bonded:
-        c.bn, c.bs = _grown(c.bn, size), _grown(c.bs, size)
-
-
-def allocate_bonds(c: Contacts) -> None:
-    """Give the pair list its (empty) bond arrays: the scene has bonds from now on."""
-    if not c.bonded:
-        c.bn, c.bs = np.zeros_like(c.fs), np.zeros_like(c.fs)
+    for name in PAIR_ARRAYS:
+        setattr(c, name, _grown(getattr(c, name), size))
 
 
 def grow_wall_pairs(c: Contacts, needed: int) -> None:
@@ -238,8 +283,8 @@ def grow_wall_pairs(c: Contacts, needed: int) -> None:
     size = c.wp_disk.shape[0]
     while size < needed:
         size *= 2
-    c.wp_disk, c.wp_wall = _grown(c.wp_disk, size), _grown(c.wp_wall, size)
-    c.wp_fs, c.wp_fn = _grown(c.wp_fs, size), _grown(c.wp_fn, size)
+    for name in WALL_PAIR_ARRAYS:
+        setattr(c, name, _grown(getattr(c, name), size))
 
 
 def disks_from_arrays(n: int, arrays: dict[str, np.ndarray], spare: float = 0.5) -> Disks:
@@ -262,18 +307,29 @@ def walls_from_arrays(arrays: dict[str, np.ndarray], body_names: list[str]) -> W
 
 
 def contacts_from_arrays(arrays: dict[str, np.ndarray], disk_capacity: int) -> Contacts:
-    """Contacts from saved arrays; row pointers extended to the disks' capacity."""
+    """Contacts from saved arrays (``Contacts.named_arrays``: each history column under its
+    own name); row pointers extended to the disks' capacity."""
     arrays = dict(arrays)
-    for name in ("kn_p", "ks_p", "mu_p"):  # derived: the next rebuild fills them
-        arrays.setdefault(name, np.zeros_like(arrays["fs"]))
-    for name in ("bn", "bs"):
-        arrays.setdefault(name, np.zeros(0))
-    c = Contacts(**{k: np.array(v) for k, v in arrays.items()})
-    n = c.rowptr.shape[0] - 1
-    rowptr = np.full(disk_capacity + 1, c.rowptr[-1], np.int64)
-    rowptr[: n + 1] = c.rowptr
-    c.rowptr = rowptr
-    return c
+    present = [c for name, c in _HIST_NAMES.items() if np.asarray(arrays.get(name, [])).size]
+    width = max(present, default=L.H_FN) + 1
+    n_pairs, n_wall = len(arrays["col"]), len(arrays["wp_disk"])
+    hist, wp_hist = np.zeros((n_pairs, width)), np.zeros((n_wall, width))
+    for name, column in _HIST_NAMES.items():
+        if column < width and np.asarray(arrays.get(name, [])).size:
+            hist[:, column] = arrays[name]
+            if f"wp_{name}" in arrays:
+                wp_hist[:, column] = arrays[f"wp_{name}"]
+    mat = np.zeros((n_pairs, L.N_MAT))  # derived: the next rebuild fills it
+    for name, column in _MAT_NAMES.items():
+        if name in arrays:
+            mat[:, column] = arrays[name]
+    saved = np.asarray(arrays["rowptr"], np.int64)
+    rowptr = np.full(disk_capacity + 1, saved[-1], np.int64)
+    rowptr[: saved.shape[0]] = saved
+    return Contacts(rowptr=rowptr, col=np.array(arrays["col"], np.int64), hist=hist, mat=mat,
+                    wp_count=np.array(arrays["wp_count"], np.int64),
+                    wp_disk=np.array(arrays["wp_disk"], np.int64),
+                    wp_wall=np.array(arrays["wp_wall"], np.int64), wp_hist=wp_hist)
 
 
 def permute_disks(d: Disks, c: Contacts, order: np.ndarray, relabel) -> None:
@@ -289,14 +345,15 @@ def permute_disks(d: Disks, c: Contacts, order: np.ndarray, relabel) -> None:
     n_pairs = relabel(n, new_of, c.rowptr, c.col, rowptr, col, source)
     rowptr[n + 1:] = rowptr[n]
     c.rowptr, c.col = rowptr, col
-    for name in ("fs", "fn") + (("bn", "bs") if c.bonded else ()):
+    for name in PAIR_ARRAYS[1:]:
         a = getattr(c, name)
         a[:n_pairs] = a[source[:n_pairs]]
     n_wp = int(c.wp_count[0])
     disk = new_of[c.wp_disk[:n_wp]]
     by = np.lexsort((c.wp_wall[:n_wp], disk))
     c.wp_disk[:n_wp] = disk[by]
-    for a in (c.wp_wall, c.wp_fs, c.wp_fn):
+    for name in WALL_PAIR_ARRAYS[1:]:
+        a = getattr(c, name)
         a[:n_wp] = a[:n_wp][by]
 
 
@@ -308,8 +365,7 @@ def delete_disks(d: Disks, c: Contacts, gone: np.ndarray, relabel) -> None:
     permute_disks(d, c, np.concatenate([keep, np.flatnonzero(gone)]), relabel)
     rows = np.repeat(np.arange(m), np.diff(c.rowptr[: m + 1]))
     stay = c.col[: c.rowptr[m]] < m
-    per_pair = ("col", "fs", "fn", "kn_p", "ks_p", "mu_p") + (("bn", "bs") if c.bonded else ())
-    for name in per_pair:
+    for name in PAIR_ARRAYS:
         a = getattr(c, name)
         kept = a[: c.rowptr[m]][stay]
         a[: len(kept)] = kept
@@ -317,7 +373,8 @@ def delete_disks(d: Disks, c: Contacts, gone: np.ndarray, relabel) -> None:
     c.rowptr[m + 1:] = c.rowptr[m]
     n_wp = int(c.wp_count[0])
     wstay = c.wp_disk[:n_wp] < m
-    for a in (c.wp_disk, c.wp_wall, c.wp_fs, c.wp_fn):
+    for name in WALL_PAIR_ARRAYS:
+        a = getattr(c, name)
         kept = a[:n_wp][wstay]
         a[: len(kept)] = kept
     c.wp_count[0] = int(wstay.sum())
@@ -357,7 +414,8 @@ def remove_body(w: Walls, c: Contacts, name: str) -> Walls:
     n_wp = int(c.wp_count[0])
     stay = seg_keep[c.wp_wall[:n_wp]]
     c.wp_wall[:n_wp] = new_index[c.wp_wall[:n_wp]]
-    for a in (c.wp_disk, c.wp_wall, c.wp_fs, c.wp_fn):
+    for array in WALL_PAIR_ARRAYS:
+        a = getattr(c, array)
         kept = a[:n_wp][stay]
         a[: len(kept)] = kept
     c.wp_count[0] = int(stay.sum())
@@ -368,14 +426,11 @@ _SEGMENT_FIELDS = ("seg", "kn", "ks", "mu", "body", "force")
 
 
 def forget_contacts(c: Contacts, n: int, disks: np.ndarray) -> None:
-    """Zero the shear history of every contact of ``disks`` (rows < n): they are about to be
-    replaced or moved."""
+    """Zero the history of every contact of ``disks`` (rows < n): they are about to be replaced
+    or moved."""
     n_pairs = int(c.rowptr[n])
     rows = np.repeat(np.arange(n), np.diff(c.rowptr[: n + 1]))
     gone = np.isin(rows, disks) | np.isin(c.col[:n_pairs], disks)
-    c.fs[:n_pairs][gone] = 0.0
-    c.fn[:n_pairs][gone] = 0.0
+    c.hist[:n_pairs][gone] = 0.0
     n_wp = int(c.wp_count[0])
-    wgone = np.isin(c.wp_disk[:n_wp], disks)
-    c.wp_fs[:n_wp][wgone] = 0.0
-    c.wp_fn[:n_wp][wgone] = 0.0
+    c.wp_hist[:n_wp][np.isin(c.wp_disk[:n_wp], disks)] = 0.0

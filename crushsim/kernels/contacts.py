@@ -114,3 +114,20 @@ def break_bond(fn_el, fs, k_n, k_s, mu):
     released = (spring_energy(fn_el, k_n) - spring_energy(fn_new, k_n)
                 + spring_energy(fs, k_s) - spring_energy(fs_new, k_s))
     return fn_new, fs_new, released
+
+
+@jit
+def rolling_radius(r_i, r_j):
+    """Rolling radius of a contact, r_i r_j / (r_i + r_j) (m); r_j = inf for a flat wall gives r_i."""
+    return r_i if math.isinf(r_j) else r_i * r_j / (r_i + r_j)
+
+
+@jit
+def rolling_moment(m_old, k_r, w_rel, dt, mu_r, r_roll, fn):
+    """Elastic-plastic rolling resistance (Iwashita & Oda 1998; Ai et al. 2011, type A without
+    its damper): the moment on the first body, m = cap(m_old - k_r w_rel dt) with
+    |m| <= mu_r r_roll fn, w_rel = w_i - w_j the relative rolling rate (rad/s); returns (m, the
+    energy lost to rolling slip, J). The same incremental law as the shear force, with the
+    relative rotation in place of the tangential displacement and mu_r r_roll as the friction
+    coefficient, so the loss is booked the same way and the energy budget closes."""
+    return shear_force(m_old, k_r, w_rel, dt, mu_r * r_roll, fn)

@@ -1,24 +1,84 @@
-"""The contact passes of a step: disk-disk pairs and disk-wall contacts.
+"""The contact passes of a step: disk-disk pairs and disk-wall contacts, one contact core.
 
-Each adds forces, torques, contact counts and the largest normal force per disk, friction and
-dashpot losses into an accumulator, and (at the last step of a call) the contacts' share of the
-energy sample. Sign conventions are those of ``kernels.contacts``.
+Both passes find each contact's geometry (normal, overlap, relative velocities, lever arms) and
+hand it to the same core: ``separate`` for a contact that opened, ``respond`` for one that
+touches (or is bonded), which dispatches on the sub-models the scene names (layout.MODELS) and
+updates the contact's history row. Each pass then adds forces, torques, contact counts and the
+largest normal force per disk, friction, dashpot and rolling losses into an accumulator, and
+(at the last step of a call) the contacts' share of the energy sample. Sign conventions are
+those of ``kernels.contacts``.
 """
 
 import math
 
 from crushsim.kernels import layout as L
 from crushsim.kernels._jit import jit
-from crushsim.kernels.contacts import (bond_response, break_bond, contact_response, series,
-                                      spring_energy)
+from crushsim.kernels.contacts import (bond_response, break_bond, contact_response,
+                                      rolling_moment, rolling_radius, series, spring_energy)
 from crushsim.kernels.neighbours import min_image, segment_closest_point
 
 
 @jit
-def _sample_contact(sample, fn_el, fn, fs, k_n, k_s):
+def separate(h, k, k_s, k_r, rolling):
+    """A contact that opened: the energy left in its shear (and rolling) spring is lost.
+    Clears its history row ``h[k]``; returns (shear loss, rolling loss), J."""
+    shear = 0.0
+    if h[k, L.H_FS] != 0.0:
+        shear = spring_energy(h[k, L.H_FS], k_s)
+        h[k, L.H_FS] = 0.0
+    h[k, L.H_FN] = 0.0
+    roll = 0.0
+    if rolling and h[k, L.H_MR] != 0.0:
+        roll = spring_energy(h[k, L.H_MR], k_r)
+        h[k, L.H_MR] = 0.0
+    return shear, roll
+
+
+@jit
+def respond(h, k, overlap, vn, vt, w_rel, k_n, k_s, k_r, mu, m_eff, r_roll, dt, beta_n, bonded,
+            rolling, mu_r):
+    """One touching or bonded contact over one step, whatever its sub-models: the normal and
+    shear laws (``contact_response``), or a contact bond (``bond_response``) until it breaks
+    (``break_bond``), then the rolling law (``rolling_moment``) on an unbonded contact.
+
+    Updates the history row ``h[k]``; returns (carrying, fn_el, fn, fs, m_roll, friction loss,
+    dashpot loss, rolling loss, energy a breaking bond released): ``carrying`` is False for a
+    bond that broke pulling apart (an open contact now, its history cleared).
+    """
+    friction = 0.0
+    viscous = 0.0
+    released = 0.0
+    if bonded:
+        fn_el, fs = bond_response(overlap, vt, h[k, L.H_FS], k_n, k_s, dt)
+        if -fn_el > h[k, L.H_BN] or abs(fs) > h[k, L.H_BS]:
+            fn_el, fs, released = break_bond(fn_el, fs, k_n, k_s, mu)
+            h[k, L.H_BN] = 0.0
+            h[k, L.H_BS] = 0.0
+            if fn_el == 0.0:  # pulled apart: an open contact now
+                h[k, L.H_FS] = 0.0
+                h[k, L.H_FN] = 0.0
+                return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, released
+        fn = fn_el
+    else:
+        fn_el, fn, fs, friction, viscous = contact_response(
+            overlap, vn, vt, h[k, L.H_FS], k_n, k_s, mu, beta_n, m_eff, dt)
+    h[k, L.H_FS] = fs
+    h[k, L.H_FN] = fn_el
+    m_roll = 0.0
+    roll_loss = 0.0
+    if rolling and not bonded:
+        m_roll, roll_loss = rolling_moment(h[k, L.H_MR], k_r, w_rel, dt, mu_r, r_roll, fn_el)
+        h[k, L.H_MR] = m_roll
+    return True, fn_el, fn, fs, m_roll, friction, viscous, roll_loss, released
+
+
+@jit
+def _sample_contact(sample, fn_el, fn, fs, k_n, k_s, m_roll, k_r):
     """Add one force-carrying contact to the instantaneous sample."""
     sample[L.E_STRAIN_N] += spring_energy(fn_el, k_n)
     sample[L.E_STRAIN_S] += spring_energy(fs, k_s)
+    if m_roll != 0.0:
+        sample[L.E_STRAIN_R] += spring_energy(m_roll, k_r)
     sample[L.SUM_CONTACT] += math.sqrt(fn * fn + fs * fs)
     sample[L.N_CONTACTS] += 1.0
 
@@ -33,26 +93,36 @@ def _keep_largest(i, fn_el, nx, ny, pmax, pdir):
 
 
 @jit
-def pair_forces(lo, hi, split, pos, vel, spin, radius, mass, kn_p, ks_p, mu_p, rowptr, col, fs,
-                fn, bn, bs, force, torque, coord, pmax, pdir, hforce, htorque, hcoord, hpmax, hpdir,
-                acc, sample, dt, beta_n, max_overlap, last, period):
-    """Disk-disk contacts of CSR rows lo..hi-1. Adds forces, torques, contact counts and the
-    largest normal force into ``force, torque, coord, pmax, pdir`` for disks below ``split``,
-    and into the halo arrays ``h*`` at index j - split for the partners j >= split (a thread's
-    share of a parallel pass writes only its own rows directly), slip and dashpot losses into
-    ``acc``, and, at the last step of a call, the contacts' share of ``sample``. Returns -1, or
-    the disk whose overlap is too large. Losses are summed locally and added to ``acc`` once:
-    threads must not share a cache line.
+def dashpot_beta(params, iparams):
+    """The normal dashpot's fraction of critical damping under the damping sub-model (0: none)."""
+    return params[L.BETA_N] if iparams[L.DAMPING_MODEL] == L.DAMPING_VISCOUS else 0.0
 
-    Bonds (``bn, bs`` non-empty): a pair with ``bn[k] > 0`` is bonded (``bond_response``: tension
-    allowed, no slip) until its tension exceeds ``bn[k]`` or its shear force ``bs[k]``; then the
-    bond is gone for good (``bn = bs = 0``), the step's forces are those of an ordinary contact
-    (``break_bond``) and the spring energy released goes to D_BONDS.
+
+@jit
+def pair_forces(lo, hi, split, d, p, halo, acc, sample, params, iparams, last):
+    """Disk-disk contacts of CSR rows lo..hi-1 (``d`` DiskArrays, ``p`` PairArrays). Adds forces,
+    torques, contact counts and the largest normal force into the disk arrays for disks below
+    ``split``, and into the halo arrays ``halo = (force, torque, coord, pmax, pdir)`` at index
+    j - split for the partners j >= split (a thread's share of a parallel pass writes only its
+    own rows directly), losses into ``acc``, and, at the last step of a call, the contacts'
+    share of ``sample``. Returns -1, or the disk whose overlap is too large. Losses are summed
+    locally and added to ``acc`` once: threads must not share a cache line.
     """
+    pos, vel, spin, radius, mass = d.pos, d.vel, d.spin, d.radius, d.mass
+    force, torque, coord, pmax, pdir = d.force, d.torque, d.coord, d.pmax, d.pdir
+    hforce, htorque, hcoord, hpmax, hpdir = halo
+    rowptr, col, hist, mat = p.rowptr, p.col, p.hist, p.mat
+    dt = params[L.DT]
+    period = params[L.PERIOD]
+    max_overlap = params[L.MAX_OVERLAP]
+    beta_n = dashpot_beta(params, iparams)
+    bonds = iparams[L.BONDS_MODEL] == L.BONDS_CONTACT
+    rolling = iparams[L.ROLLING_MODEL] == L.ROLLING_SPRING
+    mu_r = params[L.MU_ROLL]
     friction = 0.0
     viscous = 0.0
+    roll_loss = 0.0
     released = 0.0
-    has_bonds = bn.shape[0] > 0
     bad = -1
     for i in range(lo, hi):
         if bad >= 0:
@@ -63,16 +133,20 @@ def pair_forces(lo, hi, split, pos, vel, spin, radius, mass, kn_p, ks_p, mu_p, r
             dy = pos[j, 1] - pos[i, 1]
             dist = math.sqrt(dx * dx + dy * dy)
             overlap = radius[i] + radius[j] - dist
-            bonded = has_bonds and bn[k] > 0.0
+            bonded = bonds and hist[k, L.H_BN] > 0.0
             if dist == 0.0:  # coincident centres: no normal is defined, and no sound state
                 bad = i
                 break
+            k_s = mat[k, L.M_KS]
+            r_roll = 0.0
+            k_r = 0.0
+            if rolling:
+                r_roll = rolling_radius(radius[i], radius[j])
+                k_r = params[L.K_ROLL] * k_s * r_roll * r_roll
             if overlap <= 0.0 and not bonded:
-                # the contact opened: the energy left in its shear spring is lost
-                if fs[k] != 0.0:
-                    friction += spring_energy(fs[k], ks_p[k])
-                    fs[k] = 0.0
-                fn[k] = 0.0
+                lost, lost_r = separate(hist, k, k_s, k_r, rolling)
+                friction += lost
+                roll_loss += lost_r
                 continue
             if overlap > max_overlap * min(radius[i], radius[j]):
                 bad = i
@@ -88,77 +162,86 @@ def pair_forces(lo, hi, split, pos, vel, spin, radius, mass, kn_p, ks_p, mu_p, r
             dvy = vel[i, 1] - vel[j, 1]
             vn = dvx * nx + dvy * ny
             vt = dvx * tx + dvy * ty + spin[i] * arm_i + spin[j] * arm_j
-            k_n = kn_p[k]
-            k_s = ks_p[k]
+            k_n = mat[k, L.M_KN]
             m_eff = mass[i] * mass[j] / (mass[i] + mass[j]) if beta_n > 0.0 else 0.0
-            if bonded:
-                fn_el, fs_new = bond_response(overlap, vt, fs[k], k_n, k_s, dt)
-                if -fn_el > bn[k] or abs(fs_new) > bs[k]:
-                    fn_el, fs_new, energy_out = break_bond(fn_el, fs_new, k_n, k_s, mu_p[k])
-                    released += energy_out
-                    bn[k] = 0.0
-                    bs[k] = 0.0
-                    if fn_el == 0.0:  # pulled apart: an open contact now
-                        fs[k] = 0.0
-                        fn[k] = 0.0
-                        continue
-                fn_tot = fn_el
-            else:
-                fn_el, fn_tot, fs_new, loss, visc = contact_response(
-                    overlap, vn, vt, fs[k], k_n, k_s, mu_p[k], beta_n, m_eff, dt)
+            carrying, fn_el, fn_tot, fs, m_roll, loss, visc, loss_r, out = respond(
+                hist, k, overlap, vn, vt, spin[i] - spin[j], k_n, k_s, k_r, mat[k, L.M_MU],
+                m_eff, r_roll, dt, beta_n, bonded, rolling, mu_r)
+            released += out
+            if not carrying:
+                continue
+            if not bonded:
                 friction += loss
                 viscous += visc
-            fs[k] = fs_new
-            fn[k] = fn_el
-            fx = -fn_tot * nx + fs_new * tx
-            fy = -fn_tot * ny + fs_new * ty
+                roll_loss += loss_r
+            fx = -fn_tot * nx + fs * tx
+            fy = -fn_tot * ny + fs * ty
             force[i, 0] += fx
             force[i, 1] += fy
-            torque[i] += arm_i * fs_new
+            if rolling:
+                torque[i] += arm_i * fs + m_roll
+            else:
+                torque[i] += arm_i * fs
             coord[i] += 1
             _keep_largest(i, fn_el, nx, ny, pmax, pdir)
             if j < split:
                 force[j, 0] -= fx
                 force[j, 1] -= fy
-                torque[j] += arm_j * fs_new
+                if rolling:
+                    torque[j] += arm_j * fs - m_roll
+                else:
+                    torque[j] += arm_j * fs
                 coord[j] += 1
                 _keep_largest(j, fn_el, nx, ny, pmax, pdir)
             else:
                 h = j - split
                 hforce[h, 0] -= fx
                 hforce[h, 1] -= fy
-                htorque[h] += arm_j * fs_new
+                if rolling:
+                    htorque[h] += arm_j * fs - m_roll
+                else:
+                    htorque[h] += arm_j * fs
                 hcoord[h] += 1
                 _keep_largest(h, fn_el, nx, ny, hpmax, hpdir)
             if last:
-                _sample_contact(sample, fn_el, fn_tot, fs_new, k_n, k_s)
+                _sample_contact(sample, fn_el, fn_tot, fs, k_n, k_s, m_roll, k_r)
     acc[L.D_FRICTION] += friction
     acc[L.D_VISCOUS] += viscous
     acc[L.D_BONDS] += released
+    acc[L.D_ROLLING] += roll_loss
     return bad
 
 
 @jit
-def wall_forces(wp_count, wp_disk, wp_wall, wp_fs, wp_fn, seg, wkn, wks, wmu, wbody, bvel, wforce,
-                kbody, pos, vel, spin, radius, mass, kn, ks, mu, force, torque, coord, wcoord,
-                pmax, pdir, acc, sample, dt, beta_n, max_overlap, last):
-    """Disk-wall contacts; the wall is body j: no spin, the velocity of its rigid body. Adds
-    each contact's normal stiffness to ``kbody`` of its wall's body (for the servo). Returns -1
-    or the disk whose overlap is too large."""
-    for k in range(wp_count[0]):
-        i = wp_disk[k]
-        w = wp_wall[k]
-        qx, qy = segment_closest_point(pos[i, 0], pos[i, 1], seg[w, 0], seg[w, 1], seg[w, 2], seg[w, 3])
+def wall_forces(d, w, p, kbody, acc, sample, params, iparams, last):
+    """Disk-wall contacts; the wall is body j: flat, no spin, the velocity of its rigid body.
+    Adds each contact's normal stiffness to ``kbody`` of its wall's body (for the servo) and the
+    force on each segment to ``w.force``. Returns -1 or the disk whose overlap is too large."""
+    pos, vel, spin, radius, mass = d.pos, d.vel, d.spin, d.radius, d.mass
+    force, torque, coord, wcoord, pmax, pdir = d.force, d.torque, d.coord, d.wcoord, d.pmax, d.pdir
+    seg, wbody, bvel, wforce = w.seg, w.body, w.vel, w.force
+    hist = p.wp_hist
+    dt = params[L.DT]
+    max_overlap = params[L.MAX_OVERLAP]
+    beta_n = dashpot_beta(params, iparams)
+    rolling = iparams[L.ROLLING_MODEL] == L.ROLLING_SPRING
+    for k in range(p.wp_count[0]):
+        i = p.wp_disk[k]
+        s = p.wp_wall[k]
+        qx, qy = segment_closest_point(pos[i, 0], pos[i, 1], seg[s, 0], seg[s, 1], seg[s, 2],
+                                       seg[s, 3])
         dx = qx - pos[i, 0]
         dy = qy - pos[i, 1]
         dist = math.sqrt(dx * dx + dy * dy)
         overlap = radius[i] - dist
         if dist == 0.0:  # the centre on the wall: no normal is defined
             return i
+        k_s = series(d.ks[i], w.ks[s])
+        k_r = params[L.K_ROLL] * k_s * radius[i] * radius[i] if rolling else 0.0
         if overlap <= 0.0:
-            acc[L.D_FRICTION] += spring_energy(wp_fs[k], series(ks[i], wks[w]))
-            wp_fs[k] = 0.0
-            wp_fn[k] = 0.0
+            lost, lost_r = separate(hist, k, k_s, k_r, rolling)
+            acc[L.D_FRICTION] += lost
+            acc[L.D_ROLLING] += lost_r
             continue
         if overlap > max_overlap * radius[i]:
             return i
@@ -167,30 +250,33 @@ def wall_forces(wp_count, wp_disk, wp_wall, wp_fs, wp_fn, seg, wkn, wks, wmu, wb
         tx = -ny
         ty = nx
         arm_i = radius[i] - 0.5 * overlap
-        b = wbody[w]
+        b = wbody[s]
         dvx = vel[i, 0] - bvel[b, 0]
         dvy = vel[i, 1] - bvel[b, 1]
         vn = dvx * nx + dvy * ny
         vt = dvx * tx + dvy * ty + spin[i] * arm_i
-        k_n = series(kn[i], wkn[w])
-        k_s = series(ks[i], wks[w])
-        fn_el, fn_tot, fs_new, loss, visc = contact_response(
-            overlap, vn, vt, wp_fs[k], k_n, k_s, min(mu[i], wmu[w]), beta_n, mass[i], dt)
+        k_n = series(d.kn[i], w.kn[s])
+        _, fn_el, fn_tot, fs, m_roll, loss, visc, loss_r, _ = respond(
+            hist, k, overlap, vn, vt, spin[i], k_n, k_s, k_r, min(d.mu[i], w.mu[s]), mass[i],
+            radius[i], dt, beta_n, False, rolling, params[L.MU_ROLL])
         acc[L.D_FRICTION] += loss
         acc[L.D_VISCOUS] += visc
-        wp_fs[k] = fs_new
-        wp_fn[k] = fn_el
-        fx = -fn_tot * nx + fs_new * tx
-        fy = -fn_tot * ny + fs_new * ty
+        if rolling:
+            acc[L.D_ROLLING] += loss_r
+        fx = -fn_tot * nx + fs * tx
+        fy = -fn_tot * ny + fs * ty
         force[i, 0] += fx
         force[i, 1] += fy
-        torque[i] += arm_i * fs_new
-        wforce[w, 0] -= fx
-        wforce[w, 1] -= fy
+        if rolling:
+            torque[i] += arm_i * fs + m_roll
+        else:
+            torque[i] += arm_i * fs
+        wforce[s, 0] -= fx
+        wforce[s, 1] -= fy
         kbody[b] += k_n
         coord[i] += 1
         wcoord[i] += 1
         _keep_largest(i, fn_el, nx, ny, pmax, pdir)
         if last:
-            _sample_contact(sample, fn_el, fn_tot, fs_new, k_n, k_s)
+            _sample_contact(sample, fn_el, fn_tot, fs, k_n, k_s, m_roll, k_r)
     return -1

@@ -1,6 +1,13 @@
-"""Index constants for the small parameter, accumulator and sample arrays the kernels share.
+"""The kernels' vocabulary: index constants, sub-model codes and the array bundles.
 
 Plain module-level integers, so numba folds them as compile-time constants.
+
+Arrays travel through the kernels as three bundles (named tuples, which numba compiles as
+structs): ``DiskArrays``, ``WallArrays`` and ``PairArrays``, their fields named as the
+``crushsim.state`` dataclasses name them. Each contact, disk-disk or disk-wall, keeps its history
+in a row of ``hist`` / ``wp_hist`` whose columns are the ``H_*`` below; a scene allocates only
+the columns its sub-models use (``hist_width``), and growing, permuting, deleting and carrying
+the history over a rebuild copy whole rows, blind to what the columns hold.
 
 ``params`` (float64, length N_PARAMS): the run constants the step loop needs.
 ``energy`` (float64, length N_ENERGY): running integrals since the start of the run, J.
@@ -8,6 +15,8 @@ Plain module-level integers, so numba folds them as compile-time constants.
 taken at integer time t (positions and forces of step t, velocities synchronised to t as
 v(t) = v(t - dt/2) + a(t) dt / 2, as velocity Verlet does).
 """
+
+from collections import namedtuple
 
 # params
 DT = 0
@@ -23,7 +32,9 @@ PERIOD = 9  # period of the x axis, m (0: not periodic)
 DRIVEN_FX = 10  # force applied to the driven disk (the wheel), N
 DRIVEN_FY = 11
 DRIVEN_VX = 12  # prescribed x velocity of the driven disk, m/s (NaN: free)
-N_PARAMS = 13
+MU_ROLL = 13  # rolling friction coefficient: |M_r| <= MU_ROLL * rolling radius * fn
+K_ROLL = 14  # rolling stiffness k_r = K_ROLL * k_s * (rolling radius)^2
+N_PARAMS = 15
 
 # ``iparams`` (int64, length N_IPARAMS): breakage switches and the global step count
 BREAK_ON = 0  # 1 when the scenario has a [breakage] table
@@ -38,7 +49,49 @@ SERVO_ON = 8  # 1 when some wall body is servo-controlled
 DRIVEN = 9  # row of the driven disk (the wheel), -1: none
 CYCLIC_ON = 10  # 1 when some wall body is under cyclic loading
 BONDS_LOST = 11  # bonded pairs that moved apart by more than the skin (the bond is lost)
-N_IPARAMS = 12
+DAMPING_MODEL = 12  # contact damping sub-model: DAMPING_NONE or DAMPING_VISCOUS
+ROLLING_MODEL = 13  # rolling resistance sub-model: ROLLING_NONE or ROLLING_SPRING
+BONDS_MODEL = 14  # bond sub-model: BONDS_NONE or BONDS_CONTACT
+N_IPARAMS = 15
+
+# sub-model codes, one dispatcher each in kernels.forces (the normal law is always linear and
+# the tangential law always Coulomb: they have no code yet)
+DAMPING_NONE = 0
+DAMPING_VISCOUS = 1  # a normal dashpot of BETA_N times critical damping
+ROLLING_NONE = 0
+ROLLING_SPRING = 1  # an elastic-plastic rolling spring (Iwashita & Oda 1998), K_ROLL and MU_ROLL
+BONDS_NONE = 0
+BONDS_CONTACT = 1  # contact bonds (tension, no slip) where hist[k, H_BN] > 0
+#: the names a scenario file uses for each sub-model, and the codes they stand for
+MODELS = {
+    "normal": {"linear": 0},
+    "tangential": {"coulomb": 0},
+    "damping": {"none": DAMPING_NONE, "viscous": DAMPING_VISCOUS},
+    "rolling": {"none": ROLLING_NONE, "spring": ROLLING_SPRING},
+    "bonds": {"none": BONDS_NONE, "contact": BONDS_CONTACT},
+}
+
+# per-contact history, columns of ``hist`` (disk-disk) and ``wp_hist`` (disk-wall)
+H_FS = 0  # shear force along the tangent, N
+H_FN = 1  # elastic normal force, N (negative: a bond in tension)
+H_MR = 2  # rolling moment on the first body, N m (ROLLING_SPRING)
+H_BN = 3  # bond normal (tensile) strength, N; 0: unbonded (BONDS_CONTACT)
+H_BS = 4  # bond shear strength, N
+N_HIST = 5
+
+
+def hist_width(rolling: int, bonds: int) -> int:
+    """History columns a scene with these sub-models needs (the others are left out)."""
+    if bonds != BONDS_NONE:
+        return N_HIST
+    return H_MR + 1 if rolling != ROLLING_NONE else H_FN + 1
+
+
+# per-pair materials (derived at each rebuild from the two disks), columns of ``mat``
+M_KN = 0  # normal stiffness of the pair, the disks' springs in series, N/m
+M_KS = 1  # shear stiffness, N/m
+M_MU = 2  # friction coefficient, the smaller of the two
+N_MAT = 3
 
 # energy accumulators
 W_BOUNDARY = 0  # work done on the disks by moving walls
@@ -47,7 +100,8 @@ D_FRICTION = 2  # dissipated in contact slip
 D_DAMPING = 3  # dissipated by local damping
 D_VISCOUS = 4  # dissipated by viscous contact dashpots
 D_BONDS = 5  # released by contact bonds as they broke
-N_ENERGY = 6
+D_ROLLING = 6  # dissipated in rolling slip (ROLLING_SPRING)
+N_ENERGY = 7
 
 # instantaneous sample
 E_KIN_TRANS = 0
@@ -57,7 +111,8 @@ E_STRAIN_S = 3
 SUM_UNBALANCED = 4  # sum over disks of |contact force + weight|, N
 SUM_CONTACT = 5  # sum over contacts of |contact force|, N
 N_CONTACTS = 6  # contacts carrying force (disk-disk + disk-wall)
-N_SAMPLE_OWN = 7
+E_STRAIN_R = 7  # energy in the rolling springs (ROLLING_SPRING)
+N_SAMPLE_OWN = 8
 # followed by a copy of the energy integrals up to time t, at the same offsets as in ``energy``
 N_SAMPLE = N_SAMPLE_OWN + N_ENERGY
 
@@ -69,3 +124,17 @@ UNSTABLE_NAN = 3  # a velocity became NaN or infinite, or would move a disk over
 UNSTABLE_OVERLAP = 4  # an overlap exceeded MAX_OVERLAP of the smaller radius
 BREAK = 5  # at least one disk meets the breakage criterion (``util`` > 1): break it in Python
 TURN = 6  # a cyclically loaded body reversed (the step is complete): Python records the turn
+
+
+# --- the array bundles -------------------------------------------------------------------------
+#: per-disk arrays (capacity rows; the live count n travels beside the bundle)
+DiskArrays = namedtuple("DiskArrays", (
+    "pos", "vel", "spin", "force", "torque", "radius", "mass", "inertia", "kn", "ks", "mu",
+    "coord", "wcoord", "pmax", "pdir", "strength", "born", "util", "pos_ref"))
+#: wall segments and their rigid bodies
+WallArrays = namedtuple("WallArrays", (
+    "seg", "kn", "ks", "mu", "body", "force", "vel", "disp", "disp_ref", "servo_axis",
+    "servo_force", "servo_vmax", "cycle"))
+#: the CSR disk-disk pair list and the disk-wall pair list, with their histories
+PairArrays = namedtuple("PairArrays", (
+    "rowptr", "col", "hist", "mat", "wp_count", "wp_disk", "wp_wall", "wp_hist"))

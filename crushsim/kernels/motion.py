@@ -12,18 +12,25 @@ from crushsim.kernels.neighbours import min_image
 
 
 @jit
-def integrate(lo, hi, pos, vel, spin, force, torque, mass, inertia, pos_ref, gx, gy, alpha, dt,
-              acc, sample, last, period, driven=-1, drive_fx=0.0, drive_fy=0.0, drive_vx=np.nan,
-              max_move=np.inf):
-    """Local damping and the leapfrog update of disks lo..hi-1; damping and gravity work into
-    ``acc``, kinetic energy and unbalanced force into ``sample`` at the last step.
+def integrate(lo, hi, d, params, iparams, acc, sample, last):
+    """Local damping and the leapfrog update of disks lo..hi-1 (``d`` DiskArrays); damping and
+    gravity work into ``acc``, kinetic energy and unbalanced force into ``sample`` at the last
+    step.
 
-    The ``driven`` disk (a wheel; -1: none) also carries the force (drive_fx, drive_fy), N, and,
-    unless ``drive_vx`` is NaN, has its x velocity held at drive_vx (m/s) by whatever force that
-    takes; the work of both goes to W_BOUNDARY. It spins freely.
+    The driven disk (a wheel; row ``iparams[DRIVEN]``, -1: none) also carries the force
+    ``params[DRIVEN_FX, DRIVEN_FY]``, N, and, unless ``params[DRIVEN_VX]`` is NaN, has its x
+    velocity held at that value (m/s) by whatever force that takes; the work of both goes to
+    W_BOUNDARY. It spins freely.
     Returns (-1, or the disk whose velocity became NaN or infinite or would carry it more than
-    ``max_move`` (m) in one step, past contacts the neighbour list cannot see coming, left
+    half the skin in one step, past contacts the neighbour list cannot see coming, left
     un-updated; the largest squared displacement since the last neighbour-list build, m^2)."""
+    pos, vel, spin, force, torque = d.pos, d.vel, d.spin, d.force, d.torque
+    mass, inertia, pos_ref = d.mass, d.inertia, d.pos_ref
+    gx, gy, alpha, dt = params[L.GX], params[L.GY], params[L.ALPHA], params[L.DT]
+    period = params[L.PERIOD]
+    driven = iparams[L.DRIVEN]
+    drive_fx, drive_fy, drive_vx = params[L.DRIVEN_FX], params[L.DRIVEN_FY], params[L.DRIVEN_VX]
+    max_move = 0.5 * params[L.SKIN]
     damping = 0.0
     gravity = 0.0
     external = 0.0

@@ -7,9 +7,10 @@ ascending, every j > i with |x_i - x_j| < r_i + r_j + skin. The cell side is
 Disk-wall pairs: every (i, w) with the distance from disk centre i to segment w below
 r_i + skin, sorted by (i, w).
 
-The tangential-spring history lives in arrays parallel to these lists (``fs``); a rebuild
-carries it over to the new list by merging the sorted rows, so a contact that persists keeps
-its shear force however often the list is rebuilt.
+Each contact's history (shear force, rolling moment, bond strengths: the columns of
+``hist`` and ``wp_hist``, layout.H_*) lives in rows parallel to these lists; a rebuild carries
+the rows over to the new list by merging the sorted rows, so a contact that persists keeps its
+history however often the list is rebuilt.
 """
 
 import math
@@ -17,6 +18,7 @@ import math
 import numba
 import numpy as np
 
+from crushsim.kernels import layout as L
 from crushsim.kernels._jit import jit
 from crushsim.kernels.contacts import series
 
@@ -176,25 +178,24 @@ def build_wall_pairs(n, pos, radius, n_walls, seg, skin, wp_disk, wp_wall):
 
 
 @jit
-def pair_materials(n, rowptr, col, kn, ks, mu, kn_p, ks_p, mu_p):
+def pair_materials(n, rowptr, col, kn, ks, mu, mat):
     """Each pair's contact stiffnesses (the two disks' springs in series, N/m) and friction
-    coefficient (the smaller), stored with the list so the step loop reads them in order."""
+    coefficient (the smaller), stored with the list (``mat``, columns layout.M_*) so the step
+    loop reads them in order."""
     for i in range(n):
         for k in range(rowptr[i], rowptr[i + 1]):
             j = col[k]
-            kn_p[k] = series(kn[i], kn[j])
-            ks_p[k] = series(ks[i], ks[j])
-            mu_p[k] = min(mu[i], mu[j])
+            mat[k, L.M_KN] = series(kn[i], kn[j])
+            mat[k, L.M_KS] = series(ks[i], ks[j])
+            mat[k, L.M_MU] = min(mu[i], mu[j])
 
 
 @jit
-def carry_pair_history(n, rowptr_old, col_old, fs_old, bn_old, bs_old, rowptr, col, fs, bn, bs):
-    """Shear history and bonds of the new CSR list from the old one: a pair in both keeps its
-    ``fs`` (and its bond strengths ``bn, bs`` when the scene has bonds: non-empty arrays), a new
-    pair starts at 0, unbonded. Rows of both lists are sorted, so each row is one merge.
-    Returns the number of bonded pairs that dropped out of the list (their disks moved apart by
-    more than the skin: the bond is lost)."""
-    bonded = bn.shape[0] > 0
+def carry_pair_history(n, rowptr_old, col_old, hist_old, rowptr, col, hist, bonds):
+    """History rows of the new CSR list from the old one: a pair in both keeps its row, a new
+    pair starts at zero (unbonded). Rows of both lists are sorted, so each row is one merge.
+    With ``bonds``, returns the number of bonded pairs that dropped out of the list (their disks
+    moved apart by more than the skin: the bond is lost); otherwise 0."""
     lost = 0
     for i in range(n):
         a = rowptr_old[i]
@@ -202,38 +203,33 @@ def carry_pair_history(n, rowptr_old, col_old, fs_old, bn_old, bs_old, rowptr, c
         for k in range(rowptr[i], rowptr[i + 1]):
             j = col[k]
             while a < a_end and col_old[a] < j:
-                if bonded and bn_old[a] > 0.0:
+                if bonds and hist_old[a, L.H_BN] > 0.0:
                     lost += 1
                 a += 1
             if a < a_end and col_old[a] == j:
-                fs[k] = fs_old[a]
-                if bonded:
-                    bn[k] = bn_old[a]
-                    bs[k] = bs_old[a]
+                hist[k] = hist_old[a]
                 a += 1
             else:
-                fs[k] = 0.0
-                if bonded:
-                    bn[k] = 0.0
-                    bs[k] = 0.0
-        if bonded:
+                hist[k] = 0.0
+        if bonds:
             for q in range(a, a_end):
-                if bn_old[q] > 0.0:
+                if hist_old[q, L.H_BN] > 0.0:
                     lost += 1
     return lost
 
 
 @jit
-def carry_wall_history(n_old, disk_old, wall_old, fs_old, n_new, disk_new, wall_new, fs_new):
+def carry_wall_history(n_old, disk_old, wall_old, hist_old, n_new, disk_new, wall_new, hist_new):
     """The same merge for the disk-wall pairs, both sorted by (disk, wall)."""
     a = 0
     for k in range(n_new):
-        while a < n_old and (disk_old[a] < disk_new[k] or (disk_old[a] == disk_new[k] and wall_old[a] < wall_new[k])):
+        while a < n_old and (disk_old[a] < disk_new[k]
+                             or (disk_old[a] == disk_new[k] and wall_old[a] < wall_new[k])):
             a += 1
         if a < n_old and disk_old[a] == disk_new[k] and wall_old[a] == wall_new[k]:
-            fs_new[k] = fs_old[a]
+            hist_new[k] = hist_old[a]
         else:
-            fs_new[k] = 0.0
+            hist_new[k] = 0.0
 
 
 @jit

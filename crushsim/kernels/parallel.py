@@ -37,41 +37,39 @@ def balance(n, chunks, rowptr, coord, bounds):
 
 
 @jit
-def serial_contact_forces(n, pos, vel, spin, force, torque, radius, mass, kn_p, ks_p, mu_p, coord,
-                           wcoord, pmax, pdir, rowptr, col, fs, fn, bn, bs, energy, sample, dt, beta_n,
-                           max_overlap, last, period):
-    force[:n] = 0.0
-    torque[:n] = 0.0
-    coord[:n] = 0
-    wcoord[:n] = 0
-    pmax[:n] = 0.0
-    return pair_forces(0, n, n, pos, vel, spin, radius, mass, kn_p, ks_p, mu_p, rowptr, col, fs, fn,
-                       bn, bs, force, torque, coord, pmax, pdir, force, torque, coord, pmax, pdir, energy,
-                       sample, dt, beta_n, max_overlap, last, period)
+def _clear(lo, hi, d):
+    """Zero what the contact pass accumulates for disks lo..hi-1."""
+    d.force[lo:hi] = 0.0
+    d.torque[lo:hi] = 0.0
+    d.coord[lo:hi] = 0
+    d.wcoord[lo:hi] = 0
+    d.pmax[lo:hi] = 0.0
+
+
+@jit
+def serial_contact_forces(n, d, p, energy, sample, params, iparams, last):
+    _clear(0, n, d)
+    halo = (d.force, d.torque, d.coord, d.pmax, d.pdir)  # never written: every j < split = n
+    return pair_forces(0, n, n, d, p, halo, energy, sample, params, iparams, last)
 
 
 @jit_parallel
-def parallel_contact_forces(n, chunks, bounds, pos, vel, spin, force, torque, radius, mass, kn_p,
-                            ks_p, mu_p, coord, wcoord, pmax, pdir, rowptr, col, fs, fn, bn, bs,
-                            energy,
-                            sample, dt, beta_n, max_overlap, last, period, fbuf, tbuf, cbuf, pbuf,
-                            dbuf, abuf, sbuf):
+def parallel_contact_forces(n, chunks, bounds, d, p, energy, sample, params, iparams, last, bufs):
     """``pair_forces`` on ``chunks`` threads without races. Chunk c takes the contiguous block
     of CSR rows [lo, hi) holding about 1/chunks of the pairs; it alone writes the global arrays
     of disks lo..hi-1 (it zeroes them first), and its partners j >= hi go to its own halo
-    buffers (``fbuf`` etc., first axis the chunk), added in afterwards. As rows hold j > i, no
-    chunk ever writes below its own block. With the disks sorted spatially the halos span a few
-    hundred disks. Same results as the serial pass within round-off (sums grouped by chunk)."""
+    buffers (``bufs`` = force, torque, coord, pmax, pdir, energy and sample buffers, first axis
+    the chunk), added in afterwards. As rows hold j > i, no chunk ever writes below its own
+    block. With the disks sorted spatially the halos span a few hundred disks. Same results as
+    the serial pass within round-off (sums grouped by chunk)."""
+    fbuf, tbuf, cbuf, pbuf, dbuf, abuf, sbuf = bufs
+    rowptr, col = p.rowptr, p.col
     bad = np.full(chunks, -1, np.int64)
     width = np.zeros(chunks, np.int64)
     for c in prange(chunks):
         lo = bounds[c]
         hi = bounds[c + 1]
-        force[lo:hi] = 0.0
-        torque[lo:hi] = 0.0
-        coord[lo:hi] = 0
-        wcoord[lo:hi] = 0
-        pmax[lo:hi] = 0.0
+        _clear(lo, hi, d)
         top = hi
         for k in range(rowptr[lo], rowptr[hi]):
             top = max(top, col[k] + 1)
@@ -82,10 +80,9 @@ def parallel_contact_forces(n, chunks, bounds, pos, vel, spin, force, torque, ra
         pbuf[c, : width[c]] = 0.0
         abuf[c] = 0.0
         sbuf[c] = 0.0
-        bad[c] = pair_forces(lo, hi, hi, pos, vel, spin, radius, mass, kn_p, ks_p, mu_p, rowptr, col,
-                             fs, fn, bn, bs, force, torque, coord, pmax, pdir, fbuf[c], tbuf[c], cbuf[c],
-                             pbuf[c], dbuf[c], abuf[c], sbuf[c], dt, beta_n, max_overlap, last,
-                             period)
+        bad[c] = pair_forces(lo, hi, hi, d, p, (fbuf[c], tbuf[c], cbuf[c], pbuf[c], dbuf[c]),
+                             abuf[c], sbuf[c], params, iparams, last)
+    force, torque, coord, pmax, pdir = d.force, d.torque, d.coord, d.pmax, d.pdir
     for c in range(chunks):
         hi = bounds[c + 1]
         for h in range(width[c]):
@@ -104,8 +101,7 @@ def parallel_contact_forces(n, chunks, bounds, pos, vel, spin, force, torque, ra
 
 
 @jit_parallel
-def parallel_integrate(n, chunks, pos, vel, spin, force, torque, mass, inertia, pos_ref, params,
-                       iparams, energy, sample, last, abuf, sbuf):
+def parallel_integrate(n, chunks, d, params, iparams, energy, sample, last, abuf, sbuf):
     """``integrate`` on ``chunks`` threads, each over a block of disks with its own energy and
     sample accumulators, summed afterwards."""
     bad = np.full(chunks, -1, np.int64)
@@ -113,12 +109,8 @@ def parallel_integrate(n, chunks, pos, vel, spin, force, torque, mass, inertia, 
     for c in prange(chunks):
         abuf[c] = 0.0
         sbuf[c] = 0.0
-        bad[c], moved2[c] = integrate(c * n // chunks, (c + 1) * n // chunks, pos, vel, spin,
-                                      force, torque, mass, inertia, pos_ref, params[L.GX],
-                                      params[L.GY], params[L.ALPHA], params[L.DT], abuf[c],
-                                      sbuf[c], last, params[L.PERIOD], iparams[L.DRIVEN],
-                                      params[L.DRIVEN_FX], params[L.DRIVEN_FY],
-                                      params[L.DRIVEN_VX], 0.5 * params[L.SKIN])
+        bad[c], moved2[c] = integrate(c * n // chunks, (c + 1) * n // chunks, d, params, iparams,
+                                      abuf[c], sbuf[c], last)
     for c in range(chunks):
         energy += abuf[c]
         sample[: L.N_SAMPLE_OWN] += sbuf[c, : L.N_SAMPLE_OWN]

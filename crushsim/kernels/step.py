@@ -18,9 +18,8 @@ there is no race and no shared force array; walls, rebuilds and breakage checks 
 
 Energy integrals are kept as the step goes (layout.W_*, layout.D_*); the sample at the last step
 of a call gives kinetic and strain energy at integer time so that their sum with the integrals is
-the run's energy budget. Shapes: ``pos, vel, force`` (capacity, 2); disk arrays (capacity,);
-``seg`` (n_walls, 4) as x0, y0, x1, y1; ``bvel, bdisp`` (n_bodies, 2); CSR ``rowptr`` (capacity+1,),
-``col, fs, fn`` (pair capacity,); wall pairs ``wp_*`` (wall-pair capacity,), count in ``wp_count[0]``.
+the run's energy budget. The arrays travel as the bundles of ``kernels.layout`` (DiskArrays,
+WallArrays, PairArrays); the sub-models are codes in ``iparams`` (layout.MODELS).
 """
 
 import math
@@ -46,45 +45,45 @@ from crushsim.kernels.neighbours import (
 
 
 @jit
-def rebuild(n, pos, radius, kn, ks, mu, pos_ref, n_walls, seg, bdisp, bdisp_ref, rowptr, col, fs,
-            fn, bn, bs, kn_p, ks_p, mu_p, wp_count, wp_disk, wp_wall, wp_fs, wp_fn, skin, period,
-            iparams):
-    """Rebuild both neighbour lists, carry the shear history and bonds over, store the pair
+def rebuild(n, d, w, p, params, iparams):
+    """Rebuild both neighbour lists, carry the contacts' history rows over, store the pair
     materials; bonded pairs that dropped out are counted in ``iparams[BONDS_LOST]``.
 
     Returns (code, needed): code DONE, or GROW_PAIRS / GROW_WALL_PAIRS with the capacity needed;
     on a GROW code the old lists are left as they were.
     """
+    skin = params[L.SKIN]
+    rowptr, col, hist = p.rowptr, p.col, p.hist
     n_pairs = rowptr[n]
     rowptr_old = rowptr[: n + 1].copy()
     col_old = col[:n_pairs].copy()
-    fs_old = fs[:n_pairs].copy()
-    bn_old = bn[:n_pairs].copy()
-    bs_old = bs[:n_pairs].copy()
-    got = build_pairs(n, pos, radius, skin, rowptr, col, period)
+    hist_old = hist[:n_pairs].copy()
+    got = build_pairs(n, d.pos, d.radius, skin, rowptr, col, params[L.PERIOD])
     if got < 0:
         rowptr[: n + 1] = rowptr_old
         col[:n_pairs] = col_old
         return L.GROW_PAIRS, -got
-    iparams[L.BONDS_LOST] += carry_pair_history(n, rowptr_old, col_old, fs_old, bn_old, bs_old,
-                                                rowptr, col, fs, bn, bs)
-    fn[:got] = 0.0
-    pair_materials(n, rowptr, col, kn, ks, mu, kn_p, ks_p, mu_p)
+    iparams[L.BONDS_LOST] += carry_pair_history(n, rowptr_old, col_old, hist_old, rowptr, col,
+                                                hist, iparams[L.BONDS_MODEL] != L.BONDS_NONE)
+    hist[:got, L.H_FN] = 0.0
+    pair_materials(n, rowptr, col, d.kn, d.ks, d.mu, p.mat)
 
-    n_wp = wp_count[0]
-    disk_old = wp_disk[:n_wp].copy()
-    wall_old = wp_wall[:n_wp].copy()
-    wfs_old = wp_fs[:n_wp].copy()
-    got_w = build_wall_pairs(n, pos, radius, n_walls, seg, skin, wp_disk, wp_wall)
+    n_wp = p.wp_count[0]
+    disk_old = p.wp_disk[:n_wp].copy()
+    wall_old = p.wp_wall[:n_wp].copy()
+    whist_old = p.wp_hist[:n_wp].copy()
+    got_w = build_wall_pairs(n, d.pos, d.radius, w.seg.shape[0], w.seg, skin, p.wp_disk,
+                             p.wp_wall)
     if got_w < 0:
-        wp_disk[:n_wp] = disk_old
-        wp_wall[:n_wp] = wall_old
+        p.wp_disk[:n_wp] = disk_old
+        p.wp_wall[:n_wp] = wall_old
         return L.GROW_WALL_PAIRS, -got_w
-    carry_wall_history(n_wp, disk_old, wall_old, wfs_old, got_w, wp_disk, wp_wall, wp_fs)
-    wp_fn[:got_w] = 0.0
-    wp_count[0] = got_w
-    pos_ref[:n] = pos[:n]
-    bdisp_ref[:] = bdisp
+    carry_wall_history(n_wp, disk_old, wall_old, whist_old, got_w, p.wp_disk, p.wp_wall,
+                       p.wp_hist)
+    p.wp_hist[:got_w, L.H_FN] = 0.0
+    p.wp_count[0] = got_w
+    d.pos_ref[:n] = d.pos[:n]
+    w.disp_ref[:] = w.disp
     return L.DONE, 0
 
 
@@ -132,105 +131,83 @@ def breakage_check(n, radius, coord, wcoord, pmax, strength, born, util, step, i
 
 
 @jit
-def advance(n_steps, n, pos, vel, spin, force, torque, radius, mass, inertia, kn, ks, mu, coord,
-            wcoord, pmax, pdir, strength, born, util,
-            pos_ref, n_walls, seg, wkn, wks, wmu, wbody, wforce, bvel, bdisp, bdisp_ref,
-            servo_axis, servo_force, servo_vmax, cycle,
-            rowptr, col, fs, fn, bn, bs, kn_p, ks_p, mu_p, wp_count, wp_disk, wp_wall, wp_fs, wp_fn,
-            params, iparams, energy, sample):
-    """Advance up to ``n_steps`` steps. Returns (steps_done, code, info).
+def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
+    """Advance up to ``n_steps`` steps of the ``n`` live disks of ``d`` (DiskArrays) among the
+    walls ``w`` (WallArrays) with the pair lists ``p`` (PairArrays). Returns (steps_done, code,
+    info).
 
     code is layout.DONE, a GROW_* code (info = capacity needed; grow, rebuild, call again), an
     UNSTABLE_* code (info = the disk concerned), BREAK (info = how many disks meet the
-    breakage criterion; ``util`` says which), or TURN (a cyclically loaded body reversed). The step that meets an instability is not
-    integrated, so the state returned is the last sound one plus its forces; the step that
-    finds a break is completed, so no contact is ever updated twice.
+    breakage criterion; ``util`` says which), or TURN (a cyclically loaded body reversed). The
+    step that meets an instability is not integrated, so the state returned is the last sound
+    one plus its forces; the step that finds a break is completed, so no contact is ever
+    updated twice.
     """
     dt = params[L.DT]
     skin = params[L.SKIN]
-    max_overlap = params[L.MAX_OVERLAP]
-    beta_n = params[L.BETA_N]
     period = params[L.PERIOD]
+    n_walls = w.seg.shape[0]
     chunks = iparams[L.THREADS]
     size = n if chunks > 1 else 1  # the per-thread buffers, allocated once a call
-    fbuf = np.zeros((chunks, size, 2))
-    tbuf = np.zeros((chunks, size))
-    cbuf = np.zeros((chunks, size), np.int64)
-    pbuf = np.zeros((chunks, size))
-    dbuf = np.zeros((chunks, size, 2))
-    abuf = np.zeros((chunks, L.N_ENERGY))
-    sbuf = np.zeros((chunks, L.N_SAMPLE))
+    bufs = (np.zeros((chunks, size, 2)), np.zeros((chunks, size)),
+            np.zeros((chunks, size), np.int64), np.zeros((chunks, size)),
+            np.zeros((chunks, size, 2)), np.zeros((chunks, L.N_ENERGY)),
+            np.zeros((chunks, L.N_SAMPLE)))
     bounds = np.zeros(chunks + 1, np.int64)
-    moved2 = _largest_move2(0, n, pos, pos_ref, period)  # then kept up to date by the update
+    moved2 = _largest_move2(0, n, d.pos, d.pos_ref, period)  # then kept up to date by the update
     for step in range(n_steps):
         last = step == n_steps - 1
-        if _needs_rebuild(moved2, bdisp, bdisp_ref, skin):
-            code, needed = rebuild(n, pos, radius, kn, ks, mu, pos_ref, n_walls, seg, bdisp,
-                                   bdisp_ref, rowptr, col, fs, fn, bn, bs, kn_p, ks_p, mu_p,
-                                   wp_count, wp_disk, wp_wall, wp_fs, wp_fn, skin, period,
-                                   iparams)
+        if _needs_rebuild(moved2, w.disp, w.disp_ref, skin):
+            code, needed = rebuild(n, d, w, p, params, iparams)
             if code != L.DONE:
                 return step, code, needed
             iparams[L.REBUILDS] += 1
             moved2 = 0.0
             if chunks > 1:
-                balance(n, chunks, rowptr, coord, bounds)
-        wforce[:n_walls] = 0.0
+                balance(n, chunks, p.rowptr, d.coord, bounds)
+        w.force[:n_walls] = 0.0
         if last:
             sample[:] = 0.0
         if chunks > 1:
             if step % 100 == 0:  # and after each rebuild
-                balance(n, chunks, rowptr, coord, bounds)
-            bad = parallel_contact_forces(n, chunks, bounds, pos, vel, spin, force, torque,
-                                          radius, mass, kn_p, ks_p, mu_p, coord, wcoord, pmax,
-                                          pdir, rowptr, col, fs, fn, bn, bs, energy, sample, dt,
-                                          beta_n, max_overlap, last, period, fbuf, tbuf, cbuf,
-                                          pbuf, dbuf, abuf, sbuf)
+                balance(n, chunks, p.rowptr, d.coord, bounds)
+            bad = parallel_contact_forces(n, chunks, bounds, d, p, energy, sample, params,
+                                          iparams, last, bufs)
         else:
-            bad = serial_contact_forces(n, pos, vel, spin, force, torque, radius, mass, kn_p,
-                                        ks_p, mu_p, coord, wcoord, pmax, pdir, rowptr, col, fs, fn,
-                                        bn, bs, energy, sample, dt, beta_n, max_overlap, last, period)
+            bad = serial_contact_forces(n, d, p, energy, sample, params, iparams, last)
         if bad >= 0:
             return step, L.UNSTABLE_OVERLAP, bad
-        kbody = np.zeros(bvel.shape[0])
-        bad = wall_forces(wp_count, wp_disk, wp_wall, wp_fs, wp_fn, seg, wkn, wks, wmu, wbody,
-                          bvel, wforce, kbody, pos, vel, spin, radius, mass, kn, ks, mu, force,
-                          torque, coord, wcoord, pmax, pdir, energy, sample, dt, beta_n,
-                          max_overlap, last)
+        kbody = np.zeros(w.vel.shape[0])
+        bad = wall_forces(d, w, p, kbody, energy, sample, params, iparams, last)
         if bad >= 0:
             return step, L.UNSTABLE_OVERLAP, bad
         # boundary work by the trapezoidal rule, exact for a linear spring: F(t) acts over half
         # of the step before t (at the walls' velocity then) and half of the one after it
-        energy[L.W_BOUNDARY] += boundary_work(n_walls, wbody, wforce, bvel, 0.5 * dt)
+        energy[L.W_BOUNDARY] += boundary_work(n_walls, w.body, w.force, w.vel, 0.5 * dt)
         if iparams[L.SERVO_ON] == 1:
-            servo(n_walls, wbody, wforce, kbody, bvel, servo_axis, servo_force, servo_vmax,
-                  params[L.SERVO_GAIN], dt)
+            servo(n_walls, w.body, w.force, kbody, w.vel, w.servo_axis, w.servo_force,
+                  w.servo_vmax, params[L.SERVO_GAIN], dt)
         turns = 0
         if iparams[L.CYCLIC_ON] == 1:
-            turns = cycle_loading(n_walls, wbody, wforce, bvel, cycle)
+            turns = cycle_loading(n_walls, w.body, w.force, w.vel, w.cycle)
         # friction and dashpot losses of this step belong to the motion up to t, boundary,
         # gravity and damping work to the motion from t to t + dt: the sample sits between them
         if last:
             sample[L.N_SAMPLE_OWN :] = energy
-        energy[L.W_BOUNDARY] += boundary_work(n_walls, wbody, wforce, bvel, 0.5 * dt)
+        energy[L.W_BOUNDARY] += boundary_work(n_walls, w.body, w.force, w.vel, 0.5 * dt)
         if chunks > 1:
-            bad, moved2 = parallel_integrate(n, chunks, pos, vel, spin, force, torque, mass,
-                                             inertia, pos_ref, params, iparams, energy, sample,
-                                             last, abuf, sbuf)
+            bad, moved2 = parallel_integrate(n, chunks, d, params, iparams, energy, sample, last,
+                                             bufs[5], bufs[6])
         else:
-            bad, moved2 = integrate(0, n, pos, vel, spin, force, torque, mass, inertia, pos_ref,
-                                    params[L.GX], params[L.GY], params[L.ALPHA], dt, energy,
-                                    sample, last, period, iparams[L.DRIVEN],
-                                    params[L.DRIVEN_FX], params[L.DRIVEN_FY],
-                                    params[L.DRIVEN_VX], 0.5 * skin)
+            bad, moved2 = integrate(0, n, d, params, iparams, energy, sample, last)
         if bad >= 0:
             return step, L.UNSTABLE_NAN, bad
-        move_walls(n_walls, seg, wbody, bvel, bdisp, dt)
+        move_walls(n_walls, w.seg, w.body, w.vel, w.disp, dt)
         # --- breakage: flag the disks the forces of this step overload -------------------------
         now = iparams[L.STEP0] + step
         if iparams[L.BREAK_ON] == 1 and now % iparams[L.CHECK_EVERY] == 0:
-            over = breakage_check(n, radius, coord, wcoord, pmax, strength, born, util, now,
-                                  iparams, params[L.MIN_BREAK_RADIUS])
+            over = breakage_check(n, d.radius, d.coord, d.wcoord, d.pmax, d.strength, d.born,
+                                  d.util, now, iparams, params[L.MIN_BREAK_RADIUS])
             if over > 0:
                 return step + 1, L.BREAK, over
         if turns > 0:

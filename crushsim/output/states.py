@@ -43,9 +43,8 @@ def save_state(path: Path, disks: Disks, walls: Walls, contacts: Contacts, *, st
             if fld.name != "body_names":
                 g.create_dataset(f"walls/{fld.name}", data=getattr(walls, fld.name))
         g.attrs["body_names"] = walls.body_names
-        for fld in fields(Contacts):
-            a = getattr(contacts, fld.name)
-            g.create_dataset(f"contacts/{fld.name}", data=a[: n + 1] if fld.name == "rowptr" else a)
+        for name, a in contacts.named_arrays().items():
+            g.create_dataset(f"contacts/{name}", data=a[: n + 1] if name == "rowptr" else a)
     os.replace(partial, path)
 
 

@@ -28,11 +28,14 @@ def test_layer_rules(path):
         allowed = {"math", "numpy", "numba"} | {n for n in crushsim if n.startswith("crushsim.kernels")}
         if rel == "kernels/_jit.py":  # it names the compile cache folder
             allowed |= {"hashlib", "os", "pathlib"}
+        if rel == "kernels/layout.py":  # the array bundles are named tuples
+            allowed |= {"collections"}
         assert found <= allowed, found - allowed
     if rel == "errors.py":
         assert not found, f"the error kinds import nothing: {found}"
-    if rel in ("scenario.py", "state.py"):  # layer 1: the ground floor (errors, a disk's laws)
-        allowed = {"crushsim", "crushsim.errors", "crushsim.kernels.disks"}
+    if rel in ("scenario.py", "state.py"):  # layer 1: errors, a disk's laws, the array layout
+        allowed = {"crushsim", "crushsim.errors", "crushsim.kernels.disks",
+                   "crushsim.kernels.layout"}
         assert not crushsim - allowed, f"layer 1 imports {crushsim}"
     if not rel.startswith("output/"):
         assert not any(n.split(".")[0] in ("h5py", "matplotlib") for n in found), rel
