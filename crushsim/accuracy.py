@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from crushsim.analysis.report import headlines, json_safe, open_run
-from crushsim.analysis.studies import STUDIES
+from crushsim.study import registry
 from crushsim.engine import UnstableRun
 from crushsim.output.plots import save_figure
 from crushsim.output.report_figures import study_ensemble_figure, work_precision_figure
@@ -62,7 +62,7 @@ class Variant:
 
 
 def _with(sc: Scenario, table: str, **changes) -> Scenario:
-    return dataclasses.replace(sc, **{table: dataclasses.replace(getattr(sc, table), **changes)})
+    return sc.with_table(table, dataclasses.replace(getattr(sc, table), **changes))
 
 
 def variants(sc: Scenario) -> list[Variant]:
@@ -79,7 +79,7 @@ def variants(sc: Scenario) -> list[Variant]:
                        _with(ref, "numerics", safety=REFERENCE_SAFETY * (1 + NOISE))))
     out += [Variant("safety", f"{s:g}", _with(ref, "numerics", safety=s)) for s in SAFETIES]
     protocol = sc.run.protocol
-    key = STUDIES[protocol].loading_speed
+    key = registry()[protocol].loading_speed
     speed: Speed = getattr(getattr(sc, protocol), key)
     out += [Variant("speed", f"x{f:g}", _with(ref, protocol, **{
         key: Speed(speed.value * f, speed.unit)})) for f in SPEED_FACTORS]

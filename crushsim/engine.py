@@ -232,21 +232,21 @@ class Simulation(Editing):
         self.iparams[L.CYCLIC_ON] = int((self.walls.cycle[:, 2] > 0).any())
 
     def _set_models(self) -> None:
-        """The contact sub-models of [contact] as kernel codes, with the history columns they
-        need; bonds count as on once the scene has them (``use_bonds``)."""
-        sc, p, ip = self.sc, self.params, self.iparams
-        models = L.MODELS
-        ip[L.DAMPING_MODEL] = models["damping"][sc.contact.damping_model(sc.viscous)]
-        ip[L.ROLLING_MODEL] = models["rolling"][sc.contact.rolling]
+        """The contact sub-models of [contact] as kernel codes and constants, with the history
+        columns they need; bonds count as on once the scene has them (``use_bonds``)."""
+        contact, ip = self.sc.contact, self.iparams
+        chosen = contact.models(self.sc.viscous)
+        for mode, index in L.MODEL_INDEX.items():
+            ip[index] = L.MODELS[mode][chosen[mode]]
         ip[L.BONDS_MODEL] = L.BONDS_CONTACT if self.contacts.bonded else L.BONDS_NONE
-        p[L.MU_ROLL] = sc.contact.rolling_friction
-        p[L.K_ROLL] = sc.contact.rolling_stiffness
-        widen_history(self.contacts, L.hist_width(ip[L.ROLLING_MODEL], ip[L.BONDS_MODEL]))
+        for key, index in L.MODEL_PARAMS.items():
+            self.params[index] = getattr(contact, key)
+        widen_history(self.contacts, L.hist_width(ip))
 
     def use_bonds(self) -> None:
         """Switch the bond sub-model on: the history gets its bond columns (all unbonded)."""
         self.iparams[L.BONDS_MODEL] = L.BONDS_CONTACT
-        widen_history(self.contacts, L.hist_width(self.iparams[L.ROLLING_MODEL], L.BONDS_CONTACT))
+        widen_history(self.contacts, L.hist_width(self.iparams))
 
     def set_servo(self, body: str, axis: tuple[float, float], force: float, max_speed: float,
                   gain: float) -> None:
@@ -547,21 +547,19 @@ class Simulation(Editing):
         e = {
             "e_kin": s[L.E_KIN_TRANS] + s[L.E_KIN_ROT],
             "e_kin_rot": s[L.E_KIN_ROT],
-            "e_strain": s[L.E_STRAIN_N] + s[L.E_STRAIN_S] + s[L.E_STRAIN_R],
+            "e_strain": sum((s[i] for i in L.STRAIN[1:]), s[L.STRAIN[0]]),
             "w_boundary": s[own + L.W_BOUNDARY],
             "w_gravity": s[own + L.W_GRAVITY],
-            "d_friction": s[own + L.D_FRICTION],
-            "d_damping": s[own + L.D_DAMPING],
-            "d_viscous": s[own + L.D_VISCOUS],
         }
+        for column, index, model in L.DISSIPATION:  # a model's column only where it is on
+            if model is None or self.iparams[model[0]] == model[1]:
+                e[column] = s[own + index]
         e0 = self.e0 or 0.0
-        e["d_bonds"] = s[own + L.D_BONDS]
         e["d_breakage"] = self.d_breakage
         e["d_edits"] = self.d_edits
-        if self.iparams[L.ROLLING_MODEL] != L.ROLLING_NONE:  # a column only where it can be > 0
-            e["d_rolling"] = s[own + L.D_ROLLING]
-        held = (e["e_kin"] + e["e_strain"] + e["d_friction"] + e["d_damping"] + e["d_viscous"]
-                + e["d_bonds"] + e["d_breakage"] + e["d_edits"] + e.get("d_rolling", 0.0))
+        held = e["e_kin"] + e["e_strain"]
+        for column in [c for c, _, _ in L.DISSIPATION if c in e] + ["d_breakage", "d_edits"]:
+            held += e[column]
         supplied = e0 + e["w_boundary"] + e["w_gravity"]
         scale = e0 + abs(e["w_boundary"]) + abs(e["w_gravity"])
         e["energy_error"] = (held - supplied) / scale if scale > 0 else 0.0

@@ -209,7 +209,7 @@ def summarise(members: list[dict]) -> dict:
 
 def write_figures(sc: Scenario, statistics: dict, curves: dict, out: Path,
                   compression: dict | None = None) -> list[Path]:
-    from crushsim.analysis.studies import STUDIES
+    from crushsim.study import registry
     from crushsim.analysis.statistics import mean_band
     from crushsim.output.plots import save_figure
     from crushsim.output.report_figures import effects_figure, ensemble_curve_figure
@@ -219,7 +219,7 @@ def write_figures(sc: Scenario, statistics: dict, curves: dict, out: Path,
     if xs:
         grid = np.linspace(min(float(x.min()) for x in xs), max(float(x.max()) for x in xs), 200)
         bands = {twin: mean_band(grid, curves[twin]) for twin in TWINS}
-        study = STUDIES[sc.run.protocol]
+        study = registry()[sc.run.protocol]
         x_label, y_label = study.deformation.label, study.main_curve.label
         figures.append(save_figure(ensemble_curve_figure(bands, x_label, y_label,
                                                          f"{sc.run.name}: ensemble mean, 95 % "
@@ -230,7 +230,7 @@ def write_figures(sc: Scenario, statistics: dict, curves: dict, out: Path,
                             200)
         bands = {twin: mean_band(grid, compression[twin]) for twin in TWINS}
         figures.append(save_figure(ensemble_curve_figure(
-            bands, STUDIES[sc.run.protocol].compression_label, "void ratio [-]",
+            bands, registry()[sc.run.protocol].compression_label, "void ratio [-]",
             f"{sc.run.name}: ensemble mean, 95 % band", xscale="log"),
             out / "ensemble_compression.png"))
     effects = {name: f["effect"] for name, f in statistics["figures"].items()

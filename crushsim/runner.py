@@ -25,7 +25,7 @@ from crushsim.output.hdf5 import RunWriter, read_attrs
 from crushsim.output.plots import plot_run
 from crushsim.output.states import file_digest, load_state, save_state
 from crushsim.output.xdmf import write_xdmf
-from crushsim.protocols import PROTOCOLS
+from crushsim.study import registry
 from crushsim.errors import RunInterrupted  # noqa: F401 (raised here; callers import it here)
 from crushsim.scenario import Scenario, ScenarioError, dump
 
@@ -57,7 +57,7 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
     ``checkpoints``, checkpoints every ``[output] checkpoint_every`` steps, which ``resume``
     goes on from (see crushsim.checkpoints): a finished run is left as it is, one not begun is
     begun. Raises UnstableRun or RunInterrupted (Ctrl-C, SIGTERM) after closing the file."""
-    protocol = PROTOCOLS[sc.run.protocol]
+    protocol = registry()[sc.run.protocol]
     start = time.perf_counter()
     folder = folder_of(path)
     point = None
@@ -177,7 +177,7 @@ def finished_run(path: Path) -> RunSummary | None:
 
 def record_sample(sc: Scenario, path: Path, progress=None) -> Path:
     """Build and ``prepare`` the scenario with breakage off; save the state to ``path``."""
-    protocol = PROTOCOLS[sc.run.protocol]
+    protocol = registry()[sc.run.protocol]
     unbroken = dataclasses.replace(sc, breakage=None)
     disks, walls = protocol.build(unbroken)
     sim = Simulation(unbroken, disks, walls)

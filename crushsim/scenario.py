@@ -4,9 +4,10 @@ All quantities are SI (m, kg, s, N); disks are 2D with unit thickness L = 1 m. R
 ([run], [box], [disks]) must be in the file; settings tables ([walls], [numerics], [settle],
 [output]) are filled with defaults when left out; mode tables ([gravity], [damping], [viscous])
 are None when left out, which switches that feature off, and present (even empty) means on with
-the defaults; a protocol table ([oedometer]) is required exactly when run.protocol names it.
+the defaults; a study's table ([oedometer]) is required exactly when run.protocol names it, and
+its fields are declared by the study (crushsim.study: the registry).
 
-    [run]       name ^[A-Za-z0-9_.-]+$, protocol in PROTOCOL_NAMES (both required), seed >= 0 = 0
+    [run]       name ^[A-Za-z0-9_.-]+$, protocol a registered study (both required), seed >= 0 = 0
     [box]       width, height > 0 [m] (required)
     [disks]     count >= 1, radius > 0 [m, mean] (both required); radius_spread in [0, 0.5] = 0
                 (radii uniform in radius*(1 +- spread)); density = 2500 [kg/m^3];
@@ -31,33 +32,8 @@ the defaults; a protocol table ([oedometer]) is required exactly when run.protoc
                 max_steps = 5000000, check_every = 1000 [steps]
     [output]    history_every = 200, snapshot_every = 20000, checkpoint_every = 100000 (0: none)
                 [steps]
-    [oedometer] wall_speed = "1e-7 m/step"; stop_force > 0 [N] and/or stop_strain in (0, 1)
-                (axial strain); gap_over_radius = 0.5 [mean radii above the highest disk]
-    [direct_shear] normal_force [N] (required); shear_speed = "5e-8 m/step";
-                shear_distance = 0.005 [m]; split_over_height = 0.5; flange_over_radius = 2;
-                servo_gain = 0.8; servo_max_speed = "1e-6 m/step"; tolerance = 0.01;
-                gap_over_radius = 0.5
-    [biaxial]   confining_stress [Pa] (required); axial_speed = "1e-7 m/step"; axial_strain =
-                0.4 (0: isotropic compression only); platen_length = 0.07 [m]; servo_gain = 0.8;
-                servo_max_speed = "1e-6 m/step"; tolerance = 0.01
-    [ring_shear] normal_force [N] (required); raise_to [N] (optional); shear_speed =
-                "5e-7 m/step"; shear_distance = 0.15 [m]; wave_length = 0.025, wave_height =
-                0.005, wall_gap = 0.06 [m]; segments_per_wave = 16; strip_over_radius = 4;
-                servo_gain = 0.8; servo_max_speed = "1e-6 m/step"; tolerance = 0.01
-    [pile]      compact_speed = "1e-6 m/step"; compact_to = 0.9 [of the break force];
-                width = 0.03 [m]; tip_angle = 45 [deg to the vertical]; speed = "1e-6 m/step";
-                penetration = 0.45 [m]
-    [footing]   compact_speed = "1e-6 m/step"; compact_to = 0.9; width = 0.2, embedment = 0.05,
-                height = 0.15 [m]; speed = "5e-7 m/step"; settlement = 0.05 [m]; grid = 0.1 [m]
-    [ballast]   compact_speed = "1e-7 m/step"; compact_to = 0.9; sleeper_width = 0.3,
-                sleeper_height = 0.15, sleeper_gap = 0.3, sleeper_margin = 0.3, bed = 0.45 [m];
-                seat_speed = "1e-7 m/step"; seat_to = 0.5 [of the break force]; cycle_speed =
-                "5e-7 m/step"; cycle_force = 62000 [N]; cycles = 200
-    [pavement]  compact_speed = "1e-7 m/step"; compact_breaks = 3; asphalt_rows = 9;
-                asphalt_radius = 0.003 [m]; bond_normal = 5e4, bond_shear = 5e4 [N];
-                wheel_radius = 0.03 [m]; wheel_density = 2500; wheel_kn = wheel_ks = 1e8;
-                wheel_mu = 0.7; seating_force = 30000, wheel_force = 75000 [N]; passes = 17;
-                wheel_speed = "1e-5 m/step"; wheel_margin = 0.04 [m]; ramp_steps = 4000
+    [<study>]   the study's own table, named as run.protocol: its keys are documented in its
+                module of crushsim/protocols (and `crushsim check` lists them resolved)
 
 A speed is a string with a unit, "1e-7 m/step" or "0.025 m/s"; m/step is converted once with
 the timestep of the initial unbroken assembly (Speed.per_second). Each field's metadata holds
@@ -71,16 +47,16 @@ import math
 import operator
 import re
 import tomllib
-from dataclasses import MISSING, dataclass, field, fields
+from dataclasses import MISSING, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any, get_args
 
 import tomli_w
 
+import crushsim.kernels.layout as L
 from crushsim.errors import InputError
+from crushsim.study import registry
 
-PROTOCOL_NAMES = ("oedometer", "direct_shear", "biaxial", "ring_shear", "pile", "footing",
-                  "ballast", "pavement")
 SPEED_UNITS = ("m/step", "m/s")
 DENSEST_PACKING = math.pi / (2.0 * math.sqrt(3.0))  # 0.9069: hexagonal packing of equal disks
 NAME_PATTERN = r"[A-Za-z0-9_.-]+"
@@ -95,9 +71,13 @@ class _Problem(Exception):
     """A defect found while reading; loads() prefixes the source name and re-raises."""
 
 
-def _key(doc: str, default: Any = MISSING, **checks: Any) -> Any:
-    """A table field: its doc (meaning, unit) and checks (ge, gt, le, lt, choices, pattern)."""
+def key(doc: str, default: Any = MISSING, **checks: Any) -> Any:
+    """A table field: its doc (meaning, unit) and checks (ge, gt, le, lt, choices, pattern).
+    A study's table (crushsim/protocols) is made of these too."""
     return field(default=default, metadata={"doc": doc, **checks})
+
+
+_key = key
 
 
 _SPEED_RE = re.compile(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*")
@@ -141,7 +121,7 @@ class Speed:
 class Run:
     """[run]: what to run."""
     name: str = _key("run name, used in output file names", pattern=NAME_PATTERN)
-    protocol: str = _key("loading protocol", choices=PROTOCOL_NAMES)
+    protocol: str = _key("loading protocol: a study's name", choices=lambda: tuple(registry()))
     seed: int = _key("random seed of the initial packing", 0, ge=0)
 
 
@@ -192,17 +172,18 @@ class Viscous:
 
 @dataclass(frozen=True)
 class Contact:
-    """[contact]: the contact law as one named sub-model per physical mode."""
+    """[contact]: the contact law as one named sub-model per physical mode (kernels.layout
+    MODELS), and the constants of those that have some."""
     normal: str = _key("normal law: 'linear' (a spring, no tension)", "linear",
-                       choices=("linear",))
+                       choices=tuple(L.MODELS["normal"]))
     tangential: str = _key("tangential law: 'coulomb' (an incremental spring capped at mu fn)",
-                           "coulomb", choices=("coulomb",))
+                           "coulomb", choices=tuple(L.MODELS["tangential"]))
     damping: str | None = _key(
         "contact damping: 'viscous' (the [viscous] normal dashpot) or 'none'; left out: "
         "'viscous' where the file has a [viscous] table, 'none' otherwise", None,
-        choices=("none", "viscous"))
+        choices=tuple(L.MODELS["damping"]))
     rolling: str = _key("rolling resistance: 'none' or 'spring' (an elastic-plastic rolling "
-                        "spring)", "none", choices=("none", "spring"))
+                        "spring)", "none", choices=tuple(L.MODELS["rolling"]))
     rolling_friction: float = _key(
         "rolling friction mu_r: the rolling moment is capped at mu_r * rolling radius * fn",
         0.1, ge=0.0)
@@ -210,11 +191,13 @@ class Contact:
         "rolling stiffness k_r = rolling_stiffness * k_s * (rolling radius)^2", 1.0, gt=0.0)
     bonds: str = _key("contact bonds: 'contact' (where a study makes them: the pavement's "
                       "asphalt) or 'none' (the study's bonds are left out)", "contact",
-                      choices=("none", "contact"))
+                      choices=tuple(L.MODELS["bonds"]))
 
-    def damping_model(self, viscous: "Viscous | None") -> str:
-        """The damping sub-model in force: the key, or what the [viscous] table implies."""
-        return self.damping or ("viscous" if viscous is not None else "none")
+    def models(self, viscous: "Viscous | None") -> dict[str, str]:
+        """The sub-model of each mode in force; damping left out follows the [viscous] table."""
+        chosen = {mode: getattr(self, mode) for mode in L.MODELS}
+        chosen["damping"] = self.damping or ("viscous" if viscous is not None else "none")
+        return chosen
 
 
 @dataclass(frozen=True)
@@ -254,16 +237,6 @@ class Output:
 
 
 @dataclass(frozen=True)
-class Oedometer:
-    """[oedometer]: confined uniaxial compression by a top wall moving down at constant speed."""
-    wall_speed: Speed = _key("top wall speed, m/step or m/s", Speed(1e-7, "m/step"))
-    stop_force: float | None = _key("stop when the top wall force reaches this, N", None, gt=0.0)
-    stop_strain: float | None = _key("stop at this axial strain of the sample", None, gt=0.0, lt=1.0)
-    gap_over_radius: float = _key(
-        "initial clearance of the top wall above the highest disk, mean radii", 0.5, ge=0.0)
-
-
-@dataclass(frozen=True)
 class Breakage:
     """[breakage]: disks break as in a Brazilian test; left out: unbreakable."""
     sigma_ref: float = _key("tensile strength of a disk of radius r_ref, Pa", 3e6, gt=0.0)
@@ -286,145 +259,6 @@ class Breakage:
     mass_scaling: bool = _key(
         "scale up the mass of disks whose critical timestep would fall below the initial one",
         False)
-
-
-@dataclass(frozen=True)
-class DirectShear:
-    """[direct_shear]: a split box; the top platen servoed to a normal force, then the upper half
-    (and the platen with it) moved sideways at constant speed."""
-    normal_force: float = _key("normal force held on the top platen by its servo, N", gt=0.0)
-    shear_speed: Speed = _key("speed of the upper half, m/step or m/s", Speed(5e-8, "m/step"))
-    shear_distance: float = _key("shear displacement at the end, m", 0.005, gt=0.0)
-    split_over_height: float = _key("height of the split over [box] height", 0.5, gt=0.0, lt=1.0)
-    flange_over_radius: float = _key(
-        "length of the lips that close the gap between the halves, in mean radii", 2.0, ge=0.0)
-    servo_gain: float = _key("servo gain (PFC style)", 0.8, gt=0.0, le=1.0)
-    servo_max_speed: Speed = _key("top platen speed cap, m/step or m/s", Speed(1e-6, "m/step"))
-    tolerance: float = _key(
-        "consolidated when the normal force is within this fraction of its target", 0.01,
-        gt=0.0, lt=1.0)
-    gap_over_radius: float = _key(
-        "initial clearance of the top platen above the highest disk, mean radii", 0.5, ge=0.0)
-
-
-@dataclass(frozen=True)
-class Biaxial:
-    """[biaxial]: isotropic compression by servos on the side walls and the top wall through the
-    stress levels up to the confining stress, then the top wall down at constant speed while the
-    side walls hold the confining stress."""
-    confining_stress: float = _key("sigma3 of the test, Pa", gt=0.0)
-    axial_speed: Speed = _key("top wall speed in the shear stage, m/step or m/s",
-                              Speed(1e-7, "m/step"))
-    axial_strain: float = _key("axial strain at the end (0: isotropic compression only)", 0.4,
-                               ge=0.0, lt=1.0)
-    platen_length: float = _key("length of the top and bottom walls, m", 0.07, gt=0.0)
-    servo_gain: float = _key("servo gain (PFC style)", 0.8, gt=0.0, le=1.0)
-    servo_max_speed: Speed = _key("side and top wall speed cap, m/step or m/s",
-                                  Speed(1e-6, "m/step"))
-    tolerance: float = _key("a stress is reached when every servo holds it within this fraction",
-                            0.01, gt=0.0, lt=1.0)
-
-
-@dataclass(frozen=True)
-class RingShear:
-    """[ring_shear]: a strip periodic in x between wavy walls; the top wall servoed to a vertical
-    force, then moved sideways at constant speed."""
-    normal_force: float = _key("vertical force held on the top wall, N", gt=0.0)
-    raise_to: float | None = _key(
-        "raise the vertical force to this before shearing, N (left out: keep normal_force)",
-        None, gt=0.0)
-    shear_speed: Speed = _key("speed of the top wall, m/step or m/s", Speed(5e-7, "m/step"))
-    shear_distance: float = _key("shear displacement at the end, m", 0.15, gt=0.0)
-    wave_length: float = _key("wave length of the rough walls, m", 0.025, gt=0.0)
-    wave_height: float = _key("peak-to-peak height of the waves, m", 0.005, ge=0.0)
-    wall_gap: float = _key("distance between the walls' mid-lines before generation, m", 0.06,
-                           gt=0.0)
-    segments_per_wave: int = _key("segments a wave length is made of", 16, ge=2)
-    strip_over_radius: float = _key("width of the marked vertical strip, in mean radii", 4.0,
-                                    gt=0.0)
-    servo_gain: float = _key("servo gain (PFC style)", 0.8, gt=0.0, le=1.0)
-    servo_max_speed: Speed = _key("top wall speed cap, m/step or m/s", Speed(1e-6, "m/step"))
-    tolerance: float = _key(
-        "consolidated when the vertical force is within this fraction of its target", 0.01,
-        gt=0.0, lt=1.0)
-
-
-_COMPACT_TO = "compact until the largest contact force is this fraction of the break force"
-
-
-@dataclass(frozen=True)
-class Pile:
-    """[pile]: a container compacted twice (with friction, then without) by a temporary top
-    wall; a closed-ended pile driven down at constant speed."""
-    compact_speed: Speed = _key("temporary top wall speed, m/step or m/s", Speed(1e-6, "m/step"))
-    compact_to: float = _key(_COMPACT_TO, 0.9, gt=0.0, le=1.0)
-    width: float = _key("pile width, m", 0.03, gt=0.0)
-    tip_angle: float = _key("angle of the two tip planes to the vertical, deg", 45.0, gt=0.0,
-                            lt=90.0)
-    speed: Speed = _key("driving speed, m/step or m/s", Speed(1e-6, "m/step"))
-    penetration: float = _key("depth of the tip below the surface at the end, m", 0.45, gt=0.0)
-
-
-@dataclass(frozen=True)
-class Footing:
-    """[footing]: a layer compacted without friction by a temporary top wall; a rigid footing
-    embedded at mid width and pushed down at constant speed."""
-    compact_speed: Speed = _key("temporary top wall speed, m/step or m/s", Speed(1e-6, "m/step"))
-    compact_to: float = _key(_COMPACT_TO, 0.9, gt=0.0, le=1.0)
-    width: float = _key("footing width B, m", 0.2, gt=0.0)
-    embedment: float = _key("depth of the footing base below the surface, m", 0.05, ge=0.0)
-    height: float = _key("footing height, m", 0.15, gt=0.0)
-    speed: Speed = _key("footing speed, m/step or m/s", Speed(5e-7, "m/step"))
-    settlement: float = _key("settlement at the end, m", 0.05, gt=0.0)
-    grid: float = _key("cell size of the coloured grid of disks, m", 0.1, gt=0.0)
-
-
-@dataclass(frozen=True)
-class Ballast:
-    """[ballast]: a ballast bed compacted by a temporary top wall; three sleepers, one rigid
-    body, seated and then loaded cyclically between zero and a total force."""
-    compact_speed: Speed = _key("temporary top wall speed, m/step or m/s", Speed(1e-7, "m/step"))
-    compact_to: float = _key(_COMPACT_TO, 0.9, gt=0.0, le=1.0)
-    sleeper_width: float = _key("sleeper width, m", 0.3, gt=0.0)
-    sleeper_height: float = _key("sleeper height, m", 0.15, gt=0.0)
-    sleeper_gap: float = _key("clear distance between sleepers, m", 0.3, ge=0.0)
-    sleeper_margin: float = _key("clear distance of the outer sleepers from the side walls, m",
-                                 0.3, ge=0.0)
-    bed: float = _key("height of the sleepers' base above the bottom, m", 0.45, gt=0.0)
-    seat_speed: Speed = _key("seating speed, m/step or m/s", Speed(1e-7, "m/step"))
-    seat_to: float = _key("seat until the largest contact force is this fraction of the break "
-                          "force", 0.5, gt=0.0, le=1.0)
-    cycle_speed: Speed = _key("speed of the sleepers in the cycles, m/step or m/s",
-                              Speed(5e-7, "m/step"))
-    cycle_force: float = _key("total sleeper force at which a cycle turns back, N", 62e3, gt=0.0)
-    cycles: int = _key("number of load cycles", 200, ge=1)
-
-
-@dataclass(frozen=True)
-class Pavement:
-    """[pavement]: a granular base compacted until disks break, a bonded hexagonal asphalt layer
-    on it, and a wheel rolling across under a constant vertical force, pass after pass."""
-    compact_speed: Speed = _key("temporary top wall speed, m/step or m/s", Speed(1e-7, "m/step"))
-    compact_breaks: int = _key("compact until this many base disks meet the breakage criterion",
-                               3, ge=1)
-    asphalt_rows: int = _key("rows of the hexagonal asphalt layer", 9, ge=1)
-    asphalt_radius: float = _key("radius of the asphalt disks, m", 0.003, gt=0.0)
-    bond_normal: float = _key("tensile strength of the asphalt bonds, N", 5e4, gt=0.0)
-    bond_shear: float = _key("shear strength of the asphalt bonds, N", 5e4, gt=0.0)
-    wheel_radius: float = _key("wheel radius, m", 0.03, gt=0.0)
-    wheel_density: float = _key("wheel density, kg/m^3", 2500.0, gt=0.0)
-    wheel_kn: float = _key("wheel normal stiffness, N/m", 1e8, gt=0.0)
-    wheel_ks: float = _key("wheel shear stiffness, N/m", 1e8, ge=0.0)
-    wheel_mu: float = _key("wheel friction coefficient", 0.7, ge=0.0)
-    seating_force: float = _key("vertical wheel force of the first, uncounted pass, N", 30e3,
-                                gt=0.0)
-    wheel_force: float = _key("vertical wheel force of the counted passes, N", 75e3, gt=0.0)
-    passes: int = _key("counted passes", 17, ge=1)
-    wheel_speed: Speed = _key("horizontal wheel speed, m/step or m/s", Speed(1e-5, "m/step"))
-    wheel_margin: float = _key("clear distance of the wheel from the side walls at the start "
-                               "and end of a pass, m", 0.04, ge=0.0)
-    ramp_steps: int = _key("steps over which the wheel force rises at the start of a pass",
-                           4000, ge=1)
 
 
 def _table(kind: str, doc: str, cls: type | None = None) -> Any:
@@ -453,15 +287,36 @@ class Scenario:
     numerics: Numerics = _table("settings", "timestep and stability limits", Numerics)
     settle: Settle = _table("settings", "settling to quiescence", Settle)
     output: Output = _table("settings", "history and snapshot intervals", Output)
-    oedometer: Oedometer | None = _table(
-        "protocol", "wall_speed, and stop_force and/or stop_strain")
-    biaxial: Biaxial | None = _table("protocol", "confining_stress (Pa) and the shear")
-    ring_shear: RingShear | None = _table("protocol", "normal_force (N) and the shear")
-    direct_shear: DirectShear | None = _table("protocol", "normal_force (N) and the shear")
-    pile: Pile | None = _table("protocol", "pile geometry and driving")
-    footing: Footing | None = _table("protocol", "footing geometry and loading")
-    ballast: Ballast | None = _table("protocol", "sleepers and load cycles")
-    pavement: Pavement | None = _table("protocol", "asphalt layer and wheel passes")
+    #: the study's own table, [<run.protocol>] (the registry's ``Study.table``); read it by the
+    #: study's name, ``sc.oedometer``, which is None for every other study's name
+    study: Any = field(default=None, metadata={"kind": "study", "doc": "the study's table"})
+
+    def __getattr__(self, name: str) -> Any:
+        if name.startswith("_") or name not in registry():
+            raise AttributeError(f"a Scenario has no table {name!r}")
+        return self.study if name == self.run.protocol else None
+
+    def with_table(self, name: str, table: Any) -> "Scenario":
+        """This scenario with table ``name`` (a settings, mode or the study's table) replaced."""
+        if name == self.run.protocol:
+            return replace(self, study=table)
+        return replace(self, **{name: table})
+
+
+def tables() -> dict[str, type]:
+    """Every table a scenario file may hold and its class: the general ones, then each study's
+    (its name: [oedometer])."""
+    out = {f.name: _base(f.type) for f in fields(Scenario) if f.name != "study"}
+    return out | {name: study.table for name, study in registry().items()}
+
+
+def table_names(sc: Scenario) -> list[str]:
+    """The names of the tables ``sc`` has (the study's under its name), in file order."""
+    return [f.name if f.name != "study" else sc.run.protocol for f in fields(Scenario)]
+
+
+def table_of(sc: Scenario, name: str) -> Any:
+    return sc.study if name == sc.run.protocol else getattr(sc, name)
 
 
 _BOUNDS = {"ge": (operator.ge, ">="), "gt": (operator.gt, ">"),
@@ -524,9 +379,10 @@ def _value(f: Any, value: Any, where: str) -> Any:
         raise _Problem(f"{shown}: expected a string ({md['doc']})")
     if any(k in md and not op(value, md[k]) for k, (op, _) in _BOUNDS.items()):
         raise _Problem(f"{shown}: must be {_range_text(md)} ({md['doc']})")
-    if "choices" in md and value not in md["choices"]:
-        choices = ", ".join(repr(c) for c in md["choices"])
-        close = difflib.get_close_matches(value, md["choices"], n=1)
+    allowed = md["choices"]() if callable(md.get("choices")) else md.get("choices")
+    if allowed is not None and value not in allowed:
+        choices = ", ".join(repr(c) for c in allowed)
+        close = difflib.get_close_matches(value, allowed, n=1)
         hint = f"; did you mean {close[0]!r}?" if close else ""
         raise _Problem(f"{shown}: must be one of {choices}{hint}")
     if "pattern" in md and not re.fullmatch(md["pattern"], value):
@@ -551,41 +407,43 @@ def _build(cls: type, table: dict, name: str) -> Any:
 
 
 def _resolve(doc: dict) -> Scenario:
-    tables = {f.name: f for f in fields(Scenario)}
+    general = {f.name: f for f in fields(Scenario) if f.name != "study"}
+    studies = registry()
+    all_tables = tables()
+    known = list(all_tables)
     for name, value in doc.items():
-        if name not in tables and isinstance(value, dict):
-            hint = _suggest(name, list(tables), "[{}]", "tables")
+        if name not in known and isinstance(value, dict):
+            hint = _suggest(name, known, "[{}]", "tables")
             raise _Problem(f"unknown table [{name}]; {hint}")
-        if name not in tables:
-            owners = [t for t, f in tables.items() if name in {k.name for k in fields(_base(f.type))}]
+        if name not in known:
+            owners = [t for t, cls in all_tables.items() if name in {k.name for k in fields(cls)}]
             where = f"put it under [{owners[0]}]" if owners else "every key belongs in a table"
             raise _Problem(f"{name} = {_show(value)} is outside any table; {where}")
         if not isinstance(value, dict):
             raise _Problem(f"{name} = {_show(value)}: [{name}] must be a table, written [{name}]")
     values = {}
-    for name, f in tables.items():
+    for name, f in general.items():
         if name in doc:
             values[name] = _build(_base(f.type), doc[name], name)
         elif f.metadata["kind"] == "required":
             raise _Problem(f"missing table [{name}] ({f.metadata['doc']})")
+    proto = values["run"].protocol
+    for name in studies:
+        if name in doc and name != proto:
+            raise _Problem(f"[{name}] given but run.protocol = {proto!r}; "
+                           f"remove [{name}] or set run.protocol = {name!r}")
+    study = studies[proto]
+    if proto not in doc:
+        raise _Problem(f"missing table [{proto}]: run.protocol = {proto!r} needs it "
+                       f"({study.table_doc})")
+    values["study"] = _build(study.table, doc[proto], proto)
     sc = Scenario(**values)
     _check(sc)
     return sc
 
 
 def _check(sc: Scenario) -> None:
-    """Checks across keys and tables: the protocol table, disks that fit, a stop condition."""
-    proto = sc.run.protocol
-    for f in fields(Scenario):
-        if f.metadata["kind"] != "protocol":
-            continue
-        given = getattr(sc, f.name) is not None
-        if given and f.name != proto:
-            raise _Problem(f"[{f.name}] given but run.protocol = {proto!r}; "
-                           f"remove [{f.name}] or set run.protocol = {f.name!r}")
-        if not given and f.name == proto:
-            raise _Problem(f"missing table [{proto}]: run.protocol = {proto!r} needs it "
-                           f"({f.metadata['doc']})")
+    """Checks across keys and tables: disks that fit, the contact models, the study's own."""
     d, box = sc.disks, sc.box
     diameter = 2.0 * d.radius * (1.0 + d.radius_spread)
     if diameter >= box.width:
@@ -599,50 +457,15 @@ def _check(sc: Scenario) -> None:
                        f"cannot fit at all in the {box.width:g} m x {box.height:g} m box (densest "
                        f"packing holds at most {int(room // disk_area)}); lower [disks] count or "
                        f"radius, or enlarge [box]")
-    if proto == "oedometer" and sc.oedometer.stop_force is None and sc.oedometer.stop_strain is None:
-        raise _Problem("[oedometer] has no stop condition: give stop_force (N) or "
-                       "stop_strain (axial strain in (0, 1)), or both")
     if sc.contact.damping == "none" and sc.viscous is not None:
         raise _Problem("[contact] damping = 'none' but the file has a [viscous] table (a normal "
                        "dashpot); remove [viscous] or set [contact] damping = 'viscous'")
-    if proto == "ring_shear" and sc.periodic is None:
-        raise _Problem("run.protocol = 'ring_shear' needs a [periodic] table (the strip is "
-                       "periodic in x); add [periodic]")
-    _check_structures(sc)
-
-
-def _check_structures(sc: Scenario) -> None:
-    """The field studies' structures must fit their box."""
-    w, h = sc.box.width, sc.box.height
-    if sc.pile is not None and sc.pile.width >= w:
-        raise _Problem(f"[pile] width = {sc.pile.width!r}: the pile must be narrower than "
-                       f"[box] width = {w:g} m")
-    if sc.footing is not None:
-        f = sc.footing
-        if f.width >= w:
-            raise _Problem(f"[footing] width = {f.width!r}: the footing must be narrower than "
-                           f"[box] width = {w:g} m")
-        if f.embedment >= h:
-            raise _Problem(f"[footing] embedment = {f.embedment!r}: must be less than [box] "
-                           f"height = {h:g} m")
-    if sc.ballast is not None:
-        b = sc.ballast
-        span = 2 * b.sleeper_margin + 3 * b.sleeper_width + 2 * b.sleeper_gap
-        if span > w * (1 + 1e-9):
-            raise _Problem(f"[ballast] sleepers: 2 sleeper_margin + 3 sleeper_width + 2 sleeper_gap"
-                           f" = {span:g} m is wider than [box] width = {w:g} m; narrow them or "
-                           "widen the box")
-        if b.bed >= h:
-            raise _Problem(f"[ballast] bed = {b.bed!r}: must be less than [box] height = {h:g} m")
-    if sc.pavement is not None:
-        p = sc.pavement
-        if 2 * (p.wheel_margin + p.wheel_radius) >= w:
-            raise _Problem(f"[pavement] wheel_margin = {p.wheel_margin!r}: the wheel (radius "
-                           f"{p.wheel_radius:g} m) has no room to roll between margins of that "
-                           f"size in [box] width = {w:g} m; lower wheel_margin")
-        if 2 * p.asphalt_radius > w:
-            raise _Problem(f"[pavement] asphalt_radius = {p.asphalt_radius!r}: a row needs at "
-                           f"least one disk across [box] width = {w:g} m")
+    check = getattr(sc.study, "check", None)
+    if check is not None:
+        try:
+            check(sc)
+        except ValueError as e:
+            raise _Problem(str(e)) from None
 
 
 def loads(text: str, source: str = "<string>") -> Scenario:
@@ -692,10 +515,10 @@ def with_settings(sc: Scenario, settings: list[str], source: str = "--set") -> S
 def dump(sc: Scenario) -> str:
     """Fully resolved TOML text: every default written, None tables and keys left out."""
     doc = {}
-    for f in fields(Scenario):
-        table = getattr(sc, f.name)
+    for name in table_names(sc):
+        table = table_of(sc, name)
         if table is None:
             continue
         items = ((k.name, getattr(table, k.name)) for k in fields(table))
-        doc[f.name] = {k: str(v) if isinstance(v, Speed) else v for k, v in items if v is not None}
+        doc[name] = {k: str(v) if isinstance(v, Speed) else v for k, v in items if v is not None}
     return tomli_w.dumps(doc)

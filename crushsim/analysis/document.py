@@ -22,12 +22,15 @@ from pathlib import Path
 from crushsim import __version__
 from crushsim.analysis import source_study
 from crushsim.analysis.report import analyze, open_run
-from crushsim.analysis.studies import STUDIES as RECORDS
+from crushsim.study import registry
 
-#: the studies in the order of their records (analysis.studies): protocol -> title
-STUDIES = {p: study.title for p, study in RECORDS.items()}
-#: each study's key figures: (label, path into summary.json, scale)
-KEY_FIGURES = {p: list(study.key_figures) for p, study in RECORDS.items()}
+
+
+def titles() -> dict[str, str]:
+    """The studies in the registry's order: protocol -> title."""
+    return {p: study.title for p, study in registry().items()}
+
+
 #: the isotropic compression (biaxial, axial_strain = 0): from its history
 ISOTROPIC_FIGURES = [
     ("isotropic stress reached [kPa]", lambda h: float(h["sigma_target"].max()), 1e-3),
@@ -210,9 +213,9 @@ def write_report(folder: Path, scenarios: Path = Path("scenarios"),
     doc.table(["study", "scenario files"],
               [[title_of, ", ".join(_listed(n, by_study.get(p, {}), ensembles)
                                     for n in _names(p, by_study, ensembles)) or "not run"]
-               for p, title_of in STUDIES.items()])
+               for p, title_of in titles().items()])
     against = source_study.compare(folder)
-    for protocol, study_title in STUDIES.items():
+    for protocol, study_title in titles().items():
         doc.heading(2, study_title, anchor=protocol)
         names = _names(protocol, by_study, ensembles)
         if not names:
@@ -256,7 +259,7 @@ def _scenario_part(doc: Document, protocol: str, name: str, twins: dict, folder:
                 for label, pick, scale in ISOTROPIC_FIGURES]  # no shear: no peak
     else:
         rows = [[label, *(number(lookup(twins[v][1], path), scale) for v in variants)]
-                for label, path, scale in KEY_FIGURES.get(protocol, [])]
+                for label, path, scale in registry()[protocol].key_figures]
     rows += [[label, *(number(lookup(twins[v][1], path), scale) for v in variants)]
              for label, path, scale in COMMON_FIGURES]
     doc.table(["", *(f"{v} (one sample)" for v in variants)], rows)

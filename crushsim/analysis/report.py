@@ -23,9 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
-from crushsim.analysis import strength
+from crushsim.measures import strength
 from crushsim.measures import geometry, grading
-from crushsim.analysis.studies import STUDIES
+from crushsim.study import registry
 from crushsim.output.hdf5 import (read_attrs, read_history, read_snapshot, read_table,
                                   snapshot_count)
 from crushsim.output.plots import plot_run, save_figure
@@ -33,13 +33,6 @@ from crushsim.output.report_figures import (fractal_evolution_figure, grading_fi
                                             write_animation)
 from crushsim.scenario import Scenario, loads
 
-#: each study's deformation measure: history column, axis label, scale to the label's unit
-#: each study's deformation axis and main curve, from its record (analysis.studies):
-#: protocol -> (column, label, scale) and (x column, y column, y label, y scale)
-DEFORMATION = {p: (st.deformation.column, st.deformation.label, st.deformation.scale)
-               for p, st in STUDIES.items()}
-MAIN_CURVE = {p: (st.deformation.column, st.main_curve.column, st.main_curve.label,
-                  st.main_curve.scale) for p, st in STUDIES.items()}
 ANIMATION_FRAMES = 40  # at most, spread evenly over the snapshots
 RATTLER_CONTACTS = 2  # disks with fewer force-carrying contacts are rattlers (Thornton 2000)
 
@@ -55,6 +48,10 @@ class RunFile:
     @property
     def protocol(self) -> str:
         return self.scenario.run.protocol
+
+    def table(self, name: str) -> dict:
+        """The events table ``name`` (e.g. "events/breakage"), {} where the run has none."""
+        return read_table(self.path, name) or {}
 
     @property
     def last_stage(self) -> dict:
@@ -133,7 +130,7 @@ def breakage_summary(rf: RunFile) -> dict:
         first = int(np.argmin(events["step"]))
         out["first_break"] = {k: events[k][first] for k in ("step", "t", "x", "y", "r", "P",
                                                             "coordination")}
-        x_name = DEFORMATION[rf.protocol][0]
+        x_name = registry()[rf.protocol].deformation.column
         h = rf.history
         if x_name in h:
             out["first_break"][x_name] = float(np.interp(events["step"][first], h["step"],
@@ -151,7 +148,7 @@ def packing_summary(rf: RunFile) -> dict:
         return {}
     snap = read_snapshot(rf.path, -1)
     x, y, r = snap["x"], snap["y"], snap["r"]
-    region = STUDIES[rf.protocol].region
+    region = registry()[rf.protocol].region
     if region is not None:
         left, right, bottom, top = region(rf, snap)
     else:
@@ -180,7 +177,7 @@ def study_summary(rf: RunFile) -> dict:
     h = rf.last_stage
     if not h or "step" not in h or not len(h["step"]):
         return {}
-    return STUDIES[rf.protocol].summary(rf)
+    return registry()[rf.protocol].summary(rf)
 
 
 def summarize(rf: RunFile, cutoff: float) -> dict:
@@ -207,7 +204,7 @@ def headlines(path: Path) -> dict[str, float]:
 
 
 def _headlines(rf: RunFile, study: dict) -> dict[str, float]:
-    out = dict(STUDIES[rf.protocol].headlines(rf, study)) if study else {}
+    out = dict(registry()[rf.protocol].headlines(rf, study)) if study else {}
     if rf.scenario.breakage is not None and rf.snapshots:
         out["final_fractal_dimension"] = grading.fractal_fit(
             material_radii(read_snapshot(rf.path, -1))).D
@@ -231,14 +228,14 @@ def member_figures(path: Path, cutoff: float = grading.HARDIN_CUTOFF) -> dict[st
     for key in ("porosity_whole", "coordination"):
         if key in packing:
             out[key] = float(packing[key])
-    return out | (STUDIES[rf.protocol].findings_figures(rf) if study else {})
+    return out | (registry()[rf.protocol].findings_figures(rf) if study else {})
 
 
 # --- figures ----------------------------------------------------------------------------------
 def main_curve(rf: RunFile) -> tuple[np.ndarray, np.ndarray]:
-    """The study's main curve (x, y) in the units of DEFORMATION and MAIN_CURVE; the ballast's
+    """The study's main curve (x, y) in the units of its deformation and main-curve axes; the ballast's
     comes from its per-cycle table (a history row's cycle is the one under way)."""
-    study = STUDIES[rf.protocol]
+    study = registry()[rf.protocol]
     xk, xscale = study.deformation.column, study.deformation.scale
     yk, yscale = study.main_curve.column, study.main_curve.scale
     table = read_table(rf.path, study.curve_table) if study.curve_table else None
@@ -252,7 +249,7 @@ def compression_curve(rf: RunFile) -> tuple[np.ndarray, np.ndarray]:
     """Void ratio against the compressive stress (kPa) of a compression test (its record's
     ``compression``); empty for the other studies. Every member of an ensemble reaches the same
     stress, where they reach the stop force at different strains."""
-    curve = STUDIES[rf.protocol].compression
+    curve = registry()[rf.protocol].compression
     stress, e = curve(rf) if curve is not None else (np.zeros(0), np.zeros(0))
     stress, e = np.asarray(stress, dtype=float), np.asarray(e, dtype=float)
     ok = np.isfinite(e) & np.isfinite(stress) & (stress > 0)
@@ -273,7 +270,8 @@ def run_figures(rf: RunFile, summary: dict, out: Path) -> list[Path]:
                            "by_count": grading.size_distribution(r, by="count")})
         written.append(save_figure(grading_figure(curves), out / f"{stem}_grading.png"))
         fits = summary["grading"]["snapshots"]
-        column, label, scale = DEFORMATION[rf.protocol]
+        axis = registry()[rf.protocol].deformation
+        column, label, scale = axis.column, axis.label, axis.scale
         steps = np.array([f["step"] for f in fits])
         h = rf.history
         if column in h:
@@ -376,7 +374,8 @@ def analyze(paths: list[Path], out: Path, cutoff: float = grading.HARDIN_CUTOFF)
                                                         indent=1))
         (folder / "summary.md").write_text(side_by_side(sa, sb))
         fig = twin_figure([main_curve(a), main_curve(b)], [a.run["twin"], b.run["twin"]],
-                          DEFORMATION[a.protocol][1], MAIN_CURVE[a.protocol][2])
+                          registry()[a.protocol].deformation.label,
+                          registry()[a.protocol].main_curve.label)
         written += [folder / "summary.json", folder / "summary.md",
                     save_figure(fig, folder / f"{a.path.stem}_twins.png")]
     envelope = mohr_coulomb_envelopes(runs, summaries)

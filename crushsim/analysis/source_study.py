@@ -3,7 +3,7 @@
 The eight studies re-run those of Lobo-Guerrero's PFC2D study of this breakage model. Each
 finding it reports that a run's figures can test is one ``Finding``: the scenario whose runs
 test it, the figure (a key of ``analysis.report.member_figures``; the figures only a finding
-needs come from the study's record, ``analysis.studies``), which twin (or the paired crushing
+needs come from the study's record, ``crushsim.study``), which twin (or the paired crushing
 effect, absolute or relative) and the band of values that count as the source's figure.
 
 How a band is drawn from the source's words (one rule for all):

@@ -3,7 +3,7 @@
 Both passes find each contact's geometry (normal, overlap, relative velocities, lever arms) and
 hand it to the same core: ``separate`` for a contact that opened, ``respond`` for one that
 touches (or is bonded), which dispatches on the sub-models the scene names (layout.MODELS) and
-updates the contact's history row. Each pass then adds forces, torques, contact counts and the
+updates the contact's history row; ``add_stored_energy`` gives what its springs hold. Each pass then adds forces, torques, contact counts and the
 largest normal force per disk, friction, dashpot and rolling losses into an accumulator, and
 (at the last step of a call) the contacts' share of the energy sample. Sign conventions are
 those of ``kernels.contacts``.
@@ -70,6 +70,17 @@ def respond(h, k, overlap, vn, vt, w_rel, k_n, k_s, k_r, mu, m_eff, r_roll, dt, 
         m_roll, roll_loss = rolling_moment(h[k, L.H_MR], k_r, w_rel, dt, mu_r, r_roll, fn_el)
         h[k, L.H_MR] = m_roll
     return True, fn_el, fn, fs, m_roll, friction, viscous, roll_loss, released
+
+
+@jit
+def add_stored_energy(total, h, k, overlap, k_n, k_s, r_roll, params, iparams):
+    """``total`` plus the energy a touching or bonded contact stores in its springs: normal
+    (from the overlap), shear and, under its sub-model, rolling (from its history row), J."""
+    total += 0.5 * k_n * overlap * overlap
+    total += spring_energy(h[k, L.H_FS], k_s)
+    if iparams[L.ROLLING_MODEL] == L.ROLLING_SPRING:
+        total += spring_energy(h[k, L.H_MR], params[L.K_ROLL] * k_s * r_roll * r_roll)
+    return total
 
 
 @jit

@@ -62,7 +62,7 @@ ROLLING_NONE = 0
 ROLLING_SPRING = 1  # an elastic-plastic rolling spring (Iwashita & Oda 1998), K_ROLL and MU_ROLL
 BONDS_NONE = 0
 BONDS_CONTACT = 1  # contact bonds (tension, no slip) where hist[k, H_BN] > 0
-#: the names a scenario file uses for each sub-model, and the codes they stand for
+#: the names a scenario file uses for each sub-model ([contact] <mode> = "<name>") and their codes
 MODELS = {
     "normal": {"linear": 0},
     "tangential": {"coulomb": 0},
@@ -70,6 +70,11 @@ MODELS = {
     "rolling": {"none": ROLLING_NONE, "spring": ROLLING_SPRING},
     "bonds": {"none": BONDS_NONE, "contact": BONDS_CONTACT},
 }
+#: where the code of each sub-model the scenario chooses goes in ``iparams`` (the bond code says
+#: whether the scene has bonds yet: it is set when a study makes them)
+MODEL_INDEX = {"damping": DAMPING_MODEL, "rolling": ROLLING_MODEL}
+#: the [contact] constants of the sub-models and their place in ``params``
+MODEL_PARAMS = {"rolling_friction": MU_ROLL, "rolling_stiffness": K_ROLL}
 
 # per-contact history, columns of ``hist`` (disk-disk) and ``wp_hist`` (disk-wall)
 H_FS = 0  # shear force along the tangent, N
@@ -78,13 +83,13 @@ H_MR = 2  # rolling moment on the first body, N m (ROLLING_SPRING)
 H_BN = 3  # bond normal (tensile) strength, N; 0: unbonded (BONDS_CONTACT)
 H_BS = 4  # bond shear strength, N
 N_HIST = 5
+#: (iparams index, code, the last history column that sub-model needs)
+MODEL_COLUMNS = ((ROLLING_MODEL, ROLLING_SPRING, H_MR), (BONDS_MODEL, BONDS_CONTACT, H_BS))
 
 
-def hist_width(rolling: int, bonds: int) -> int:
-    """History columns a scene with these sub-models needs (the others are left out)."""
-    if bonds != BONDS_NONE:
-        return N_HIST
-    return H_MR + 1 if rolling != ROLLING_NONE else H_FN + 1
+def hist_width(iparams) -> int:
+    """History columns the sub-models of ``iparams`` need (the others are left out)."""
+    return 1 + max([H_FN] + [col for index, code, col in MODEL_COLUMNS if iparams[index] == code])
 
 
 # per-pair materials (derived at each rebuild from the two disks), columns of ``mat``
@@ -102,6 +107,11 @@ D_VISCOUS = 4  # dissipated by viscous contact dashpots
 D_BONDS = 5  # released by contact bonds as they broke
 D_ROLLING = 6  # dissipated in rolling slip (ROLLING_SPRING)
 N_ENERGY = 7
+#: the dissipation integrals as history columns, in budget order: (column, index in
+#: ``energy``, the sub-model it belongs to as (iparams index, code), or None: always there)
+DISSIPATION = (("d_friction", D_FRICTION, None), ("d_damping", D_DAMPING, None),
+               ("d_viscous", D_VISCOUS, None), ("d_bonds", D_BONDS, None),
+               ("d_rolling", D_ROLLING, (ROLLING_MODEL, ROLLING_SPRING)))
 
 # instantaneous sample
 E_KIN_TRANS = 0
@@ -113,6 +123,7 @@ SUM_CONTACT = 5  # sum over contacts of |contact force|, N
 N_CONTACTS = 6  # contacts carrying force (disk-disk + disk-wall)
 E_STRAIN_R = 7  # energy in the rolling springs (ROLLING_SPRING)
 N_SAMPLE_OWN = 8
+STRAIN = (E_STRAIN_N, E_STRAIN_S, E_STRAIN_R)  # the springs' energies, summed in this order
 # followed by a copy of the energy integrals up to time t, at the same offsets as in ``energy``
 N_SAMPLE = N_SAMPLE_OWN + N_ENERGY
 

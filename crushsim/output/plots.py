@@ -1,5 +1,6 @@
-"""Figures of a run: void ratio against force, a snapshot of the disks with force chains, the
-velocity field, and the load curves of the field protocols (pile, footing, ballast, pavement).
+"""Figures of a run: each study's own figures, drawn from their specs (``draw``: data the study
+declares, crushsim.study.FigureSpec), a snapshot of the disks with force chains, the velocity
+field and the grading.
 
 Every figure function returns a ``matplotlib.figure.Figure`` built without pyplot (no global
 state, Agg rendering); ``save_figure`` writes it. ``plot_run`` draws the standard set for one
@@ -9,6 +10,8 @@ HDF5 file.
 from __future__ import annotations
 
 import sys
+import tomllib
+from dataclasses import replace
 from pathlib import Path
 
 import matplotlib
@@ -21,6 +24,7 @@ from matplotlib.collections import EllipseCollection, LineCollection  # noqa: E4
 from matplotlib.figure import Figure  # noqa: E402
 
 from crushsim.output.hdf5 import read_attrs, read_history, read_snapshot, snapshot_count  # noqa: E402
+from crushsim.study import FigureSpec, Panel, registry  # noqa: E402
 
 #: Face colour by generation: 0 white, 1 light grey, 2 dark grey, >= 3 black.
 GENERATION_COLOURS = ("white", "0.75", "0.4", "black")
@@ -37,28 +41,6 @@ VELOCITY_GRID_ABOVE = 1000  # disks: above it the arrows are cell means
 VELOCITY_CELLS = 60  # cells across the sample for those
 ARROW_FRACTION = 0.05  # the largest speed is drawn as an arrow this fraction of the plot width
 DPI = 150
-
-VOID_RATIO_CURVES = (
-    ("void_ratio", "whole sample"),
-    ("void_ratio_upper", "upper half"),
-    ("void_ratio_lower", "lower half"),
-)
-
-
-def force_void_ratio_figure(history: dict) -> Figure:
-    """Void ratio e (whole, upper half, lower half) against the top wall force [N]."""
-    fig = Figure(figsize=(6.0, 4.5), layout="constrained")
-    ax = fig.add_subplot()
-    force = np.asarray(history["top_force"], dtype=float)
-    for key, label in VOID_RATIO_CURVES:
-        if key in history:
-            ax.plot(force, np.asarray(history[key], dtype=float), label=label)
-    ax.set_xlabel("top wall force [N]")
-    ax.set_ylabel("void ratio e [-]")
-    ax.grid(True, linewidth=0.3)
-    ax.legend()
-    return fig
-
 
 def _generation_colours(generation: np.ndarray) -> list:
     g = np.clip(np.asarray(generation, dtype=np.int64), 0, len(GENERATION_COLOURS) - 1)
@@ -210,52 +192,6 @@ def save_figure(fig: Figure, path: Path) -> Path:
     return path
 
 
-def shear_figure(history: dict) -> Figure:
-    """Direct shear: tau / sigma and the top platen's rise against the shear displacement."""
-    load = np.asarray(history["stage"]) == 1
-    u = 1e3 * (np.asarray(history["shear_displacement"])[load]
-               - np.asarray(history["shear_displacement"])[load][:1])
-    fig = Figure(figsize=(6.0, 6.0))
-    top, bottom = fig.subplots(2, 1, sharex=True)
-    top.plot(u, np.asarray(history["tau_over_sigma"])[load])
-    top.set_ylabel("tau / sigma [-]")
-    top.grid(True, alpha=0.3)
-    rise = np.asarray(history["top_y"])[load]
-    bottom.plot(u, 1e3 * (rise - rise[:1]))
-    bottom.set_ylabel("top platen rise [mm]")
-    bottom.set_xlabel("shear displacement [mm]")
-    bottom.grid(True, alpha=0.3)
-    return fig
-
-
-def biaxial_figure(history: dict) -> Figure:
-    """Biaxial: void ratio against the isotropic stress (stage 1), then the deviator stress and
-    the volumetric strain against the axial strain (stage 2)."""
-    stage = np.asarray(history["stage"])
-    fig = Figure(figsize=(11.0, 4.5))
-    iso, dev, vol = fig.subplots(1, 3)
-    m = stage == 1
-    sigma = 0.5 * (np.asarray(history["sigma_xx"]) + np.asarray(history["sigma_yy"]))
-    for key, label in (("void_ratio", "whole"), ("void_ratio_upper", "upper half"),
-                       ("void_ratio_lower", "lower half")):
-        iso.plot(sigma[m] / 1e3, np.asarray(history[key])[m], label=label)
-    iso.set_xlabel("isotropic stress [kPa]")
-    iso.set_ylabel("void ratio [-]")
-    iso.legend()
-    m = stage == 2
-    ea = 100 * np.asarray(history["axial_strain"])[m]
-    dev.plot(ea, np.asarray(history["deviator"])[m] / 1e3)
-    dev.set_xlabel("axial strain [%]")
-    dev.set_ylabel("deviator stress sigma1 - sigma3 [kPa]")
-    vol.plot(ea, 100 * np.asarray(history["volumetric_strain"])[m])
-    vol.set_xlabel("axial strain [%]")
-    vol.set_ylabel("volumetric strain [%] (compression > 0)")
-    for ax in (iso, dev, vol):
-        ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    return fig
-
-
 def size_distribution_figure(snaps: list[dict], labels: list[str]) -> Figure:
     """Grain size distribution by mass (disk area, unit thickness): percent of the mass in
     disks smaller than d, against the diameter d on a log axis, one curve per snapshot."""
@@ -275,13 +211,16 @@ def size_distribution_figure(snaps: list[dict], labels: list[str]) -> Figure:
     return fig
 
 
-def _driving(history: dict) -> np.ndarray:
-    """Mask of the rows of the last stage (``stage == max(stage)``); every row without ``stage``."""
+def _rows(history: dict, rows) -> np.ndarray:
+    """Mask of the rows a panel draws: "all", "last" (``stage == max(stage)``; every row of a
+    history without ``stage``) or a stage number."""
     n = len(next(iter(history.values()))) if history else 0
-    if "stage" not in history:
+    if rows == "all" or "stage" not in history:
         return np.ones(n, dtype=bool)
     stage = np.asarray(history["stage"], dtype=float)
-    return stage == np.nanmax(stage) if stage.size else np.zeros(0, dtype=bool)
+    if rows == "last":
+        return stage == np.nanmax(stage) if stage.size else np.zeros(0, dtype=bool)
+    return stage == rows
 
 
 def _last_rows(label: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -292,134 +231,106 @@ def _last_rows(label: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return values, last
 
 
-def pile_figure(history: dict) -> Figure:
-    """Pile driving: tip, shaft and total pile force [kN] against the penetration [cm], driving
-    stage only (rows with ``stage == max(stage)``)."""
-    m = _driving(history)
-    pen = 100.0 * np.asarray(history["penetration"], dtype=float)[m]
-    fig = Figure(figsize=(6.0, 4.5), layout="constrained")
-    ax = fig.add_subplot()
-    for key, label in (("tip_force", "tip"), ("shaft_force", "shaft"), ("pile_force", "total")):
-        ax.plot(pen, np.asarray(history[key], dtype=float)[m] / 1e3, label=label)
-    ax.set_xlabel("penetration [cm]")
-    ax.set_ylabel("force [kN]")
-    ax.grid(True, alpha=0.3)
-    ax.legend()
+def _column(history: dict, name: str, m: np.ndarray, scale: float, relative: bool) -> np.ndarray:
+    v = np.asarray(history[name], dtype=float)[m]
+    return scale * (v - v[:1]) if relative and v.size else scale * v
+
+
+def _draw_panel(fig: Figure, ax, panel: Panel, history: dict) -> None:
+    """One panel; a curve whose column the history lacks (an unbreakable run's n_broken) is
+    left out, the axes kept."""
+    m = _rows(history, panel.rows)
+    panel = replace(panel, curves=tuple(c for c in panel.curves if c.column in history))
+    x = _column(history, panel.x.column, m, panel.x.scale, panel.relative)
+    if panel.kind == "line":
+        for curve in panel.curves:
+            ax.plot(x, _column(history, curve.column, m, curve.scale, curve.relative),
+                    label=curve.label or None)
+        if panel.mark_peak and panel.curves:
+            first = panel.curves[0]
+            y = _column(history, first.column, m, first.scale, first.relative)
+            if np.isfinite(y).any():
+                k = int(np.nanargmax(y))
+                ax.plot([x[k]], [y[k]], linestyle="none", marker="o", color="tab:red",
+                        label=panel.mark_peak.format(x=x[k], y=y[k]))
+    elif panel.kind == "coloured" and panel.curves:  # one line coloured by the ``by`` column
+        (curve,) = panel.curves
+        points = np.column_stack([x, _column(history, curve.column, m, curve.scale, False)])
+        by = np.asarray(history[panel.by], dtype=float)[m]
+        finite = np.isfinite(by[:-1])
+        lines = LineCollection(np.stack([points[:-1], points[1:]], axis=1)[finite],
+                               cmap=colormaps["viridis"], linewidths=1.0)
+        lines.set_array(by[:-1][finite])
+        ax.add_collection(lines)
+        ax.autoscale_view()
+        if finite.any():
+            fig.colorbar(lines, ax=ax, label=panel.by)
+    elif panel.curves:  # a value per group of rows: "last_of" points, "increase_of" bars
+        (curve,) = panel.curves
+        y = np.asarray(history[curve.column], dtype=float)[m]
+        by = np.asarray(history[panel.by], dtype=float)[m]
+        if panel.kind == "last_of":
+            values, last = _last_rows(np.where(np.isfinite(y), by, np.nan))
+            ax.plot(values, curve.scale * y[last], marker="o", markersize=3)
+        else:
+            values, last = _last_rows(by)
+            first = np.array([np.flatnonzero(by == v)[0] for v in values], dtype=np.int64)
+            ax.bar(values, curve.scale * (y[last] - y[np.maximum(first - 1, 0)]), width=0.8)
+    ax.set_xlabel(panel.x.label)
+    ax.set_xscale(panel.xscale)
+    ax.set_ylabel(panel.ylabel)
+    ax.grid(True, alpha=0.3, **({"axis": "y"} if panel.kind == "increase_of" else {}))
+    if panel.kind == "line" and any(c.label for c in panel.curves):
+        ax.legend()
+
+
+def draw(spec: FigureSpec, history: dict) -> Figure:
+    """A study's figure from its spec (crushsim.study.FigureSpec): each panel's curves against
+    its x axis over the rows it names, side by side or stacked."""
+    count = len(spec.panels)
+    shape, size = ((count, 1), (6.0, 3.0 * count)) if spec.stacked else (
+        (1, count), (5.5 * count if count > 1 else 6.0, 4.5))
+    fig = Figure(figsize=size, layout="constrained")
+    axes = np.atleast_1d(fig.subplots(*shape, sharex=spec.stacked))
+    for ax, panel in zip(axes, spec.panels):
+        _draw_panel(fig, ax, panel, history)
     return fig
 
 
-def footing_figure(history: dict) -> Figure:
-    """Footing: bearing pressure [kPa] against settlement [mm], driving stage only; the peak
-    (the bearing capacity) is marked by a dot with its value in the legend."""
-    m = _driving(history)
-    s = 1e3 * np.asarray(history["settlement"], dtype=float)[m]
-    p = np.asarray(history["footing_pressure"], dtype=float)[m] / 1e3
-    fig = Figure(figsize=(6.0, 4.5), layout="constrained")
-    ax = fig.add_subplot()
-    ax.plot(s, p, label="footing pressure")
-    if np.isfinite(p).any():
-        k = int(np.nanargmax(p))
-        ax.plot([s[k]], [p[k]], linestyle="none", marker="o", color="tab:red",
-                label=f"peak {p[k]:.4g} kPa at {s[k]:.3g} mm")
-    ax.set_xlabel("settlement [mm]")
-    ax.set_ylabel("footing pressure [kPa]")
-    ax.grid(True, alpha=0.3)
-    ax.legend()
-    return fig
-
-
-def ballast_figure(history: dict) -> Figure:
-    """Ballast under a cycled sleeper, two panels. Left: sleeper force [kN] against sleeper
-    displacement [mm, down > 0; key in m] of the cycling stage (``stage == max(stage)``),
-    coloured by cycle number. Right: permanent deformation [mm; key in m] at the last row of
-    each cycle against the cycle number (NaN rows skipped)."""
-    fig = Figure(figsize=(11.0, 4.5), layout="constrained")
-    loops, perm = fig.subplots(1, 2)
-    m = _driving(history)
-    u = 1e3 * np.asarray(history["sleeper_disp"], dtype=float)[m]
-    f = np.asarray(history["sleeper_force"], dtype=float)[m] / 1e3
-    cyc = np.asarray(history["cycle"], dtype=float)[m]
-    points = np.column_stack([u, f])
-    segments = np.stack([points[:-1], points[1:]], axis=1)
-    finite = np.isfinite(cyc[:-1])
-    lines = LineCollection(segments[finite], cmap=colormaps["viridis"], linewidths=1.0)
-    lines.set_array(cyc[:-1][finite])
-    loops.add_collection(lines)
-    loops.autoscale_view()
-    if finite.any():
-        fig.colorbar(lines, ax=loops, label="cycle")
-    loops.set_xlabel("sleeper displacement [mm] (down > 0)")
-    loops.set_ylabel("sleeper force [kN]")
-    loops.grid(True, alpha=0.3)
-
-    cycle = np.asarray(history["cycle"], dtype=float)
-    deformation = np.asarray(history["permanent_deformation"], dtype=float)
-    keep = np.isfinite(deformation)
-    values, last = _last_rows(np.where(keep, cycle, np.nan))
-    perm.plot(values, 1e3 * deformation[last], marker="o", markersize=3)
-    perm.set_xlabel("cycle")
-    perm.set_ylabel("permanent deformation [mm]")
-    perm.grid(True, alpha=0.3)
-    return fig
-
-
-def pavement_figure(history: dict) -> Figure:
-    """Pavement under passing wheels, two panels: grains broken during each pass (bars; the
-    ``n_broken`` count at the end of the pass minus that at its start, the row before its first)
-    and the surface settlement [mm; key in m] at the end of each pass, against the pass number.
-    Rows of the passing stage only; an unbreakable run (no ``n_broken``) shows no bars."""
-    m = _driving(history)
-    history = {k: np.asarray(v)[m] for k, v in history.items()}
-    passes = np.asarray(history["pass"], dtype=float)
-    broken = np.asarray(history.get("n_broken", np.zeros(passes.size)), dtype=float)
-    values, last = _last_rows(passes)
-    first = np.array([np.flatnonzero(passes == v)[0] for v in values], dtype=np.int64)
-    start = broken[np.maximum(first - 1, 0)]
-    fig = Figure(figsize=(11.0, 4.5), layout="constrained")
-    bars, settle = fig.subplots(1, 2)
-    bars.bar(values, broken[last] - start, width=0.8)
-    bars.set_xlabel("pass")
-    bars.set_ylabel("grains broken in the pass")
-    bars.grid(True, axis="y", alpha=0.3)
-    settle.plot(values, 1e3 * np.asarray(history["surface_settlement"], dtype=float)[last], marker="o",
-                markersize=3)
-    settle.set_xlabel("pass")
-    settle.set_ylabel("surface settlement [mm]")
-    settle.grid(True, alpha=0.3)
-    return fig
-
-
-#: plot_run's field figures: (file suffix, figure function, history keys it needs).
-FIELD_FIGURES = (
-    ("pile", pile_figure, ("pile_force", "penetration", "tip_force", "shaft_force")),
-    ("footing", footing_figure, ("footing_pressure", "settlement")),
-    ("ballast", ballast_figure, ("sleeper_force", "sleeper_disp", "cycle", "permanent_deformation")),
-    ("pavement", pavement_figure, ("surface_settlement", "pass")),
-)
+def study_figures(study, history: dict) -> list[tuple[str, Figure]]:
+    """(suffix, figure) of each of a study's figures whose columns the history has; the study's
+    derived columns (``Study.derived``) are added first."""
+    history = dict(history)
+    for name, f in study.derived.items():
+        try:
+            history[name] = f(history)
+        except KeyError:  # a column it is made from is missing (a short run)
+            pass
+    return [(spec.suffix, draw(spec, history)) for spec in study.figures
+            if all(key in history for key in spec.needs)]
 
 
 def plot_run(h5_path: Path, out_dir: Path) -> list[Path]:
-    """Write into ``out_dir`` and return the paths of: ``<stem>_force_void_ratio.png`` (if the
-    history has ``top_force`` and ``void_ratio``), ``_biaxial``, ``_shear``, the field figures
-    ``_pile``, ``_footing``, ``_ballast``, ``_pavement`` (each when its ``FIELD_FIGURES`` keys are
-    in the history), and from the last snapshot (if any) ``_snapshot``, ``_velocity`` (if it has
-    vx, vy) and, for a crushable run, ``_size_distribution``."""
+    """Write into ``out_dir`` and return the paths of: the run's study figures
+    ``<stem>_<suffix>.png`` (the study named by its scenario's run.protocol: ``Study.figures``,
+    each when the history has its columns), and from the last snapshot (if any) ``_snapshot``,
+    ``_velocity`` (if it has vx, vy) and, for a crushable run, ``_size_distribution``."""
     h5_path, out_dir = Path(h5_path), Path(out_dir)
     stem = h5_path.stem
     written: list[Path] = []
     history = read_history(h5_path)
-    if "top_force" in history and "void_ratio" in history:
-        written.append(save_figure(force_void_ratio_figure(history), out_dir / f"{stem}_force_void_ratio.png"))
-    if "deviator" in history:
-        written.append(save_figure(biaxial_figure(history), out_dir / f"{stem}_biaxial.png"))
-    if "tau_over_sigma" in history:
-        written.append(save_figure(shear_figure(history), out_dir / f"{stem}_shear.png"))
-    for suffix, figure, keys in FIELD_FIGURES:
-        if all(key in history for key in keys):
-            written.append(save_figure(figure(history), out_dir / f"{stem}_{suffix}.png"))
+    attrs = read_attrs(h5_path, "scenario")
+    try:
+        protocol = tomllib.loads(attrs.get("toml", "")).get("run", {}).get("protocol")
+    except tomllib.TOMLDecodeError:
+        protocol = None
+    study = registry().get(protocol)
+    if study is not None:
+        for suffix, fig in study_figures(study, history):
+            written.append(save_figure(fig, out_dir / f"{stem}_{suffix}.png"))
     if snapshot_count(h5_path) > 0:
         snap = read_snapshot(h5_path, -1)
-        name = read_attrs(h5_path, "scenario").get("name", stem)
+        name = attrs.get("name", stem)
         title = f"{name}: step {int(snap['step'])}, t = {snap['t']:.4g} s"
         written.append(save_figure(snapshot_figure(snap, title), out_dir / f"{stem}_snapshot.png"))
         if "vx" in snap and "vy" in snap:

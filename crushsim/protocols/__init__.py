@@ -1,8 +1,10 @@
-"""One small module per test; ``PROTOCOLS`` names them.
+"""The studies: one module each, registered as it is imported (crushsim.study).
 
-Each protocol module has ``build(sc) -> (disks, walls)`` (the initial sample and geometry),
-``prepare(sim)`` (its stages up to the recorded sample that twin runs share), ``load(sim)``
-(the stages from that sample to the end of loading), and ``run(sim)`` (both).
+Each module holds its scenario table, ``build(sc) -> (disks, walls)`` (the initial sample and
+geometry), ``prepare(sim)`` (its stages up to the recorded sample that twin runs share),
+``load(sim)`` (the stages from that sample to the end of loading), how it is read and its
+figures, and ends in ``register(Study(...))``. A new study is a module and a line below; the
+order of the lines is the order studies are listed in (reports, ``crushsim check``).
 
 A resume replays a protocol to its last checkpoint (crushsim.checkpoints), so a protocol keeps
 to one rule: Python state that changes while ``sim.run`` goes (a streak counted by an ``until``
@@ -11,16 +13,11 @@ check, what ``observe`` or ``on_turn`` updates) lives in a dataclass registered 
 plain local variables.
 """
 
-from crushsim.protocols import (ballast, biaxial, direct_shear, footing, oedometer, pavement, pile,
-                                ring_shear)
-
-PROTOCOLS = {
-    "oedometer": oedometer,
-    "direct_shear": direct_shear,
-    "biaxial": biaxial,
-    "ring_shear": ring_shear,
-    "pile": pile,
-    "footing": footing,
-    "ballast": ballast,
-    "pavement": pavement,
-}
+from crushsim.protocols import oedometer  # noqa: F401  (each module registers its study)
+from crushsim.protocols import direct_shear  # noqa: F401
+from crushsim.protocols import ring_shear  # noqa: F401
+from crushsim.protocols import biaxial  # noqa: F401
+from crushsim.protocols import pile  # noqa: F401
+from crushsim.protocols import footing  # noqa: F401
+from crushsim.protocols import ballast  # noqa: F401
+from crushsim.protocols import pavement  # noqa: F401

@@ -18,6 +18,7 @@ completed cycle, when the force returned to zero, m). Table ``events/cycles``: c
 permanent_deformation, max_disp (m), n_broken (disks broken so far).
 """
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,10 +29,45 @@ from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.construct import (ConstructionError, compact_to_force, container, embed,
                                           force_ratio, layer_report)
 from crushsim.protocols.settle import settle
-from crushsim.scenario import Scenario
+from crushsim.scenario import Scenario, Speed, key
+from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, register
 
 SLEEPERS = "sleepers"
 SEGMENTS_PER_SLEEPER = 4  # build.walls.rectangle
+
+
+_COMPACT_TO = "compact until the largest contact force is this fraction of the break force"
+
+
+@dataclass(frozen=True)
+class BallastTable:
+    """[ballast]: a ballast bed compacted by a temporary top wall; three sleepers, one rigid
+    body, seated and then loaded cyclically between zero and a total force."""
+    compact_speed: Speed = key("temporary top wall speed, m/step or m/s", Speed(1e-7, "m/step"))
+    compact_to: float = key(_COMPACT_TO, 0.9, gt=0.0, le=1.0)
+    sleeper_width: float = key("sleeper width, m", 0.3, gt=0.0)
+    sleeper_height: float = key("sleeper height, m", 0.15, gt=0.0)
+    sleeper_gap: float = key("clear distance between sleepers, m", 0.3, ge=0.0)
+    sleeper_margin: float = key("clear distance of the outer sleepers from the side walls, m",
+                                 0.3, ge=0.0)
+    bed: float = key("height of the sleepers' base above the bottom, m", 0.45, gt=0.0)
+    seat_speed: Speed = key("seating speed, m/step or m/s", Speed(1e-7, "m/step"))
+    seat_to: float = key("seat until the largest contact force is this fraction of the break "
+                          "force", 0.5, gt=0.0, le=1.0)
+    cycle_speed: Speed = key("speed of the sleepers in the cycles, m/step or m/s",
+                              Speed(5e-7, "m/step"))
+    cycle_force: float = key("total sleeper force at which a cycle turns back, N", 62e3, gt=0.0)
+    cycles: int = key("number of load cycles", 200, ge=1)
+
+    def check(self, sc) -> None:
+        span = 2 * self.sleeper_margin + 3 * self.sleeper_width + 2 * self.sleeper_gap
+        if span > sc.box.width * (1 + 1e-9):
+            raise ValueError(f"[ballast] sleepers: 2 sleeper_margin + 3 sleeper_width + 2 "
+                             f"sleeper_gap = {span:g} m is wider than [box] width = "
+                             f"{sc.box.width:g} m; narrow them or widen the box")
+        if self.bed >= sc.box.height:
+            raise ValueError(f"[ballast] bed = {self.bed!r}: must be less than [box] height = "
+                             f"{sc.box.height:g} m")
 
 
 @dataclass
@@ -78,7 +114,7 @@ def sleeper_segments(cfg) -> list:
 
 
 def prepare(sim: Simulation) -> None:
-    sc, cfg = sim.sc, sim.sc.ballast
+    sc, cfg = sim.sc, sim.sc.study
     test = sim.keep("cycles", Cycles(reference=np.nan))  # observe() updates it
     sim.observe = lambda s: observe(test, s)
     settle(sim)
@@ -103,7 +139,7 @@ def prepare(sim: Simulation) -> None:
 
 
 def load(sim: Simulation) -> None:
-    cfg = sim.sc.ballast
+    cfg = sim.sc.study
     test = sim.keep("cycles", Cycles(reference=float(sim.notes["reference_level"]), stage=1))
     sim.observe = lambda s: observe(test, s)
     def turned(s: Simulation) -> None:
@@ -130,6 +166,28 @@ def load(sim: Simulation) -> None:
         raise ConstructionError(f"{cfg.cycles} load cycles did not complete; lower cycle_force")
 
 
-def run(sim: Simulation) -> None:
-    prepare(sim)
-    load(sim)
+# --- how the study is read ----------------------------------------------------------------
+def summary(run) -> dict:
+    cycles = run.table("events/cycles")
+    perm = cycles.get("permanent_deformation", np.zeros(0))
+    return {"cycles": len(perm), "permanent_deformation": perm,
+            "permanent_deformation_final": float(perm[-1]) if len(perm) else math.nan,
+            "breaks_by_cycle": cycles.get("n_broken", np.zeros(0))}
+
+
+STUDY = register(Study(
+    "ballast", BallastTable, "sleepers and load cycles", build, prepare, load,
+    "Railway ballast under cyclic sleeper loads", Axis("cycle", "load cycle"),
+    Axis("permanent_deformation", "permanent deformation [mm]", 1e3), "cycle_speed", summary,
+    lambda run, s: {"permanent_deformation": s["permanent_deformation_final"]},
+    (("load cycles", ("study", "cycles"), 1.0),
+     ("permanent deformation after the last cycle [mm]",
+      ("study", "permanent_deformation_final"), 1e3)),
+    figures=(FigureSpec("ballast", (
+        Panel(Axis("sleeper_disp", "sleeper displacement [mm] (down > 0)", 1e3),
+              (Curve("sleeper_force", scale=1e-3),), "sleeper force [kN]", kind="coloured",
+              by="cycle"),
+        Panel(Axis("cycle", "cycle"), (Curve("permanent_deformation", scale=1e3),),
+              "permanent deformation [mm]", rows="all", kind="last_of", by="cycle")),
+        needs=("sleeper_force", "sleeper_disp", "cycle", "permanent_deformation")),),
+    curve_table="events/cycles"))

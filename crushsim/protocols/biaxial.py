@@ -29,6 +29,7 @@ over the area at the start of the shear, compression positive), void_ratio of th
 of its upper and lower halves (exact disk areas in the box).
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,11 +41,32 @@ from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.consolidate import NotConsolidated
 from crushsim.protocols.platen import place_above
 from crushsim.protocols.settle import settle
-from crushsim.scenario import Scenario
+from crushsim.scenario import Scenario, Speed, key
+from crushsim.measures import strength
+from crushsim.protocols.readings import first_break_steps
+from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, register
 from crushsim.state import make_disks, make_walls
 
 STRESS_LEVELS = (1e5, 5e5, 1e6, 1.8e6)  # Pa, the isotropic stresses held on the way to sigma3
 SERVOS = {"left": (1.0, 0.0), "right": (-1.0, 0.0), "top": (0.0, -1.0)}
+
+
+@dataclass(frozen=True)
+class BiaxialTable:
+    """[biaxial]: isotropic compression by servos on the side walls and the top wall through the
+    stress levels up to the confining stress, then the top wall down at constant speed while the
+    side walls hold the confining stress."""
+    confining_stress: float = key("sigma3 of the test, Pa", gt=0.0)
+    axial_speed: Speed = key("top wall speed in the shear stage, m/step or m/s",
+                              Speed(1e-7, "m/step"))
+    axial_strain: float = key("axial strain at the end (0: isotropic compression only)", 0.4,
+                               ge=0.0, lt=1.0)
+    platen_length: float = key("length of the top and bottom walls, m", 0.07, gt=0.0)
+    servo_gain: float = key("servo gain (PFC style)", 0.8, gt=0.0, le=1.0)
+    servo_max_speed: Speed = key("side and top wall speed cap, m/step or m/s",
+                                  Speed(1e-6, "m/step"))
+    tolerance: float = key("a stress is reached when every servo holds it within this fraction",
+                            0.01, gt=0.0, lt=1.0)
 
 
 @dataclass
@@ -56,7 +78,7 @@ class Test:
 
 
 def build(sc: Scenario) -> tuple:
-    d, cfg = sc.disks, sc.biaxial
+    d, cfg = sc.disks, sc.study
     width = sc.box.width
     x, y, r, top = random_sample(sc)
     disks = make_disks(x, y, r, d.density, d.kn, d.ks, d.mu, spare=1.0)
@@ -126,7 +148,7 @@ def reach(sim: Simulation, test: Test, sigma: float, tolerance: float, checks: i
 
 
 def prepare(sim: Simulation) -> None:
-    sc, cfg = sim.sc, sim.sc.biaxial
+    sc, cfg = sim.sc, sim.sc.study
     test = Test()
     sim.observe = lambda s: observe(test, s)
     settle(sim)
@@ -140,14 +162,14 @@ def prepare(sim: Simulation) -> None:
 
 def compress(sim: Simulation, test: Test) -> None:
     """Isotropic compression: each of STRESS_LEVELS below sigma3 in turn, then sigma3."""
-    cfg = sim.sc.biaxial
+    cfg = sim.sc.study
     test.stage = 1
     for sigma in [s for s in STRESS_LEVELS if s < cfg.confining_stress] + [cfg.confining_stress]:
         reach(sim, test, sigma, cfg.tolerance)
 
 
 def load(sim: Simulation) -> None:
-    cfg = sim.sc.biaxial
+    cfg = sim.sc.study
     if cfg.axial_strain == 0.0:
         test = Test()
         sim.observe = lambda s: observe(test, s)
@@ -180,6 +202,74 @@ def load(sim: Simulation) -> None:
     sim.run(steps, until=done)
 
 
-def run(sim: Simulation) -> None:
-    prepare(sim)
-    load(sim)
+# --- how the study is read ----------------------------------------------------------------
+def summary(run) -> dict:
+    h = run.last_stage
+    k = int(np.nanargmax(h["deviator"]))
+    s3, s1 = float(h["sigma_xx"][k]), float(h["sigma_yy"][k])
+    return {"peak_deviator": float(h["deviator"][k]), "sigma3": s3, "sigma1": s1,
+            "axial_strain_at_peak": float(h["axial_strain"][k]),
+            "phi_deg": math.degrees(math.asin((s1 - s3) / (s1 + s3)))}
+
+
+def headlines(run, summary: dict) -> dict:
+    """The friction angle at the peak; the isotropic test (no shear) has no peak to speak of:
+    its void ratio at the end instead."""
+    if run.scenario.biaxial.axial_strain == 0:
+        return {"final_void_ratio": float(run.last_stage["void_ratio"][-1])}
+    return {"phi_deg": summary["phi_deg"]}
+
+
+def mean_stress(h: dict) -> np.ndarray:
+    """The mean in-plane stress (sigma_xx + sigma_yy) / 2, Pa."""
+    return 0.5 * (np.asarray(h["sigma_xx"]) + np.asarray(h["sigma_yy"]))
+
+
+def findings(run) -> dict:
+    out = {}
+    stress, e = compression(run)
+    if len(stress) >= 6:  # the isotropic test: the yield of its e - log stress curve
+        out["isotropic_yield_stress"] = strength.yield_point(stress, e)["stress"]
+    steps = first_break_steps(run)
+    if len(steps):
+        h = run.history
+        out["first_break_mean_stress"] = float(np.interp(steps.min(), h["step"], mean_stress(h)))
+    return out
+
+
+def compression(run):
+    """The isotropic test (no axial strain): void ratio against the mean stress."""
+    if run.scenario.biaxial.axial_strain != 0:
+        return np.zeros(0), np.zeros(0)
+    h = run.last_stage
+    return mean_stress(h), h["void_ratio"]
+
+
+def region(run, snap) -> tuple[float, float, float, float]:
+    """Inside the walls of the last snapshot: the side walls move with the confining servo."""
+    seg = np.asarray(snap["walls"], dtype=float).reshape(-1, 4)
+    vertical = np.isclose(seg[:, 0], seg[:, 2])
+    sides, ends = seg[vertical, 0], seg[~vertical][:, [1, 3]].mean(axis=1)
+    return float(sides.min()), float(sides.max()), float(ends.min()), float(ends.max())
+
+
+AXIAL_STRAIN = Axis("axial_strain", "axial strain [%]", 100.0)
+STUDY = register(Study(
+    "biaxial", BiaxialTable, "confining_stress (Pa) and the shear", build, prepare, load,
+    "Biaxial compression", Axis("axial_strain", "axial strain [-]"),
+    Axis("deviator", "deviator stress [kPa]", 1e-3), "axial_speed", summary, headlines,
+    (("peak deviator stress [kPa]", ("study", "peak_deviator"), 1e-3),
+     ("mobilised friction angle at the peak [deg]", ("study", "phi_deg"), 1.0),
+     ("axial strain at the peak", ("study", "axial_strain_at_peak"), 1.0)),
+    figures=(FigureSpec("biaxial", (
+        Panel(Axis("mean_stress", "isotropic stress [kPa]", 1e-3),
+              (Curve("void_ratio", "whole"), Curve("void_ratio_upper", "upper half"),
+               Curve("void_ratio_lower", "lower half")), "void ratio [-]", rows=1),
+        Panel(AXIAL_STRAIN, (Curve("deviator", scale=1e-3),),
+              "deviator stress sigma1 - sigma3 [kPa]", rows=2),
+        Panel(AXIAL_STRAIN, (Curve("volumetric_strain", scale=100.0),),
+              "volumetric strain [%] (compression > 0)", rows=2)),
+        needs=("deviator", "mean_stress")),),
+    derived={"mean_stress": mean_stress},
+    findings_figures=findings, compression=compression,
+    compression_label="mean stress [kPa]", region=region))

@@ -34,8 +34,29 @@ from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.consolidate import consolidate
 from crushsim.protocols.platen import place_above
 from crushsim.protocols.settle import settle
-from crushsim.scenario import Scenario
+from crushsim.scenario import Scenario, Speed, key
+from crushsim.protocols.readings import friction_figures, friction_headlines, friction_summary
+from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, register
 from crushsim.state import make_disks, make_walls
+
+
+@dataclass(frozen=True)
+class DirectShearTable:
+    """[direct_shear]: a split box; the top platen servoed to a normal force, then the upper half
+    (and the platen with it) moved sideways at constant speed."""
+    normal_force: float = key("normal force held on the top platen by its servo, N", gt=0.0)
+    shear_speed: Speed = key("speed of the upper half, m/step or m/s", Speed(5e-8, "m/step"))
+    shear_distance: float = key("shear displacement at the end, m", 0.005, gt=0.0)
+    split_over_height: float = key("height of the split over [box] height", 0.5, gt=0.0, lt=1.0)
+    flange_over_radius: float = key(
+        "length of the lips that close the gap between the halves, in mean radii", 2.0, ge=0.0)
+    servo_gain: float = key("servo gain (PFC style)", 0.8, gt=0.0, le=1.0)
+    servo_max_speed: Speed = key("top platen speed cap, m/step or m/s", Speed(1e-6, "m/step"))
+    tolerance: float = key(
+        "consolidated when the normal force is within this fraction of its target", 0.01,
+        gt=0.0, lt=1.0)
+    gap_over_radius: float = key(
+        "initial clearance of the top platen above the highest disk, mean radii", 0.5, ge=0.0)
 
 
 @dataclass
@@ -46,8 +67,8 @@ class Box:
 
 
 def build(sc: Scenario) -> tuple:
-    d, cfg = sc.disks, sc.direct_shear
-    width, split = sc.box.width, sc.direct_shear.split_over_height * sc.box.height
+    d, cfg = sc.disks, sc.study
+    width, split = sc.box.width, sc.study.split_over_height * sc.box.height
     x, y, r, top = random_sample(sc)
     disks = make_disks(x, y, r, d.density, d.kn, d.ks, d.mu, spare=1.0)
     tall = top + 2.0 * r.max()
@@ -87,7 +108,7 @@ def observe(box: Box, sim: Simulation) -> dict[str, float]:
 
 
 def prepare(sim: Simulation) -> None:
-    sc, cfg = sim.sc, sim.sc.direct_shear
+    sc, cfg = sim.sc, sim.sc.study
     box = Box(width=sc.box.width, split=cfg.split_over_height * sc.box.height)
     sim.observe = lambda s: observe(box, s)
     settle(sim)
@@ -104,7 +125,7 @@ def prepare(sim: Simulation) -> None:
 
 
 def load(sim: Simulation) -> None:
-    sc, cfg, walls = sim.sc, sim.sc.direct_shear, sim.walls
+    sc, cfg, walls = sim.sc, sim.sc.study, sim.walls
     box = Box(width=sc.box.width, split=cfg.split_over_height * sc.box.height, stage=1)
     sim.observe = lambda s: observe(box, s)
     sim.set_servo("top", (0.0, -1.0), cfg.normal_force, cfg.servo_max_speed.per_second(sim.dt0),
@@ -120,6 +141,15 @@ def load(sim: Simulation) -> None:
     sim.run(steps, until=lambda s: s.walls.disp[upper, 0] - start >= cfg.shear_distance)
 
 
-def run(sim: Simulation) -> None:
-    prepare(sim)
-    load(sim)
+# --- how the study is read ----------------------------------------------------------------
+STUDY = register(Study(
+    "direct_shear", DirectShearTable, "normal_force (N) and the shear", build, prepare, load,
+    "Direct shear", Axis("shear_displacement", "shear displacement [mm]", 1e3),
+    Axis("tau_over_sigma", "tau / sigma [-]"), "shear_speed",
+    friction_summary("tau_over_sigma"), friction_headlines, friction_figures("tau / sigma"),
+    figures=(FigureSpec("shear", (
+        Panel(Axis("shear_displacement", "shear displacement [mm]", 1e3),
+              (Curve("tau_over_sigma"),), "tau / sigma [-]", rows=1, relative=True),
+        Panel(Axis("shear_displacement", "shear displacement [mm]", 1e3),
+              (Curve("top_y", scale=1e3, relative=True),), "top platen rise [mm]", rows=1, relative=True)),
+        needs=("tau_over_sigma", "top_y"), stacked=True),)))

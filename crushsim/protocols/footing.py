@@ -14,6 +14,7 @@ footing, N), footing_pressure (that force over the width, Pa). The bearing capac
 peak pressure (analyze).
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,9 +25,36 @@ from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.construct import (compact_to_force, container, embed, layer_report,
                                           surface_height)
 from crushsim.protocols.settle import settle
-from crushsim.scenario import Scenario
+from crushsim.scenario import Scenario, Speed, key
+from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, register
+from crushsim.measures import strength
 
 FOOTING = "footing"
+
+
+_COMPACT_TO = "compact until the largest contact force is this fraction of the break force"
+
+
+@dataclass(frozen=True)
+class FootingTable:
+    """[footing]: a layer compacted without friction by a temporary top wall; a rigid footing
+    embedded at mid width and pushed down at constant speed."""
+    compact_speed: Speed = key("temporary top wall speed, m/step or m/s", Speed(1e-6, "m/step"))
+    compact_to: float = key(_COMPACT_TO, 0.9, gt=0.0, le=1.0)
+    width: float = key("footing width B, m", 0.2, gt=0.0)
+    embedment: float = key("depth of the footing base below the surface, m", 0.05, ge=0.0)
+    height: float = key("footing height, m", 0.15, gt=0.0)
+    speed: Speed = key("footing speed, m/step or m/s", Speed(5e-7, "m/step"))
+    settlement: float = key("settlement at the end, m", 0.05, gt=0.0)
+    grid: float = key("cell size of the coloured grid of disks, m", 0.1, gt=0.0)
+
+    def check(self, sc) -> None:
+        if self.width >= sc.box.width:
+            raise ValueError(f"[footing] width = {self.width!r}: the footing must be narrower "
+                             f"than [box] width = {sc.box.width:g} m")
+        if self.embedment >= sc.box.height:
+            raise ValueError(f"[footing] embedment = {self.embedment!r}: must be less than [box] "
+                             f"height = {sc.box.height:g} m")
 
 
 @dataclass
@@ -56,7 +84,7 @@ def grid_colours(x: np.ndarray, y: np.ndarray, cell: float) -> np.ndarray:
 
 
 def prepare(sim: Simulation) -> None:
-    sc, cfg = sim.sc, sim.sc.footing
+    sc, cfg = sim.sc, sim.sc.study
     test = Loading(width=cfg.width)
     sim.observe = lambda s: observe(test, s)
     settle(sim)
@@ -75,7 +103,7 @@ def prepare(sim: Simulation) -> None:
 
 
 def load(sim: Simulation) -> None:
-    cfg = sim.sc.footing
+    cfg = sim.sc.study
     test = Loading(width=cfg.width, stage=1)
     sim.observe = lambda s: observe(test, s)
     d = sim.disks
@@ -91,6 +119,26 @@ def load(sim: Simulation) -> None:
     sim.run(steps, until=lambda s: start - s.walls.disp[b, 1] >= cfg.settlement)
 
 
-def run(sim: Simulation) -> None:
-    prepare(sim)
-    load(sim)
+# --- how the study is read ----------------------------------------------------------------
+def summary(run) -> dict:
+    h, width = run.last_stage, run.scenario.footing.width
+    cap = strength.bearing_capacity(h["settlement"], h["footing_pressure"], width)
+    gamma = run.run.get("unit_weight", math.nan)
+    return {"bearing_capacity": cap, "unit_weight": gamma,
+            "n_gamma": strength.n_gamma(cap["q_ult"], gamma, width)}
+
+
+STUDY = register(Study(
+    "footing", FootingTable, "footing geometry and loading", build, prepare, load,
+    "Strip footing", Axis("settlement", "settlement [mm]", 1e3),
+    Axis("footing_pressure", "footing pressure [kPa]", 1e-3), "speed", summary,
+    lambda run, s: {"bearing_capacity": s["bearing_capacity"]["q_ult"]},
+    (("bearing capacity q_ult [kPa]", ("study", "bearing_capacity", "q_ult"), 1e-3),
+     ("settlement at q_ult [mm]", ("study", "bearing_capacity", "settlement"), 1e3),
+     ("N_gamma", ("study", "n_gamma"), 1.0)),
+    figures=(FigureSpec("footing", (Panel(
+        Axis("settlement", "settlement [mm]", 1e3),
+        (Curve("footing_pressure", "footing pressure", 1e-3),), "footing pressure [kPa]",
+        mark_peak="peak {y:.4g} kPa at {x:.3g} mm"),), needs=("footing_pressure", "settlement")),),
+    findings_figures=lambda run: {"bearing_force": summary(run)["bearing_capacity"]["q_ult"]
+                                  * run.scenario.footing.width}))

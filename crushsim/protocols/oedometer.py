@@ -24,8 +24,26 @@ from crushsim.engine import Simulation
 from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.platen import place_above
 from crushsim.protocols.settle import settle
-from crushsim.scenario import Scenario
+from crushsim.measures import strength
+from crushsim.protocols.readings import first_break_steps
+from crushsim.scenario import Scenario, Speed, key
+from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, register
 from crushsim.state import make_disks, make_walls
+
+
+@dataclass(frozen=True)
+class OedometerTable:
+    """[oedometer]: confined uniaxial compression by a top wall moving down at constant speed."""
+    wall_speed: Speed = key("top wall speed, m/step or m/s", Speed(1e-7, "m/step"))
+    stop_force: float | None = key("stop when the top wall force reaches this, N", None, gt=0.0)
+    stop_strain: float | None = key("stop at this axial strain of the sample", None, gt=0.0, lt=1.0)
+    gap_over_radius: float = key(
+        "initial clearance of the top wall above the highest disk, mean radii", 0.5, ge=0.0)
+
+    def check(self, sc) -> None:
+        if self.stop_force is None and self.stop_strain is None:
+            raise ValueError("[oedometer] has no stop condition: give stop_force (N) or "
+                             "stop_strain (axial strain in (0, 1)), or both")
 
 
 @dataclass
@@ -90,7 +108,7 @@ def prepare(sim: Simulation) -> None:
 
 
 def load(sim: Simulation) -> None:
-    sc, cfg, walls = sim.sc, sim.sc.oedometer, sim.walls
+    sc, cfg, walls = sim.sc, sim.sc.study, sim.walls
     top = walls.body_index("top")
     place_at = place_above(sim, "top", cfg.gap_over_radius * sc.disks.radius)
     speed = cfg.wall_speed.per_second(sim.dt0)
@@ -114,6 +132,69 @@ def load(sim: Simulation) -> None:
     sim.run(travel_steps(travel, speed, sim.dt0), until=done)
 
 
-def run(sim: Simulation) -> None:
-    prepare(sim)
-    load(sim)
+# --- how the study is read ----------------------------------------------------------------
+#: the oedometer's halves are compared once the top force passes this share of its largest
+LOADED = 0.1
+
+
+def summary(run) -> dict:
+    h = run.last_stage
+    stress = h["top_force"] / run.scenario.box.width
+    ok = stress > 0
+    out = {"max_top_force": float(h["top_force"].max())}
+    if ok.sum() >= 6:
+        out["yield"] = strength.yield_point(stress[ok], h["void_ratio"][ok])
+    return out
+
+
+def headlines(run, summary: dict) -> dict:
+    out = {}
+    steps = first_break_steps(run)
+    if len(steps):
+        out["first_break_top_force"] = float(np.interp(steps.min(), run.history["step"],
+                                                       run.history["top_force"]))
+    if "yield" in summary:
+        out["yield_stress"] = summary["yield"]["stress"]
+    return out
+
+
+def findings(run) -> dict:
+    h, out = run.history, {}
+    # once the platen carries load: at first the upper band holds the platen's gap
+    gap = np.asarray(h["void_ratio_upper"]) - np.asarray(h["void_ratio_lower"])
+    force = np.nan_to_num(np.asarray(h["top_force"]))
+    loaded = np.isfinite(gap) & (force >= LOADED * force.max()) & (force > 0)
+    if loaded.any():
+        out["upper_minus_lower_void_ratio"] = float(gap[loaded].max())
+        out["final_upper_minus_lower_void_ratio"] = float(gap[loaded][-1])
+    events = run.table("events/breakage")
+    steps = np.asarray(events.get("step", np.zeros(0)))
+    if len(steps):
+        first = np.argsort(steps, kind="stable")[:5]
+        mid = 0.5 * np.interp(steps[first], h["step"], h["top_y"])
+        out["upper_share_first_breaks"] = float(np.mean(np.asarray(events["y"])[first] > mid))
+    return out
+
+
+def compression(run) -> tuple[np.ndarray, np.ndarray]:
+    h = run.last_stage
+    return np.asarray(h["top_force"]) / run.scenario.box.width, h["void_ratio"]
+
+
+VOID_RATIOS = (Curve("void_ratio", "whole sample"), Curve("void_ratio_upper", "upper half"),
+               Curve("void_ratio_lower", "lower half"))
+
+STUDY = register(Study(
+    "oedometer", OedometerTable, "wall_speed, and stop_force and/or stop_strain",
+    build, prepare, load, "Oedometer (confined compression)",
+    Axis("strain", "axial strain [-]"), Axis("top_force", "top wall force [kN]", 1e-3),
+    "wall_speed", summary, headlines,
+    (("largest top force [kN]", ("study", "max_top_force"), 1e-3),
+     ("yield stress [kPa]", ("study", "yield", "stress"), 1e-3),
+     ("first break: contact force P [N]", ("breakage", "first_break", "P"), 1.0),
+     ("first break: axial strain", ("breakage", "first_break", "strain"), 1.0)),
+    figures=(FigureSpec("force_void_ratio", (Panel(
+        Axis("top_force", "top wall force [N]"), VOID_RATIOS, "void ratio e [-]", rows="all"),),
+        needs=("top_force", "void_ratio")),),
+    findings_figures=findings, compression=compression,
+    compression_label="vertical stress [kPa]"))

@@ -21,6 +21,7 @@ surface_settlement (at its end, m), break_depth (mean depth below the base surfa
 fragments made in that pass, m; NaN with none).
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,11 +30,49 @@ from crushsim.engine import Simulation
 from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.construct import compact, container, layer_report, overloaded
 from crushsim.protocols.settle import settle
-from crushsim.scenario import Scenario
+from crushsim.scenario import Scenario, Speed, key
+from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, register
 from crushsim.state import forget_contacts
 
 BOND_GAP = 1e-9  # m: hexagonal neighbours touch; bond every pair closer than this
 RAMP_CHUNKS = 20
+
+
+@dataclass(frozen=True)
+class PavementTable:
+    """[pavement]: a granular base compacted until disks break, a bonded hexagonal asphalt layer
+    on it, and a wheel rolling across under a constant vertical force, pass after pass."""
+    compact_speed: Speed = key("temporary top wall speed, m/step or m/s", Speed(1e-7, "m/step"))
+    compact_breaks: int = key("compact until this many base disks meet the breakage criterion",
+                               3, ge=1)
+    asphalt_rows: int = key("rows of the hexagonal asphalt layer", 9, ge=1)
+    asphalt_radius: float = key("radius of the asphalt disks, m", 0.003, gt=0.0)
+    bond_normal: float = key("tensile strength of the asphalt bonds, N", 5e4, gt=0.0)
+    bond_shear: float = key("shear strength of the asphalt bonds, N", 5e4, gt=0.0)
+    wheel_radius: float = key("wheel radius, m", 0.03, gt=0.0)
+    wheel_density: float = key("wheel density, kg/m^3", 2500.0, gt=0.0)
+    wheel_kn: float = key("wheel normal stiffness, N/m", 1e8, gt=0.0)
+    wheel_ks: float = key("wheel shear stiffness, N/m", 1e8, ge=0.0)
+    wheel_mu: float = key("wheel friction coefficient", 0.7, ge=0.0)
+    seating_force: float = key("vertical wheel force of the first, uncounted pass, N", 30e3,
+                                gt=0.0)
+    wheel_force: float = key("vertical wheel force of the counted passes, N", 75e3, gt=0.0)
+    passes: int = key("counted passes", 17, ge=1)
+    wheel_speed: Speed = key("horizontal wheel speed, m/step or m/s", Speed(1e-5, "m/step"))
+    wheel_margin: float = key("clear distance of the wheel from the side walls at the start "
+                               "and end of a pass, m", 0.04, ge=0.0)
+    ramp_steps: int = key("steps over which the wheel force rises at the start of a pass",
+                           4000, ge=1)
+
+    def check(self, sc) -> None:
+        w = sc.box.width
+        if 2 * (self.wheel_margin + self.wheel_radius) >= w:
+            raise ValueError(f"[pavement] wheel_margin = {self.wheel_margin!r}: the wheel "
+                             f"(radius {self.wheel_radius:g} m) has no room to roll between "
+                             f"margins of that size in [box] width = {w:g} m; lower wheel_margin")
+        if 2 * self.asphalt_radius > w:
+            raise ValueError(f"[pavement] asphalt_radius = {self.asphalt_radius!r}: a row needs "
+                             f"at least one disk across [box] width = {w:g} m")
 
 
 @dataclass
@@ -82,7 +121,7 @@ def observe(test: Passes, sim: Simulation) -> dict[str, float]:
 
 
 def prepare(sim: Simulation) -> None:
-    sc, cfg = sim.sc, sim.sc.pavement
+    sc, cfg = sim.sc, sim.sc.study
     test = Passes(top_row=np.zeros(0, np.int64))
     sim.observe = lambda s: observe(test, s)
     sim.records_bonds = True  # the history's columns are fixed from the first row
@@ -105,7 +144,7 @@ def prepare(sim: Simulation) -> None:
 
 def place_wheel(sim: Simulation, test: Passes) -> None:
     """Set the wheel, at rest, on the asphalt ``wheel_margin`` from the left wall."""
-    cfg = sim.sc.pavement
+    cfg = sim.sc.study
     d = sim.disks
     R = cfg.wheel_radius
     x = cfg.wheel_margin + R
@@ -122,7 +161,7 @@ def place_wheel(sim: Simulation, test: Passes) -> None:
 
 def wheel_pass(sim: Simulation, test: Passes, force: float) -> dict:
     """One pass at ``force``: place, ramp the force up with the wheel held, roll to the right."""
-    cfg, width = sim.sc.pavement, sim.sc.box.width
+    cfg, width = sim.sc.study, sim.sc.box.width
     place_wheel(sim, test)
     broken0, step0 = sim.n_broken, sim.step
     chunk = max(cfg.ramp_steps // RAMP_CHUNKS, 1)
@@ -146,7 +185,7 @@ def wheel_pass(sim: Simulation, test: Passes, force: float) -> dict:
 
 
 def load(sim: Simulation) -> None:
-    sc, cfg = sim.sc, sim.sc.pavement
+    sc, cfg = sim.sc, sim.sc.study
     d = sim.disks
     first_top = int(sim.notes["asphalt_top_row_first_id"])
     per_row = int(np.floor(sc.box.width / (2.0 * cfg.asphalt_radius) + 1e-9))
@@ -170,6 +209,46 @@ def load(sim: Simulation) -> None:
     sim.stop_drive()
 
 
-def run(sim: Simulation) -> None:
-    prepare(sim)
-    load(sim)
+# --- how the study is read ----------------------------------------------------------------
+PASS_COLUMNS = ("pass", "force", "n_broken", "surface_settlement", "break_depth")
+
+
+def summary(run) -> dict:
+    passes = run.table("events/passes")
+    return {k: passes.get(k, np.zeros(0)) for k in PASS_COLUMNS}
+
+
+def headlines(run, summary: dict) -> dict:
+    settlement = summary["surface_settlement"]
+    return {"surface_settlement": float(settlement[-1]) if len(settlement) else math.nan}
+
+
+def findings(run) -> dict:
+    passes = summary(run)
+    if not len(passes["pass"]):
+        return {}
+    number, breaks = np.asarray(passes["pass"]), np.asarray(passes["n_broken"], dtype=float)
+    counted = number >= 1  # pass 0 seats the wheel
+    total = breaks[counted].sum()
+    if total <= 0:
+        return {}
+    return {"breaks_share_passes_1_5": float(breaks[counted & (number <= 5)].sum() / total),
+            "breaks_share_after_pass_11": float(breaks[number > 11].sum() / total)}
+
+
+PASS = Axis("pass", "pass")
+STUDY = register(Study(
+    "pavement", PavementTable, "asphalt layer and wheel passes", build, prepare, load,
+    "Flexible pavement under a rolling wheel", Axis("pass", "wheel pass"),
+    Axis("surface_settlement", "surface settlement [mm]", 1e3), "wheel_speed", summary,
+    headlines,
+    (("wheel passes (the first seats the wheel)", ("study", "pass", "count"), 1.0),
+     ("surface settlement after the last pass [mm]", ("study", "surface_settlement", -1), 1e3),
+     ("breaks in the passes", ("study", "n_broken", "sum"), 1.0)),
+    figures=(FigureSpec("pavement", (
+        Panel(PASS, (Curve("n_broken"),), "grains broken in the pass", kind="increase_of",
+              by="pass"),
+        Panel(PASS, (Curve("surface_settlement", scale=1e3),), "surface settlement [mm]",
+              kind="last_of", by="pass")),
+        needs=("surface_settlement", "pass")),),
+    findings_figures=findings))

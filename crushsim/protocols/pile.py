@@ -15,6 +15,7 @@ sum, N), pile_side_force (the horizontal pressure of the disks on the shaft, N, 
 both sides as magnitudes).
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,10 +26,32 @@ from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.construct import (compact_to_force, container, layer_report,
                                           surface_height)
 from crushsim.protocols.settle import settle
-from crushsim.scenario import Scenario
+from crushsim.scenario import Scenario, Speed, key
+from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, register
 
 PILE = "pile"
 TIP, SHAFT = (0, 1), (2, 3, 4)  # segment numbers within the pile body (build.walls.pile)
+
+
+_COMPACT_TO = "compact until the largest contact force is this fraction of the break force"
+
+
+@dataclass(frozen=True)
+class PileTable:
+    """[pile]: a container compacted twice (with friction, then without) by a temporary top
+    wall; a closed-ended pile driven down at constant speed."""
+    compact_speed: Speed = key("temporary top wall speed, m/step or m/s", Speed(1e-6, "m/step"))
+    compact_to: float = key(_COMPACT_TO, 0.9, gt=0.0, le=1.0)
+    width: float = key("pile width, m", 0.03, gt=0.0)
+    tip_angle: float = key("angle of the two tip planes to the vertical, deg", 45.0, gt=0.0,
+                            lt=90.0)
+    speed: Speed = key("driving speed, m/step or m/s", Speed(1e-6, "m/step"))
+    penetration: float = key("depth of the tip below the surface at the end, m", 0.45, gt=0.0)
+
+    def check(self, sc) -> None:
+        if self.width >= sc.box.width:
+            raise ValueError(f"[pile] width = {self.width!r}: the pile must be narrower than "
+                             f"[box] width = {sc.box.width:g} m")
 
 
 @dataclass
@@ -64,7 +87,7 @@ def observe(test: Driving, sim: Simulation) -> dict[str, float]:
 
 
 def prepare(sim: Simulation) -> None:
-    sc, cfg = sim.sc, sim.sc.pile
+    sc, cfg = sim.sc, sim.sc.study
     test = Driving()
     sim.observe = lambda s: observe(test, s)
     settle(sim)
@@ -80,7 +103,7 @@ def prepare(sim: Simulation) -> None:
 
 
 def load(sim: Simulation) -> None:
-    sc, cfg = sim.sc, sim.sc.pile
+    sc, cfg = sim.sc, sim.sc.study
     middle = 0.5 * sc.box.width
     half = 0.5 * cfg.width
     surface = surface_height(sim, middle - 4 * cfg.width, middle + 4 * cfg.width)
@@ -102,6 +125,31 @@ def load(sim: Simulation) -> None:
     sim.run(steps, until=lambda s: surface - s.walls.segments(PILE)[0, 1] >= cfg.penetration)
 
 
-def run(sim: Simulation) -> None:
-    prepare(sim)
-    load(sim)
+# --- how the study is read ----------------------------------------------------------------
+PILE_FORCES = ("tip_force", "shaft_force", "pile_force")
+
+
+def summary(run) -> dict:
+    h = run.last_stage
+    return {name: {"peak": float(np.nanmax(h[name])), "mean": float(np.nanmean(h[name])),
+                   "final": float(h[name][-1])} for name in PILE_FORCES} | {
+            "penetration": float(h["penetration"][-1])}
+
+
+STUDY = register(Study(
+    "pile", PileTable, "pile geometry and driving", build, prepare, load, "Driven pile",
+    Axis("penetration", "penetration [cm]", 1e2), Axis("pile_force", "pile resistance [kN]", 1e-3),
+    "speed", summary,
+    lambda run, s: {"peak_tip_force": s["tip_force"]["peak"],
+                    "mean_tip_force": s["tip_force"]["mean"]},
+    (("tip force, peak [kN]", ("study", "tip_force", "peak"), 1e-3),
+     ("tip force, mean [kN]", ("study", "tip_force", "mean"), 1e-3),
+     ("shaft force, peak [kN]", ("study", "shaft_force", "peak"), 1e-3),
+     ("shaft force, mean [kN]", ("study", "shaft_force", "mean"), 1e-3),
+     ("penetration [m]", ("study", "penetration"), 1.0)),
+    figures=(FigureSpec("pile", (Panel(
+        Axis("penetration", "penetration [cm]", 1e2),
+        (Curve("tip_force", "tip", 1e-3), Curve("shaft_force", "shaft", 1e-3),
+         Curve("pile_force", "total", 1e-3)), "force [kN]"),),
+        needs=("pile_force", "penetration", "tip_force", "shaft_force")),),
+    findings_figures=lambda run: {"mean_shaft_force": summary(run)["shaft_force"]["mean"]}))

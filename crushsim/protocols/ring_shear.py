@@ -34,8 +34,39 @@ from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.consolidate import consolidate
 from crushsim.protocols.platen import place_above
 from crushsim.protocols.settle import settle
-from crushsim.scenario import Scenario, ScenarioError
+from crushsim.scenario import Scenario, ScenarioError, Speed, key
+from crushsim.protocols.readings import friction_figures, friction_headlines, friction_summary
+from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, register
 from crushsim.state import make_disks, make_walls
+
+
+@dataclass(frozen=True)
+class RingShearTable:
+    """[ring_shear]: a strip periodic in x between wavy walls; the top wall servoed to a vertical
+    force, then moved sideways at constant speed."""
+    normal_force: float = key("vertical force held on the top wall, N", gt=0.0)
+    raise_to: float | None = key(
+        "raise the vertical force to this before shearing, N (left out: keep normal_force)",
+        None, gt=0.0)
+    shear_speed: Speed = key("speed of the top wall, m/step or m/s", Speed(5e-7, "m/step"))
+    shear_distance: float = key("shear displacement at the end, m", 0.15, gt=0.0)
+    wave_length: float = key("wave length of the rough walls, m", 0.025, gt=0.0)
+    wave_height: float = key("peak-to-peak height of the waves, m", 0.005, ge=0.0)
+    wall_gap: float = key("distance between the walls' mid-lines before generation, m", 0.06,
+                           gt=0.0)
+    segments_per_wave: int = key("segments a wave length is made of", 16, ge=2)
+    strip_over_radius: float = key("width of the marked vertical strip, in mean radii", 4.0,
+                                    gt=0.0)
+    servo_gain: float = key("servo gain (PFC style)", 0.8, gt=0.0, le=1.0)
+    servo_max_speed: Speed = key("top wall speed cap, m/step or m/s", Speed(1e-6, "m/step"))
+    tolerance: float = key(
+        "consolidated when the vertical force is within this fraction of its target", 0.01,
+        gt=0.0, lt=1.0)
+
+    def check(self, sc) -> None:
+        if sc.periodic is None:
+            raise ValueError("run.protocol = 'ring_shear' needs a [periodic] table (the strip is "
+                             "periodic in x); add [periodic]")
 
 
 @dataclass
@@ -56,7 +87,7 @@ def build(sc: Scenario) -> tuple:
     if sc.periodic is None:
         raise ScenarioError("run.protocol = 'ring_shear' needs a [periodic] table (the strip is "
                             "periodic in x); add [periodic]")
-    d, cfg, width = sc.disks, sc.ring_shear, sc.box.width
+    d, cfg, width = sc.disks, sc.study, sc.box.width
     rng = np.random.default_rng(sc.run.seed)
     radii = draw_radii(rng, d.count, d.radius, d.radius_spread)
     floor = 0.5 * cfg.wave_height
@@ -91,7 +122,7 @@ def observe(strip: Strip, sim: Simulation) -> dict[str, float]:
 
 
 def prepare(sim: Simulation) -> None:
-    sc, cfg = sim.sc, sim.sc.ring_shear
+    sc, cfg = sim.sc, sim.sc.study
     strip = Strip(width=sc.box.width)
     sim.observe = lambda s: observe(strip, s)
     settle(sim)
@@ -102,7 +133,7 @@ def prepare(sim: Simulation) -> None:
 
 
 def load(sim: Simulation) -> None:
-    sc, cfg, walls = sim.sc, sim.sc.ring_shear, sim.walls
+    sc, cfg, walls = sim.sc, sim.sc.study, sim.walls
     strip = Strip(width=sc.box.width, stage=1)
     sim.observe = lambda s: observe(strip, s)
     target = cfg.raise_to or cfg.normal_force
@@ -125,6 +156,15 @@ def load(sim: Simulation) -> None:
     sim.run(steps, until=lambda s: s.walls.disp[top, 0] - start >= cfg.shear_distance)
 
 
-def run(sim: Simulation) -> None:
-    prepare(sim)
-    load(sim)
+# --- how the study is read ----------------------------------------------------------------
+STUDY = register(Study(
+    "ring_shear", RingShearTable, "normal_force (N) and the shear", build, prepare, load,
+    "Ring shear", Axis("shear_displacement", "shear displacement [cm]", 1e2),
+    Axis("friction", "mobilised friction [-]"), "shear_speed",
+    friction_summary("friction"), friction_headlines, friction_figures("mobilised friction"),
+    figures=(FigureSpec("shear", (
+        Panel(Axis("shear_displacement", "shear displacement [cm]", 1e2),
+              (Curve("friction"),), "mobilised friction [-]", relative=True),
+        Panel(Axis("shear_displacement", "shear displacement [cm]", 1e2),
+              (Curve("porosity"),), "porosity [-]", relative=True)),
+        needs=("friction", "porosity"), stacked=True),)))

@@ -43,9 +43,9 @@ def test_a_fixed_timestep_above_critical_stops_with_its_cause(tmp_path):
     text = (ROOT / "scenarios" / "oedometer.toml").read_text()
     text = text.replace("count = 120", "count = 40").replace("width = 0.05", "width = 0.03")
     probe = loads(text)
-    from crushsim.protocols import PROTOCOLS
+    from crushsim.study import registry
 
-    disks, walls = PROTOCOLS["oedometer"].build(probe)
+    disks, walls = registry()["oedometer"].build(probe)
     dt_crit = Simulation(probe, disks, walls).dt_crit
     sc = loads(text.replace("[numerics]", "") + f"\n[numerics]\ndt = {3 * dt_crit!r}\n")
     path = tmp_path / "fast.h5"

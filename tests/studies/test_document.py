@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from crushsim.analysis.document import STUDIES
+from crushsim.analysis.document import titles
 from crushsim.cli import app
 from crushsim.output.hdf5 import read_attrs
 
@@ -81,7 +81,7 @@ def test_the_report_has_every_study_and_says_which_were_not_run(results):
     folder, output = results
     assert f"wrote {folder / 'report.md'}" in output and f"wrote {folder / 'report.html'}" in output
     md = (folder / "report.md").read_text()
-    for title in STUDIES.values():
+    for title in titles().values():
         assert f"## {title}" in md
     assert md.count("Not run:") == 6
     assert "Left out: stopped.h5: interrupted." in md
@@ -115,7 +115,7 @@ def test_every_figure_the_report_shows_exists_in_markdown_and_html(results):
         assert (folder / src).stat().st_size > 1000, src
         assert f"src='{src}'" in page
     # the run list, two parts' twins, the ensemble, and one source table per study
-    assert page.count("<table>") == len(re.findall(r"^\|---", md, re.M)) == 4 + len(STUDIES)
+    assert page.count("<table>") == len(re.findall(r"^\|---", md, re.M)) == 4 + len(titles())
     assert any(i.endswith("ensembles/oedometer/ensemble_curve.png") for i in images)
 
 
@@ -133,7 +133,7 @@ def test_an_ensemble_is_shown_where_there_is_one_and_single_runs_say_so(results)
 def test_every_study_is_held_against_the_source_study(results):
     folder, _ = results
     md = (folder / "report.md").read_text()
-    assert md.count("### Against the source study") == len(STUDIES)
+    assert md.count("### Against the source study") == len(titles())
     oedometer = md[md.index("## Oedometer"):md.index("## Direct shear")]
     assert "| oedometer: final fractal dimension about 1.0 |" in oedometer
     assert "| ensemble of 2 |" in oedometer

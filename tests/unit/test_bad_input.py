@@ -3,24 +3,17 @@
 import dataclasses
 import tomllib
 from pathlib import Path
-from typing import get_args
 
 import tomli_w
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from crushsim.scenario import Scenario, ScenarioError, loads
+from crushsim.scenario import Scenario, ScenarioError, loads, tables
 
 ROOT = Path(__file__).parents[2]
 
 
-def table_class(f):
-    args = [a for a in get_args(f.type) if a is not type(None)]
-    return args[0] if args else f.type
-
-
-TABLES = {f.name: [k.name for k in dataclasses.fields(table_class(f))]
-          for f in dataclasses.fields(Scenario)}
+TABLES = {name: [k.name for k in dataclasses.fields(cls)] for name, cls in tables().items()}
 VALID = [tomllib.loads(p.read_text()) for p in sorted((ROOT / "scenarios").glob("*.toml"))]
 
 values = st.one_of(

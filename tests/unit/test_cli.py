@@ -9,17 +9,12 @@ from typer.testing import CliRunner
 
 from crushsim.cli import app
 from crushsim.output.hdf5 import read_attrs, read_history
-from crushsim.protocols import PROTOCOLS
-from crushsim.scenario import PROTOCOL_NAMES, load, loads
+from crushsim.scenario import load, loads
 from helpers import ROOT, small_oedometer
 
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
 BAD = sorted((ROOT / "tests" / "data" / "bad_scenarios").glob("*.toml"))
 runner = CliRunner()
-
-
-def test_protocol_names_match_the_protocol_table():
-    assert set(PROTOCOL_NAMES) == set(PROTOCOLS)
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.name)

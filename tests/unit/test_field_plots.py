@@ -12,14 +12,34 @@ from crushsim.output.hdf5 import RunWriter
 from crushsim.output.plots import (
     CHAIN_MAX_WIDTH,
     GENERATION_COLOURS,
-    ballast_figure,
-    footing_figure,
-    pavement_figure,
-    pile_figure,
     plot_run,
     snapshot_figure,
+    study_figures,
     velocity_figure,
 )
+from crushsim.study import registry
+
+
+def study_figure(protocol, history):
+    """The study's one figure, drawn from its spec."""
+    ((_, fig),) = study_figures(registry()[protocol], history)
+    return fig
+
+
+def pile_figure(h):
+    return study_figure("pile", h)
+
+
+def footing_figure(h):
+    return study_figure("footing", h)
+
+
+def ballast_figure(h):
+    return study_figure("ballast", h)
+
+
+def pavement_figure(h):
+    return study_figure("pavement", h)
 
 
 def four_disks():
@@ -172,8 +192,9 @@ FIELD_KEYS = ("stage", "penetration", "tip_force", "shaft_force", "pile_force", 
               "pass", "n_broken", "surface_settlement")
 
 
-def write_run(path, keys, snapshot=True):
-    with RunWriter(path, 'name = "field"\n', {"name": "field"}) as w:
+def write_run(path, keys, snapshot=True, protocol="pile"):
+    toml = f'[run]\nname = "field"\nprotocol = "{protocol}"\n'
+    with RunWriter(path, toml, {"name": "field"}) as w:
         for k in range(6):
             w.append_history({"t": 0.1 * k, **{key: float(k // 2) for key in keys}})
         if snapshot:
@@ -182,14 +203,15 @@ def write_run(path, keys, snapshot=True):
     return path
 
 
-def test_plot_run_field_files(tmp_path):
-    path = write_run(tmp_path / "field.h5", FIELD_KEYS)
-    names = [p.name for p in plot_run(path, tmp_path / "figs")]
-    assert names == ["field_pile.png", "field_footing.png", "field_ballast.png", "field_pavement.png",
-                     "field_snapshot.png", "field_velocity.png", "field_size_distribution.png"]
-    assert all((tmp_path / "figs" / name).stat().st_size > 1000 for name in names)
+def test_plot_run_draws_the_figures_of_the_runs_own_study(tmp_path):
+    for protocol in ("pile", "footing", "ballast", "pavement"):
+        path = write_run(tmp_path / f"{protocol}_run.h5", FIELD_KEYS, protocol=protocol)
+        names = [p.name for p in plot_run(path, tmp_path / "figs")]
+        assert names == [f"{protocol}_run_{protocol}.png", f"{protocol}_run_snapshot.png",
+                         f"{protocol}_run_velocity.png", f"{protocol}_run_size_distribution.png"]
+        assert all((tmp_path / "figs" / name).stat().st_size > 1000 for name in names)
 
-    plain = write_run(tmp_path / "plain.h5", ())
+    plain = write_run(tmp_path / "plain.h5", ())  # the study's columns missing: no figure
     assert [p.name for p in plot_run(plain, tmp_path)] == ["plain_snapshot.png", "plain_velocity.png"]
     pile = write_run(tmp_path / "pile.h5", FIELD_KEYS[:5], snapshot=False)
     assert [p.name for p in plot_run(pile, tmp_path)] == ["pile_pile.png"]

@@ -33,11 +33,13 @@ def test_layer_rules(path):
         assert found <= allowed, found - allowed
     if rel == "errors.py":
         assert not found, f"the error kinds import nothing: {found}"
-    if rel in ("scenario.py", "state.py"):  # layer 1: errors, a disk's laws, the array layout
-        allowed = {"crushsim", "crushsim.errors", "crushsim.kernels.disks",
-                   "crushsim.kernels.layout"}
+    if rel == "study.py":  # the registry's records: ground floor (it finds the studies, which
+        assert not crushsim, found  # register themselves, by importlib at run time)
+    if rel in ("scenario.py", "state.py"):  # layer 1: errors, a disk's laws, the array layout,
+        allowed = {"crushsim", "crushsim.errors", "crushsim.kernels.disks",  # the registry
+                   "crushsim.kernels.layout", "crushsim.study"}
         assert not crushsim - allowed, f"layer 1 imports {crushsim}"
     if not rel.startswith("output/"):
         assert not any(n.split(".")[0] in ("h5py", "matplotlib") for n in found), rel
-    if rel in ("measures/geometry.py", "measures/grading.py", "analysis/strength.py"):
+    if rel in ("measures/geometry.py", "measures/grading.py", "measures/strength.py"):
         assert not crushsim, f"{rel} is pure numpy: {crushsim}"

@@ -12,10 +12,11 @@ import pytest
 
 from crushsim import __version__
 from crushsim.output.hdf5 import RunWriter, read_attrs, read_history, read_snapshot, snapshot_count
-from crushsim.output.plots import force_void_ratio_figure, plot_run, save_figure, snapshot_figure
+from crushsim.output.plots import plot_run, save_figure, snapshot_figure, study_figures
+from crushsim.study import registry
 from crushsim.output.xdmf import write_xdmf
 
-TOML = 'name = "tiny"\nseed = 3\n'
+TOML = '[run]\nname = "tiny"\nprotocol = "oedometer"\nseed = 3\n'
 
 
 def three_disk_snapshot(shift=0.0):
@@ -158,7 +159,8 @@ def test_xdmf_references_existing_datasets(run_file):
 
 
 def test_figures_written(tmp_path):
-    fig = force_void_ratio_figure(synthetic_history())
+    ((suffix, fig),) = study_figures(registry()["oedometer"], synthetic_history())
+    assert suffix == "force_void_ratio"
     assert fig.axes[0].get_xlabel() == "top wall force [N]"
     assert len(fig.axes[0].get_lines()) == 3
     p1 = save_figure(fig, tmp_path / "figs" / "fv.png")

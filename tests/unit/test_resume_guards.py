@@ -81,15 +81,18 @@ def test_a_run_from_a_sample_does_not_overwrite_unless_asked(tiny, tmp_path):
 
 def test_a_run_killed_by_an_unexpected_error_is_recorded_as_failed_not_completed(
         tiny, tmp_path, monkeypatch):
+    import dataclasses
+
     from crushsim.output.hdf5 import read_attrs
-    from crushsim.protocols import oedometer
     from crushsim.runner import finished_run
+    from crushsim.study import registry
 
     def broken_load(sim):
         sim.run(500)
         raise ValueError("a bug in a protocol")
 
-    monkeypatch.setattr(oedometer, "load", broken_load)
+    monkeypatch.setitem(registry(), "oedometer",
+                        dataclasses.replace(registry()["oedometer"], load=broken_load))
     path = tmp_path / "broken.h5"
     with pytest.raises(ValueError, match="a bug in a protocol"):
         run_scenario(load(tiny.scenario), path, sample=tiny.sample, plots=False)

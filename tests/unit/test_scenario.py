@@ -126,17 +126,17 @@ def test_ints_accepted_for_floats():
 
 
 def test_all_fields_documented():
-    tables = [scenario.Scenario]
-    tables += [scenario._base(f.type) for f in dataclasses.fields(scenario.Scenario)]
-    for cls in tables:
+    for cls in [scenario.Scenario, *scenario.tables().values()]:
         for f in dataclasses.fields(cls):
             assert f.metadata.get("doc"), f"{cls.__name__}.{f.name} has no doc"
 
 
-def test_protocol_names():
-    protocol_tables = [f.name for f in dataclasses.fields(scenario.Scenario)
-                       if f.metadata["kind"] == "protocol"]
-    assert set(protocol_tables) == set(scenario.PROTOCOL_NAMES)  # one table per protocol
+def test_a_study_table_is_read_by_the_studys_name_and_none_for_the_others():
+    sc = loads(MINIMAL)
+    assert sc.oedometer is sc.study and sc.oedometer.stop_strain == 0.2
+    assert sc.pile is None and sc.ballast is None
+    with pytest.raises(AttributeError):
+        sc.no_such_table  # noqa: B018
 
 
 def test_round_trip_full():
@@ -179,7 +179,7 @@ def test_round_trip_property(count, radius, spread, alpha, speed, seed):
         run=dataclasses.replace(sc.run, seed=seed),
         disks=dataclasses.replace(sc.disks, count=count, radius=radius, radius_spread=spread),
         damping=scenario.Damping(alpha=alpha),
-        oedometer=dataclasses.replace(sc.oedometer, wall_speed=Speed(speed, "m/s")),
+        study=dataclasses.replace(sc.oedometer, wall_speed=Speed(speed, "m/s")),
     )
     assert loads(dump(sc)) == sc
 
@@ -235,12 +235,10 @@ def test_scenario_error_is_value_error():
     assert issubclass(ScenarioError, ValueError)
 
 
-def test_protocol_table_without_its_protocol():
-    # only one protocol exists today; set another name directly to reach the mismatch check
-    sc = loads(MINIMAL)
-    sc = dataclasses.replace(sc, run=dataclasses.replace(sc.run, protocol="shear"))
-    with pytest.raises(scenario._Problem, match=r"\[oedometer\] given but run.protocol = 'shear'"):
-        scenario._check(sc)
+def test_another_studys_table_is_refused():
+    text = MINIMAL.replace('protocol = "oedometer"', 'protocol = "pile"') + "\n[pile]\n"
+    with pytest.raises(ScenarioError, match=r"\[oedometer\] given but run.protocol = 'pile'"):
+        loads(text)
 
 
 def test_unreadable_file(tmp_path):

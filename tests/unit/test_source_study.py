@@ -93,7 +93,10 @@ def test_single_runs_are_one_sample_and_say_where_they_fall(tiny, tmp_path):
 
 
 def test_the_oedometer_figures_are_those_of_its_history_and_breaks(tiny):
-    from crushsim.analysis.studies import LOADED, STUDIES
+    from crushsim.protocols.oedometer import LOADED
+    from crushsim.study import registry as studies
+
+    STUDIES = studies()
 
     rf = open_run(tiny.crushable)
     got = STUDIES["oedometer"].findings_figures(rf)
@@ -114,8 +117,9 @@ def test_the_oedometer_figures_are_those_of_its_history_and_breaks(tiny):
 def test_the_packing_of_a_biaxial_test_is_measured_inside_its_moving_walls():
     from types import SimpleNamespace
 
-    from crushsim.analysis.studies import STUDIES
+    from crushsim.study import registry
 
+    STUDIES = registry()
     # a box narrowed to 4 cm (x from 0.5 to 4.5 cm) and 6 cm tall, as the servos leave it
     walls = np.array([[0.005, 0.0, 0.005, 0.08], [0.045, 0.0, 0.045, 0.08],
                       [-0.01, 0.0, 0.06, 0.0], [-0.01, 0.06, 0.06, 0.06]])

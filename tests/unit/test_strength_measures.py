@@ -1,11 +1,11 @@
-"""Strength measures (crushsim.analysis.strength) on synthetic curves with known answers."""
+"""Strength measures (crushsim.measures.strength) on synthetic curves with known answers."""
 
 import math
 
 import numpy as np
 import pytest
 
-from crushsim.analysis.strength import (
+from crushsim.measures.strength import (
     bearing_capacity,
     mohr_coulomb,
     n_gamma,
