@@ -284,9 +284,15 @@ def _draw_panel(fig: Figure, ax, panel: Panel, history: dict) -> None:
         ax.legend()
 
 
-def draw(spec: FigureSpec, history: dict) -> Figure:
+def draw(spec: FigureSpec, history: dict) -> Figure | None:
     """A study's figure from its spec (crushsim.study.FigureSpec): each panel's curves against
-    its x axis over the rows it names, side by side or stacked."""
+    its x axis over the rows it names, side by side or stacked. A panel whose rows the history
+    does not hold (a twin's file starts after the stage it draws) is left out; None when no
+    panel is left."""
+    panels = [p for p in spec.panels if _rows(history, p.rows).any()]
+    if not panels:
+        return None
+    spec = replace(spec, panels=tuple(panels))
     count = len(spec.panels)
     shape, size = ((count, 1), (6.0, 3.0 * count)) if spec.stacked else (
         (1, count), (5.5 * count if count > 1 else 6.0, 4.5))
@@ -306,8 +312,9 @@ def study_figures(study, history: dict) -> list[tuple[str, Figure]]:
             history[name] = f(history)
         except KeyError:  # a column it is made from is missing (a short run)
             pass
-    return [(spec.suffix, draw(spec, history)) for spec in study.figures
-            if all(key in history for key in spec.needs)]
+    drawn = [(spec.suffix, draw(spec, history)) for spec in study.figures
+             if all(key in history for key in spec.needs)]
+    return [(suffix, fig) for suffix, fig in drawn if fig is not None]
 
 
 def plot_run(h5_path: Path, out_dir: Path) -> list[Path]:
