@@ -21,3 +21,4 @@ from crushsim.protocols import pile  # noqa: F401
 from crushsim.protocols import footing  # noqa: F401
 from crushsim.protocols import ballast  # noqa: F401
 from crushsim.protocols import pavement  # noqa: F401
+from crushsim.protocols import simple_shear  # noqa: F401
