@@ -30,6 +30,7 @@ from crushsim import lammps
 from crushsim.breakage import break_batch
 from crushsim.assembly.packing import draw_radii, place_disks
 from crushsim.engine import Simulation
+from crushsim.parameters import set_threads
 from crushsim.kernels import layout as L
 from crushsim.output.states import load_state, save_state
 from crushsim.scenario import Breakage, loads
@@ -95,12 +96,15 @@ def settle_bed(n: int, width: float, seed: int = 1, steps: int = 130_000,
     x, y, r = place_disks(rng, radii, 0.0, width, 0.0, height)
     sim = Simulation(scenario(0), make_disks(x, y, r, 2500.0, 1e8, 1e8, 0.7, spare=0.2),
                      box_walls(height * 1.2, width))
+    # settled with a dashpot (the viscous damping sub-model) instead of local damping
     sim.params[L.ALPHA], sim.params[L.BETA_N] = 0.0, 0.3
+    sim.iparams[L.DAMPING_MODEL] = L.DAMPING_VISCOUS
     while sim.step < steps - 10_000:
         sim.run(10_000)
         if progress:
             progress(f"settling {n} disks: step {sim.step} of {steps}")
     sim.params[L.ALPHA], sim.params[L.BETA_N] = 0.7, 0.0
+    sim.iparams[L.DAMPING_MODEL] = L.DAMPING_NONE
     sim.run(steps - sim.step)
     return sim
 
@@ -140,7 +144,7 @@ def crush_some(sim: Simulation, count: int, radius: float, seed: int) -> None:
     d.util[: d.n] = 0.0
     sim.rebuild()
     sim.update_timestep()
-    sim.set_threads()
+    set_threads(sim)
     sim.sort_spatially()
 
 

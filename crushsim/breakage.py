@@ -23,6 +23,12 @@ import numpy as np
 from crushsim.kernels.disks import counted_contacts, tensile_stress
 from crushsim.scenario import Breakage
 from crushsim.state import Contacts, Disks, forget_contacts, grow_disks
+from crushsim.books import mechanical_energy
+from crushsim.errors import UnstableRun
+from crushsim.parameters import set_threads
+from crushsim.timestep import effective_stiffness, mass_floor
+
+MAX_BREAK_OVERLAP = 1.0 / 6.0  # of the radius: a breaking disk's fragments must fit
 
 # fragment template in units of R: (along q, along p, radius)
 TEMPLATE = np.array([
@@ -112,3 +118,51 @@ def break_batch(d: Disks, c: Contacts, cfg: Breakage, seed: int, step: int, t: f
             rows[key][k] = value
     c.rowptr[n0 + 1 : d.n + 1] = c.rowptr[n0]  # the new disks have no pairs yet
     return {k: v.astype(np.int64) if k in INT_COLUMNS else v for k, v in rows.items()}
+
+
+# --- a batch of breaks in a running simulation -------------------------------------------------
+def assign_strengths(sim, lo: int, hi: int) -> None:
+    """Tensile strengths of disks lo..hi-1 from [breakage]; inf where not crushable."""
+    d = sim.disks
+    s = strengths(sim.sc.breakage, sim.sc.run.seed, d.radius[lo:hi], d.ids[lo:hi])
+    d.strength[lo:hi] = np.where(d.crushable[lo:hi] == 1, s, np.inf)
+
+
+def check_fragments_fit(sim) -> None:
+    """Fragments are inscribed in the parent as it stands: under an overlap of more than
+    MAX_BREAK_OVERLAP of its radius a third-size fragment would sit across the contact
+    (half its own radius or more inside the partner), which is no sound state. The overlap is
+    estimated from the largest force with the stiffest partner, a lower bound."""
+    d = sim.disks
+    over = np.flatnonzero(d.util[: d.n] > 1.0)
+    k, _ = effective_stiffness(d, sim.walls)
+    overlap = d.pmax[over] / k[over]
+    bad = overlap > MAX_BREAK_OVERLAP * d.radius[over]
+    if bad.any():
+        i = over[np.argmax(overlap / d.radius[over])]
+        raise UnstableRun(
+            f"unstable run: disk {int(d.ids[i])} (r = {d.radius[i]:.3g} m) meets the breakage "
+            f"criterion under an overlap of {float(d.pmax[i] / k[i]):.3g} m, more than "
+            f"{MAX_BREAK_OVERLAP:.3g} of its radius: its fragments would sit across its "
+            f"contacts (step {sim.step}); set a comminution limit ([breakage] "
+            "min_radius_over_radius) or lower the loads")
+
+def break_overloaded(sim) -> None:
+    """Replace the overloaded disks, book energy and mass, rebuild, update dt, log events."""
+    cfg = sim.sc.breakage
+    check_fragments_fit(sim)
+    before = mechanical_energy(sim)
+    floor = mass_floor(sim.disks, sim.walls, sim.dt_crit0) if cfg.mass_scaling else 0.0
+    # the step that found the break is complete: it belongs to the step before sim.step
+    rows = break_batch(sim.disks, sim.contacts, cfg, sim.sc.run.seed, sim.step - 1,
+                       sim.t - sim.dt, floor)
+    sim.rebuild()
+    sim.d_breakage += before - mechanical_energy(sim)
+    sim.mass_removed += float(rows["mass_removed"].sum())
+    sim.mass_added += float(rows["mass_added"].sum())
+    sim.n_broken += len(rows["id"])
+    sim.last_events = rows
+    sim.update_timestep()
+    set_threads(sim)
+    if sim.writer is not None:
+        sim.writer.write_table("events/breakage", rows)

@@ -9,7 +9,7 @@ A run's checkpoints live in the folder ``<run file stem>.checkpoints`` beside th
     the state at the end of call N of ``Simulation.run``, for every call of at least a tenth of
     the checkpoint interval; all are kept until the run ends.
 
-Each holds ``Simulation.state_dict()`` (every array at full capacity, the books, the protocol
+Each holds ``state_dict(sim)`` (every array at full capacity, the books, the protocol
 state registered with ``Simulation.keep``) and, as attrs, where in the run it was taken and how
 many history rows, snapshots and table rows the run file held then. Every file is written under
 a temporary name and renamed when complete, so a kill never leaves half a checkpoint.
@@ -28,12 +28,15 @@ from __future__ import annotations
 
 import re
 import shutil
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
+
+import numpy as np
 
 from crushsim import __version__
 from crushsim.errors import InputError
 from crushsim.output.checkpoints import read_meta, read_state, write_state
+from crushsim.state import Contacts, Disks, Walls
 
 LATEST = "latest.h5"
 ENTRY = "call_{:06d}.h5"
@@ -113,7 +116,7 @@ class Checkpoints:
         meta = {"scenario": self.scenario_toml, "origin": self.origin,
                 "crushsim_version": __version__, "step": sim.step,
                 "counts": self.writer.counts(), **where}
-        write_state(path, sim.state_dict(), meta)
+        write_state(path, state_dict(sim), meta)
         self.last_step = sim.step
 
     def save(self, sim, call: int, start: int, target: int) -> None:
@@ -142,7 +145,7 @@ class Checkpoints:
                               f"but {path} was taken in call {meta['call']} begun at step "
                               f"{meta['start']}: it was written by other code; run it again "
                               "with --overwrite")
-        sim.restore(state)
+        restore(sim, state)
         if call == p.call:
             self.writer.truncate(meta["counts"])
             sim.writer = self.writer
@@ -155,3 +158,61 @@ class Checkpoints:
     def remove(self) -> None:
         """The run is over: its checkpoints are no longer needed."""
         shutil.rmtree(self.folder, ignore_errors=True)
+
+
+# --- what a checkpoint holds -------------------------------------------------------------------
+#: the scalar attributes of a Simulation that its state_dict carries (besides e0, driven_id and
+#: step_limit, which may be None)
+_SCALARS = ("step", "t", "kernel_seconds", "particle_steps", "dt_crit", "dt", "dt0", "dt_crit0",
+            "d_breakage", "mass_removed", "mass_added", "n_broken", "d_edits", "turns",
+            "records_bonds", "stage", "sorted_at", "calls")
+
+
+def state_dict(sim) -> dict:
+    """Everything the future of the run depends on, as plain arrays and numbers: the disk,
+    wall and contact arrays at their full capacity, the step loop's parameters and books,
+    and the kept protocol state. Callables (observe, until, on_turn) are not in it: a resume
+    recreates them by replaying the protocol."""
+    scalars = {k: getattr(sim, k) for k in _SCALARS}
+    scalars.update(e0=np.nan if sim.e0 is None else sim.e0,
+                   driven_id=-1 if sim.driven_id is None else sim.driven_id,
+                   step_limit=-1 if sim.step_limit is None else sim.step_limit)
+    return {
+        "disks": {f.name: getattr(sim.disks, f.name) for f in fields(Disks)},
+        "walls": {f.name: getattr(sim.walls, f.name) for f in fields(Walls)},
+        "contacts": {f.name: getattr(sim.contacts, f.name) for f in fields(Contacts)},
+        "arrays": {k: getattr(sim, k) for k in ("energy", "sample", "params", "iparams")},
+        "scalars": scalars,
+        "notes": dict(sim.notes),
+        "kept": {name: {f.name: getattr(obj, f.name) for f in fields(obj)}
+                 for name, obj in sim.kept.items()},
+    }
+
+
+def restore(sim, state: dict) -> None:
+    """Set the simulation to a ``state_dict``: arrays are set on the existing disk, wall and
+    contact objects (a protocol's local names for them stay valid), kept objects get their
+    fields back; nothing is rebuilt, so the run goes on exactly as it would have."""
+    for obj, saved in ((sim.disks, state["disks"]), (sim.walls, state["walls"]),
+                       (sim.contacts, state["contacts"])):
+        for name, value in saved.items():
+            setattr(obj, name, value)
+    for name, value in state["arrays"].items():
+        setattr(sim, name, value)
+    sc = dict(state["scalars"])
+    e0 = float(sc.pop("e0"))
+    sim.e0 = None if np.isnan(e0) else e0
+    driven, limit = int(sc.pop("driven_id")), int(sc.pop("step_limit"))
+    sim.driven_id = None if driven < 0 else driven
+    sim.step_limit = None if limit < 0 else limit
+    for name, value in sc.items():
+        setattr(sim, name, type(getattr(sim, name))(value))
+    sim.notes = dict(state["notes"])
+    missing = sorted(set(state["kept"]) - set(sim.kept))
+    if missing:
+        raise RuntimeError(f"the checkpoint keeps protocol state {missing} that this replay "
+                           "did not register: it was written by other code")
+    for name, saved in state["kept"].items():
+        for key, value in saved.items():
+            setattr(sim.kept[name], key, value)
+    sim.__dict__.pop("_break_forces", None)  # caches of the state replaced

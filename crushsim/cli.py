@@ -14,7 +14,7 @@ from typing import Annotated
 import typer
 
 from crushsim import __version__
-from crushsim.engine import clear_stop_requests, request_stop, stop_pending
+from crushsim.stops import clear_stop_requests, request_stop, stop_pending
 from crushsim.errors import InputError, RunFailure, RunInterrupted, exit_status
 from crushsim.scenario import ScenarioError, dump, load, with_settings
 
@@ -150,7 +150,8 @@ def _run(sc, scenario: Path, path: Path, report, *, overwrite, plots, max_steps,
             return [run_scenario(sc, path, overwrite=overwrite, plots=plots, max_steps=max_steps,
                                  sample=sample, progress=report, resume=resume)]
     except RunFailure as exc:
-        stop(f"{scenario}: {exc}; the file {path} holds the run up to that point", 3)
+        held = getattr(exc, "run_file", path)
+        stop(f"{scenario}: {exc}; the file {held} holds the run up to that point", 3)
     except FAILURES as exc:
         stop(f"{scenario}: {exc}", exit_status(exc))
     except FileExistsError as exc:

@@ -1,23 +1,93 @@
-"""What protocols change between calls of the step loop, as methods of ``Simulation``.
+"""What protocols change between calls of the step loop, as methods of ``Simulation``: a
+protocol controls and edits the system only through these, never by writing its arrays.
 
-Construction edits: wall bodies and disks added or deleted, bonds made, friction switched;
-each edit rebuilds the neighbour lists and books the mechanical energy it takes out as
-``D_edits`` (``edit``), so the energy budget still closes. Loads the kernels apply: cyclic
-loading of a wall body (kernels.motion.cycle_loading) and a driven disk (kernels.motion.integrate).
+Controls the kernels apply: a wall body moved at a velocity (``move_body``), servoed to a force
+(``set_servo``, kernels.motion.servo), loaded cyclically (``set_cycle``,
+kernels.motion.cycle_loading); a driven disk (``drive_disk``, kernels.motion.integrate).
+Construction edits: wall bodies and disks added, deleted or placed, walls cut, bonds made,
+friction switched, disks marked; each edit that moves matter rebuilds the neighbour lists and
+books the mechanical energy it takes out as ``D_edits`` (``edit``), so the energy budget still
+closes. Events tables go to the run file through ``write_events``.
 """
 
 from contextlib import contextmanager
 
 import numpy as np
 
+from crushsim.books import mechanical_energy
+from crushsim.breakage import assign_strengths
 from crushsim.kernels import layout as L
 from crushsim.kernels.disks import disk_mass
 from crushsim.kernels.neighbours import min_image_of, relabel_pairs
-from crushsim.state import add_body, delete_disks, grow_disks, remove_body
+from crushsim.parameters import set_threads
+from crushsim.state import add_body, delete_disks, forget_contacts, grow_disks, remove_body
 
 
 class Editing:
     """Mixed into ``engine.Simulation``; uses its state arrays, params and rebuild."""
+
+    def move_body(self, body: str, vx: float | None = None, vy: float | None = None) -> None:
+        """Move wall ``body`` at the velocity (vx, vy), m/s, from now on; a component left None
+        keeps its value (a servo may be driving it)."""
+        b = self.walls.body_index(body)
+        if vx is not None:
+            self.walls.vel[b, 0] = vx
+        if vy is not None:
+            self.walls.vel[b, 1] = vy
+
+    def set_servo(self, body: str, axis: tuple[float, float], force: float, max_speed: float,
+                  gain: float) -> None:
+        """Drive ``body`` along the unit ``axis`` (pointing into the sample) so that the disks
+        push back with ``force`` (N), at most ``max_speed`` (m/s); see kernels.step.servo."""
+        b = self.walls.body_index(body)
+        a = np.asarray(axis, np.float64)
+        self.walls.servo_axis[b] = a / np.hypot(*a)
+        self.walls.servo_force[b] = force
+        self.walls.servo_vmax[b] = max_speed
+        self.params[L.SERVO_GAIN] = gain
+        self.iparams[L.SERVO_ON] = 1
+
+    def release_servo(self, body: str) -> None:
+        """Stop servo control of ``body``; it keeps its velocity across the axis, none along."""
+        w = self.walls
+        b = w.body_index(body)
+        a = w.servo_axis[b]
+        w.vel[b] -= (w.vel[b] @ a) * a
+        w.servo_axis[b] = 0.0
+        if not w.servo_axis.any():
+            self.iparams[L.SERVO_ON] = 0
+
+    def servo_force(self, body: str) -> float:
+        """The force the disks exert on ``body`` along its servo axis, N (compressive > 0)."""
+        b = self.walls.body_index(body)
+        return float(-(self.walls.body_force(body) @ self.walls.servo_axis[b]))
+
+    def cut_body(self, body: str, top: float, above: float = -np.inf) -> None:
+        """Set the upper end of every segment of ``body`` whose upper end lies above ``above``
+        (m) to the height ``top`` (m): side walls cut to the box or raised above a sample (a
+        placement, not a motion: no work is booked)."""
+        w = self.walls
+        w.seg[(w.body == w.body_index(body)) & (w.seg[:, 3] > above), 3] = top
+
+    def mark(self, marks: np.ndarray) -> None:
+        """Mark the live disks (``marks``: (n,) integers, 0 unmarked) for the snapshots' colours;
+        fragments inherit their parent's mark."""
+        self.disks.marked[: self.disks.n] = marks
+
+    def place_disk(self, row: int, x: float, y: float) -> None:
+        """Lift disk ``row`` out and set it at rest at (x, y): its contacts are forgotten and
+        the energy it held is booked as D_edits."""
+        d = self.disks
+        with self.edit():
+            forget_contacts(self.contacts, d.n, np.array([row]))
+            d.pos[row] = (x, y)
+            d.pos_ref[row] = d.pos[row]
+            d.vel[row], d.spin[row] = 0.0, 0.0
+
+    def write_events(self, table: str, row: dict) -> None:
+        """Append one row to the events table ``table`` of the run file (none while replaying)."""
+        if self.writer is not None:
+            self.writer.write_table(table, {k: np.array([v]) for k, v in row.items()})
 
     def set_cycle(self, body: str, axis: tuple[float, float], speed: float, upper: float,
                   lower: float = 0.0) -> None:
@@ -29,6 +99,10 @@ class Editing:
         a = np.asarray(axis, np.float64)
         self.walls.cycle[b] = (*(a / np.hypot(*a)), speed, upper, lower, 1.0)
         self.iparams[L.CYCLIC_ON] = 1
+
+    def cycle_direction(self, body: str) -> float:
+        """+1 while cyclically loaded ``body`` moves into the sample, -1 on its way back."""
+        return float(self.walls.cycle[self.walls.body_index(body), 5])
 
     def stop_cycle(self, body: str) -> None:
         """End cyclic loading of ``body``; it stops."""
@@ -61,13 +135,13 @@ class Editing:
         """A construction step by hand (disks or walls added, deleted or placed): the neighbour
         lists are rebuilt afterwards and the mechanical energy it took out is booked as
         D_edits, so the energy budget still closes."""
-        before = self.mechanical_energy()
+        before = mechanical_energy(self)
         yield
         self.rebuild()
         self.update_timestep()
-        self.set_threads()
+        set_threads(self)
         if self.e0 is not None:  # before the first step, E_0 (taken then) includes the edit
-            self.d_edits += before - self.mechanical_energy()
+            self.d_edits += before - mechanical_energy(self)
 
     def delete_disks(self, gone: np.ndarray) -> int:
         """Delete the disks where ``gone`` (bool, (n,)) holds; returns how many."""
@@ -100,7 +174,7 @@ class Editing:
             c.rowptr[n0 + 1 : n0 + k + 1] = c.rowptr[n0]  # no pairs yet
             d.n = n0 + k
             if self.sc.breakage is not None:
-                self._assign_strengths(n0, n0 + k)
+                assign_strengths(self, n0, n0 + k)
         return d.ids[new].copy()
 
     def bond(self, disk_ids: np.ndarray, normal_strength: float, shear_strength: float,

@@ -29,6 +29,10 @@ class RunFailure(RuntimeError):
     """The run could not go on; its file says why (exit status 3)."""
 
 
+class UnstableRun(RunFailure):
+    """The run went numerically unstable; the message says how and what to change."""
+
+
 class RunInterrupted(RuntimeError):
     """Stopped by Ctrl-C or SIGTERM; ``--resume`` goes on from the last checkpoint (130)."""
 

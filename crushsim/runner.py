@@ -3,7 +3,7 @@
 The HDF5 file is flushed as it goes; whatever stops the run (its end, the step limit, an
 instability, a stop request) the file is closed with ``/run`` attrs saying how it ended.
 
-A stop request is ``crushsim.engine.request_stop``: the run stops at its next chunk boundary
+A stop request is ``crushsim.stops.request_stop``: the run stops at its next chunk boundary
 and raises RunInterrupted. This module installs no signal handler, so a library caller (a test
 process, a Dask worker) keeps its own; the command line turns SIGINT and SIGTERM into stop
 requests (``crushsim.cli.stop_on_signals``). A request is used up by the run it stops.
@@ -19,7 +19,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from crushsim.engine import Interrupted, Simulation, StepLimit, UnstableRun, clear_stop_requests
+from crushsim.engine import Simulation, UnstableRun
+from crushsim.stops import Interrupted, StepLimit, clear_stop_requests
 from crushsim.checkpoints import Checkpoints, ResumeError, folder_of, resume_point
 from crushsim.output.hdf5 import RunWriter, read_attrs
 from crushsim.output.plots import plot_run
@@ -150,6 +151,7 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
         write_xdmf(path)  # lets ParaView open the snapshots
     figures = tuple(plot_run(path, path.parent)) if plots and status != "interrupted" else ()
     if failure is not None:
+        failure.run_file = path  # which run (a twin's) holds the run up to the failure
         raise failure
     return RunSummary(path=path, status=status, steps=sim.step - first_step, n_disks=sim.disks.n,
                       particle_steps=sim.particle_steps, n_broken=sim.n_broken, wall_seconds=time.perf_counter() - start,

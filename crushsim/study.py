@@ -119,6 +119,14 @@ class Study:
         self.load(sim)
 
 
+@dataclass
+class Tally:
+    """A number a protocol's check carries from one check to the next (a streak, a peak);
+    register it with ``Simulation.keep`` so that checkpoints carry it too."""
+
+    value: float = 0.0
+
+
 _REGISTRY: dict[str, Study] = {}
 
 

@@ -78,7 +78,7 @@ def shrunk(name: str):
 
 def stop_at(step: int):
     """A progress callback that asks the run to stop once it has passed ``step``."""
-    from crushsim.engine import request_stop
+    from crushsim.stops import request_stop
 
     def progress(sim):
         if sim.step >= step:

@@ -49,3 +49,9 @@ def jit(fn):
 def jit_parallel(fn):
     """The same options with ``parallel=True``, for the few kernels that use ``prange``."""
     return numba.njit(parallel=True, **OPTIONS)(fn)
+
+
+def jit_inline(fn):
+    """The same options, inlined into its callers by numba (a short law called in the contact
+    pass, where a call per contact would cost more than its body)."""
+    return numba.njit(inline="always", **OPTIONS)(fn)

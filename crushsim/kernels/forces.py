@@ -1,75 +1,62 @@
 """The contact passes of a step: disk-disk pairs and disk-wall contacts, one contact core.
 
 Both passes find each contact's geometry (normal, overlap, relative velocities, lever arms) and
-hand it to the same core: ``separate`` for a contact that opened, ``respond`` for one that
-touches (or is bonded), which dispatches on the sub-models the scene names (layout.MODELS) and
-updates the contact's history row; ``add_stored_energy`` gives what its springs hold. Each pass then adds forces, torques, contact counts and the
-largest normal force per disk, friction, dashpot and rolling losses into an accumulator, and
-(at the last step of a call) the contacts' share of the energy sample. Sign conventions are
-those of ``kernels.contacts``.
+hand it, with the contact's history row, to the same core: ``separate`` for a contact that
+opened, ``touch`` for one that touches, which dispatches on the sub-models the scene names
+(layout.MODELS), ``hold`` for a bonded pair (the bond sub-model; walls are never bonded). The
+core takes and returns scalars only (an array crossing a call made once per contact costs more
+than the law itself); each pass stores what it returns in the history row, blind to the
+sub-models but for the columns they own. Each pass then adds forces, torques, contact counts
+and the largest normal force per disk, friction, dashpot and rolling losses into an
+accumulator, and (at the last step of a call) the contacts' share of the energy sample;
+``add_stored_energy`` gives what a contact's springs hold. Sign conventions are those of
+``kernels.contacts``.
 """
 
 import math
 
 from crushsim.kernels import layout as L
-from crushsim.kernels._jit import jit
+from crushsim.kernels._jit import jit, jit_inline
 from crushsim.kernels.contacts import (bond_response, break_bond, contact_response,
                                       rolling_moment, rolling_radius, series, spring_energy)
 from crushsim.kernels.neighbours import min_image, segment_closest_point
 
 
 @jit
-def separate(h, k, k_s, k_r, rolling):
-    """A contact that opened: the energy left in its shear (and rolling) spring is lost.
-    Clears its history row ``h[k]``; returns (shear loss, rolling loss), J."""
-    shear = 0.0
-    if h[k, L.H_FS] != 0.0:
-        shear = spring_energy(h[k, L.H_FS], k_s)
-        h[k, L.H_FS] = 0.0
-    h[k, L.H_FN] = 0.0
-    roll = 0.0
-    if rolling and h[k, L.H_MR] != 0.0:
-        roll = spring_energy(h[k, L.H_MR], k_r)
-        h[k, L.H_MR] = 0.0
-    return shear, roll
+def separate(fs, k_s, m_roll, k_r):
+    """A contact that opened: the energy left in its shear and rolling springs, (shear, rolling)
+    in J, is lost; the caller clears its history row."""
+    return spring_energy(fs, k_s), (spring_energy(m_roll, k_r) if m_roll != 0.0 else 0.0)
+
+
+@jit_inline
+def touch(fs_old, m_old, overlap, vn, vt, w_rel, k_n, k_s, k_r, mu, m_eff, r_roll, dt, beta_n,
+          rolling, mu_r):
+    """One touching contact over one step, whatever its sub-models: the normal, damping and
+    shear laws (``contact_response``) from its shear force ``fs_old``, then, where the scene
+    has rolling resistance, the rolling law (``rolling_moment``) from its rolling moment
+    ``m_old`` and relative rolling rate ``w_rel``. Returns (fn_el, fn, fs, m_roll, friction
+    loss, dashpot loss, rolling loss)."""
+    fn_el, fn, fs, friction, viscous = contact_response(
+        overlap, vn, vt, fs_old, k_n, k_s, mu, beta_n, m_eff, dt)
+    m_roll = 0.0
+    roll_loss = 0.0
+    if rolling:
+        m_roll, roll_loss = rolling_moment(m_old, k_r, w_rel, dt, mu_r, r_roll, fn_el)
+    return fn_el, fn, fs, m_roll, friction, viscous, roll_loss
 
 
 @jit
-def respond(h, k, overlap, vn, vt, w_rel, k_n, k_s, k_r, mu, m_eff, r_roll, dt, beta_n, bonded,
-            rolling, mu_r):
-    """One touching or bonded contact over one step, whatever its sub-models: the normal and
-    shear laws (``contact_response``), or a contact bond (``bond_response``) until it breaks
-    (``break_bond``), then the rolling law (``rolling_moment``) on an unbonded contact.
-
-    Updates the history row ``h[k]``; returns (carrying, fn_el, fn, fs, m_roll, friction loss,
-    dashpot loss, rolling loss, energy a breaking bond released): ``carrying`` is False for a
-    bond that broke pulling apart (an open contact now, its history cleared).
-    """
-    friction = 0.0
-    viscous = 0.0
-    released = 0.0
-    if bonded:
-        fn_el, fs = bond_response(overlap, vt, h[k, L.H_FS], k_n, k_s, dt)
-        if -fn_el > h[k, L.H_BN] or abs(fs) > h[k, L.H_BS]:
-            fn_el, fs, released = break_bond(fn_el, fs, k_n, k_s, mu)
-            h[k, L.H_BN] = 0.0
-            h[k, L.H_BS] = 0.0
-            if fn_el == 0.0:  # pulled apart: an open contact now
-                h[k, L.H_FS] = 0.0
-                h[k, L.H_FN] = 0.0
-                return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, released
-        fn = fn_el
-    else:
-        fn_el, fn, fs, friction, viscous = contact_response(
-            overlap, vn, vt, h[k, L.H_FS], k_n, k_s, mu, beta_n, m_eff, dt)
-    h[k, L.H_FS] = fs
-    h[k, L.H_FN] = fn_el
-    m_roll = 0.0
-    roll_loss = 0.0
-    if rolling and not bonded:
-        m_roll, roll_loss = rolling_moment(h[k, L.H_MR], k_r, w_rel, dt, mu_r, r_roll, fn_el)
-        h[k, L.H_MR] = m_roll
-    return True, fn_el, fn, fs, m_roll, friction, viscous, roll_loss, released
+def hold(fs_old, bn, bs, overlap, vt, k_n, k_s, mu, dt):
+    """One bonded contact over one step (the bond sub-model): the contact bond
+    (``bond_response``) until its tension exceeds its strength ``bn`` or its shear ``bs``, then
+    an ordinary contact (``break_bond``). Returns (broke, fn_el, fs, energy released, J); a bond
+    that broke pulling apart has fn_el = 0: an open contact now."""
+    fn_el, fs = bond_response(overlap, vt, fs_old, k_n, k_s, dt)
+    if -fn_el > bn or abs(fs) > bs:
+        fn_el, fs, released = break_bond(fn_el, fs, k_n, k_s, mu)
+        return True, fn_el, fs, released
+    return False, fn_el, fs, 0.0
 
 
 @jit
@@ -130,6 +117,7 @@ def pair_forces(lo, hi, split, d, p, halo, acc, sample, params, iparams, last):
     bonds = iparams[L.BONDS_MODEL] == L.BONDS_CONTACT
     rolling = iparams[L.ROLLING_MODEL] == L.ROLLING_SPRING
     mu_r = params[L.MU_ROLL]
+    k_roll = params[L.K_ROLL]
     friction = 0.0
     viscous = 0.0
     roll_loss = 0.0
@@ -148,16 +136,19 @@ def pair_forces(lo, hi, split, d, p, halo, acc, sample, params, iparams, last):
             if dist == 0.0:  # coincident centres: no normal is defined, and no sound state
                 bad = i
                 break
-            k_s = mat[k, L.M_KS]
-            r_roll = 0.0
-            k_r = 0.0
-            if rolling:
-                r_roll = rolling_radius(radius[i], radius[j])
-                k_r = params[L.K_ROLL] * k_s * r_roll * r_roll
             if overlap <= 0.0 and not bonded:
-                lost, lost_r = separate(hist, k, k_s, k_r, rolling)
-                friction += lost
-                roll_loss += lost_r
+                if hist[k, L.H_FS] != 0.0 or (rolling and hist[k, L.H_MR] != 0.0):
+                    k_s = mat[k, L.M_KS]
+                    m_old, k_r = 0.0, 0.0
+                    if rolling:
+                        r_roll = rolling_radius(radius[i], radius[j])
+                        m_old, k_r = hist[k, L.H_MR], k_roll * k_s * r_roll * r_roll
+                        hist[k, L.H_MR] = 0.0
+                    lost, lost_r = separate(hist[k, L.H_FS], k_s, m_old, k_r)
+                    friction += lost
+                    roll_loss += lost_r
+                    hist[k, L.H_FS] = 0.0
+                hist[k, L.H_FN] = 0.0
                 continue
             if overlap > max_overlap * min(radius[i], radius[j]):
                 bad = i
@@ -174,17 +165,38 @@ def pair_forces(lo, hi, split, d, p, halo, acc, sample, params, iparams, last):
             vn = dvx * nx + dvy * ny
             vt = dvx * tx + dvy * ty + spin[i] * arm_i + spin[j] * arm_j
             k_n = mat[k, L.M_KN]
+            k_s = mat[k, L.M_KS]
             m_eff = mass[i] * mass[j] / (mass[i] + mass[j]) if beta_n > 0.0 else 0.0
-            carrying, fn_el, fn_tot, fs, m_roll, loss, visc, loss_r, out = respond(
-                hist, k, overlap, vn, vt, spin[i] - spin[j], k_n, k_s, k_r, mat[k, L.M_MU],
-                m_eff, r_roll, dt, beta_n, bonded, rolling, mu_r)
-            released += out
-            if not carrying:
-                continue
-            if not bonded:
+            m_roll = 0.0
+            k_r = 0.0
+            if bonded:
+                broke, fn_el, fs, out = hold(hist[k, L.H_FS], hist[k, L.H_BN], hist[k, L.H_BS],
+                                             overlap, vt, k_n, k_s, mat[k, L.M_MU], dt)
+                if broke:
+                    released += out
+                    hist[k, L.H_BN] = 0.0
+                    hist[k, L.H_BS] = 0.0
+                    if fn_el == 0.0:  # pulled apart: an open contact now
+                        hist[k, L.H_FS] = 0.0
+                        hist[k, L.H_FN] = 0.0
+                        continue
+                fn_tot = fn_el
+            else:
+                r_roll = 0.0
+                if rolling:
+                    r_roll = rolling_radius(radius[i], radius[j])
+                    k_r = k_roll * k_s * r_roll * r_roll
+                fn_el, fn_tot, fs, m_roll, loss, visc, loss_r = touch(
+                    hist[k, L.H_FS], hist[k, L.H_MR] if rolling else 0.0, overlap, vn, vt,
+                    spin[i] - spin[j], k_n, k_s, k_r, mat[k, L.M_MU], m_eff, r_roll, dt, beta_n,
+                    rolling, mu_r)
                 friction += loss
                 viscous += visc
-                roll_loss += loss_r
+                if rolling:
+                    roll_loss += loss_r
+                    hist[k, L.H_MR] = m_roll
+            hist[k, L.H_FS] = fs
+            hist[k, L.H_FN] = fn_el
             fx = -fn_tot * nx + fs * tx
             fy = -fn_tot * ny + fs * ty
             force[i, 0] += fx
@@ -250,9 +262,14 @@ def wall_forces(d, w, p, kbody, acc, sample, params, iparams, last):
         k_s = series(d.ks[i], w.ks[s])
         k_r = params[L.K_ROLL] * k_s * radius[i] * radius[i] if rolling else 0.0
         if overlap <= 0.0:
-            lost, lost_r = separate(hist, k, k_s, k_r, rolling)
+            lost, lost_r = separate(hist[k, L.H_FS], k_s,
+                                    hist[k, L.H_MR] if rolling else 0.0, k_r)
             acc[L.D_FRICTION] += lost
-            acc[L.D_ROLLING] += lost_r
+            hist[k, L.H_FS] = 0.0
+            hist[k, L.H_FN] = 0.0
+            if rolling:
+                acc[L.D_ROLLING] += lost_r
+                hist[k, L.H_MR] = 0.0
             continue
         if overlap > max_overlap * radius[i]:
             return i
@@ -267,13 +284,17 @@ def wall_forces(d, w, p, kbody, acc, sample, params, iparams, last):
         vn = dvx * nx + dvy * ny
         vt = dvx * tx + dvy * ty + spin[i] * arm_i
         k_n = series(d.kn[i], w.kn[s])
-        _, fn_el, fn_tot, fs, m_roll, loss, visc, loss_r, _ = respond(
-            hist, k, overlap, vn, vt, spin[i], k_n, k_s, k_r, min(d.mu[i], w.mu[s]), mass[i],
-            radius[i], dt, beta_n, False, rolling, params[L.MU_ROLL])
+        fn_el, fn_tot, fs, m_roll, loss, visc, loss_r = touch(
+            hist[k, L.H_FS], hist[k, L.H_MR] if rolling else 0.0, overlap, vn, vt, spin[i], k_n,
+            k_s, k_r, min(d.mu[i], w.mu[s]), mass[i], radius[i], dt, beta_n, rolling,
+            params[L.MU_ROLL])
+        hist[k, L.H_FS] = fs
+        hist[k, L.H_FN] = fn_el
         acc[L.D_FRICTION] += loss
         acc[L.D_VISCOUS] += visc
         if rolling:
             acc[L.D_ROLLING] += loss_r
+            hist[k, L.H_MR] = m_roll
         fx = -fn_tot * nx + fs * tx
         fy = -fn_tot * ny + fs * ty
         force[i, 0] += fx

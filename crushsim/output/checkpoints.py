@@ -1,4 +1,4 @@
-"""Checkpoint files: a ``Simulation.state_dict`` and where it was taken, in HDF5 (see
+"""Checkpoint files: a ``checkpoints.state_dict`` and where it was taken, in HDF5 (see
 crushsim.checkpoints for what they are for). Written under a temporary name and renamed when
 complete, so a kill never leaves half a file."""
 
@@ -15,7 +15,7 @@ def _plain(value):
 
 
 def write_state(path: Path, state: dict, meta: dict) -> None:
-    """``state`` (a Simulation.state_dict) and ``meta`` into ``path``, atomically."""
+    """``state`` (a checkpoints.state_dict) and ``meta`` into ``path``, atomically."""
     partial = path.with_name(path.name + ".partial")
     with h5py.File(partial, "w") as f:
         f.attrs["meta"] = json.dumps(meta)

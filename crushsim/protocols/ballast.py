@@ -143,14 +143,13 @@ def load(sim: Simulation) -> None:
     test = sim.keep("cycles", Cycles(reference=float(sim.notes["reference_level"]), stage=1))
     sim.observe = lambda s: observe(test, s)
     def turned(s: Simulation) -> None:
-        if s.walls.cycle[s.walls.body_index(SLEEPERS), 5] < 0:  # turned back at the top force
+        if s.cycle_direction(SLEEPERS) < 0:  # turned back at the top force
             return
         test.completed += 1
         test.permanent = test.reference - base_level(s)
         row = {"cycle": test.completed, "step": s.step, "permanent_deformation": test.permanent,
                "max_disp": test.max_disp, "n_broken": s.n_broken}
-        if s.writer is not None:
-            s.writer.write_table("events/cycles", {k: np.array([v]) for k, v in row.items()})
+        s.write_events("events/cycles", row)
         s.record(check=False)
         test.max_disp = 0.0
         if test.completed >= cfg.cycles:

@@ -36,7 +36,7 @@ import numpy as np
 
 from crushsim.measures import geometry
 from crushsim.assembly.packing import random_sample
-from crushsim.engine import Simulation, Tally
+from crushsim.engine import Simulation
 from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.consolidate import NotConsolidated
 from crushsim.protocols.platen import place_above
@@ -44,7 +44,7 @@ from crushsim.protocols.settle import settle
 from crushsim.scenario import Scenario, Speed, key
 from crushsim.measures import strength
 from crushsim.protocols.readings import first_break_steps
-from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, register
+from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, Tally, register
 from crushsim.state import make_disks, make_walls
 
 STRESS_LEVELS = (1e5, 5e5, 1e6, 1.8e6)  # Pa, the isotropic stresses held on the way to sigma3
@@ -189,7 +189,7 @@ def load(sim: Simulation) -> None:
     hold(sim, sigma3)
     sim.release_servo("top")
     speed = cfg.axial_speed.per_second(sim.dt0)
-    sim.walls.vel[sim.walls.body_index("top")] = (0.0, -speed)
+    sim.move_body("top", 0.0, -speed)
     sim.snapshot()
     sim.begin_stage("axial loading",
                     lambda s: (top - box_extent(s)[2]) / top / cfg.axial_strain)

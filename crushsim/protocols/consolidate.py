@@ -1,6 +1,7 @@
 """Consolidation: run a servo-controlled body until it holds its target force."""
 
-from crushsim.engine import Simulation, Tally
+from crushsim.engine import Simulation
+from crushsim.study import Tally
 from crushsim.errors import PreparationFailure
 
 

@@ -17,7 +17,8 @@ import numpy as np
 from crushsim.breakage import strengths
 from crushsim.assembly.packing import random_sample
 from crushsim.assembly.walls import open_box
-from crushsim.engine import Simulation, Tally
+from crushsim.engine import Simulation
+from crushsim.study import Tally
 from crushsim.errors import PreparationFailure
 from crushsim.kernels.disks import THICKNESS, break_force, counted_contacts
 from crushsim.kernels.neighbours import distance_to_segments
@@ -74,8 +75,7 @@ def compact(sim: Simulation, speed: float, until, width: float, check_every: int
     sim.add_body(PLATEN, [(0.0, 0.0, width, 0.0)], sim.sc.walls.kn, sim.sc.walls.ks,
                  sim.sc.walls.mu)
     start = place_above(sim, PLATEN, 0.5 * sim.sc.disks.radius)
-    b = sim.walls.body_index(PLATEN)
-    sim.walls.vel[b] = (0.0, -speed)
+    sim.move_body(PLATEN, 0.0, -speed)
     sim.begin_stage("compaction")
     peak = sim.keep("compaction_peak", Tally())
 
@@ -90,7 +90,7 @@ def compact(sim: Simulation, speed: float, until, width: float, check_every: int
             "reaching its stop condition; lower compact_to or compact_breaks")
     bottom = float(sim.walls.segments(PLATEN)[0, 1])
     ratio = force_ratio(sim)
-    sim.walls.vel[b] = (0.0, speed)
+    sim.move_body(PLATEN, 0.0, speed)
     sim.run(budget, until=lambda s: s.walls.body_force(PLATEN)[1] <= 0.0, check_every=10)
     sim.remove_body(PLATEN)
     return {"compaction_travel": start - bottom, "compaction_peak_force": peak.value,

@@ -112,12 +112,10 @@ def prepare(sim: Simulation) -> None:
     box = Box(width=sc.box.width, split=cfg.split_over_height * sc.box.height)
     sim.observe = lambda s: observe(box, s)
     settle(sim)
-    walls = sim.walls
     surface = sim.disks.highest_point()
-    # a loose settled sample may stand above the box until the platen consolidates it
-    upper = walls.body == walls.body_index("upper")
-    walls.seg[upper & (walls.seg[:, 3] > box.split), 3] = max(sc.box.height,
-                                                              surface + 2 * sc.disks.radius)
+    # a loose settled sample may stand above the box until the platen consolidates it (the
+    # lips, at the split, stay as they are)
+    sim.cut_body("upper", max(sc.box.height, surface + 2 * sc.disks.radius), above=box.split)
     place_above(sim, "top", cfg.gap_over_radius * sc.disks.radius)
     sim.set_servo("top", (0.0, -1.0), cfg.normal_force, cfg.servo_max_speed.per_second(sim.dt0),
                   cfg.servo_gain)
@@ -132,7 +130,7 @@ def load(sim: Simulation) -> None:
                   cfg.servo_gain)
     speed = cfg.shear_speed.per_second(sim.dt0)
     for body in ("upper", "top"):
-        walls.vel[walls.body_index(body), 0] = speed
+        sim.move_body(body, vx=speed)
     start = float(walls.disp[walls.body_index("upper"), 0])
     sim.snapshot()
     upper = walls.body_index("upper")

@@ -107,7 +107,7 @@ def load(sim: Simulation) -> None:
     test = Loading(width=cfg.width, stage=1)
     sim.observe = lambda s: observe(test, s)
     d = sim.disks
-    d.marked[: d.n] = grid_colours(d.pos[: d.n, 0], d.pos[: d.n, 1], cfg.grid)
+    sim.mark(grid_colours(d.pos[: d.n, 0], d.pos[: d.n, 1], cfg.grid))
     w = sim.walls
     b = w.body_index(FOOTING)
     start = float(w.disp[b, 1])

@@ -99,12 +99,10 @@ def prepare(sim: Simulation) -> None:
     sim.observe = lambda s: observe(test, s)
     settle(sim)
     surface = sim.disks.highest_point()
-    walls = sim.walls
     # the sides were as tall as the generation region: cut them to the box, or just above a
     # loose sample that stands higher until the platen compresses it
     for side in ("left", "right"):
-        walls.seg[walls.body == walls.body_index(side), 3] = max(sc.box.height,
-                                                                 surface + 2 * sc.disks.radius)
+        sim.cut_body(side, max(sc.box.height, surface + 2 * sc.disks.radius))
 
 
 def load(sim: Simulation) -> None:
@@ -112,7 +110,7 @@ def load(sim: Simulation) -> None:
     top = walls.body_index("top")
     place_at = place_above(sim, "top", cfg.gap_over_radius * sc.disks.radius)
     speed = cfg.wall_speed.per_second(sim.dt0)
-    walls.vel[top] = (0.0, -speed)
+    sim.move_body("top", 0.0, -speed)
     test = Oedometer(width=sc.box.width, stage=1, height0=place_at, strain_rate=speed / place_at)
     sim.observe = lambda s: observe(test, s)
     sim.snapshot()

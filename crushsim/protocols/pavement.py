@@ -32,7 +32,6 @@ from crushsim.protocols.construct import compact, container, layer_report, overl
 from crushsim.protocols.settle import settle
 from crushsim.scenario import Scenario, Speed, key
 from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, register
-from crushsim.state import forget_contacts
 
 BOND_GAP = 1e-9  # m: hexagonal neighbours touch; bond every pair closer than this
 RAMP_CHUNKS = 20
@@ -151,12 +150,7 @@ def place_wheel(sim: Simulation, test: Passes) -> None:
     near = np.abs(d.pos[: d.n, 0] - x) < R
     near[rows_of(sim, [test.wheel])] = False
     y = float((d.pos[: d.n, 1] + d.radius[: d.n])[near].max()) + R + 0.1 * cfg.asphalt_radius
-    with sim.edit():
-        k = rows_of(sim, [test.wheel])[0]
-        forget_contacts(sim.contacts, d.n, np.array([k]))
-        d.pos[k] = (x, y)
-        d.pos_ref[k] = d.pos[k]
-        d.vel[k], d.spin[k] = 0.0, 0.0
+    sim.place_disk(rows_of(sim, [test.wheel])[0], x, y)
 
 
 def wheel_pass(sim: Simulation, test: Passes, force: float) -> dict:
@@ -203,8 +197,7 @@ def load(sim: Simulation) -> None:
     for p in range(cfg.passes + 1):
         test.current = p
         row = wheel_pass(sim, test, cfg.seating_force if p == 0 else cfg.wheel_force)
-        if sim.writer is not None:
-            sim.writer.write_table("events/passes", {k: np.array([v]) for k, v in row.items()})
+        sim.write_events("events/passes", row)
         sim.snapshot()
     sim.stop_drive()
 

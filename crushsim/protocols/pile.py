@@ -15,7 +15,6 @@ sum, N), pile_side_force (the horizontal pressure of the disks on the shaft, N, 
 both sides as magnitudes).
 """
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -116,7 +115,7 @@ def load(sim: Simulation) -> None:
     test = Driving(stage=1, surface=surface, tip0=tip0)
     sim.observe = lambda s: observe(test, s)
     speed = cfg.speed.per_second(sim.dt0)
-    sim.walls.vel[sim.walls.body_index(PILE)] = (0.0, -speed)
+    sim.move_body(PILE, 0.0, -speed)
     sim.snapshot()
     sim.begin_stage("driving", lambda s: (tip0 - s.walls.segments(PILE)[0, 1]) /
                     (tip0 - surface + cfg.penetration))

@@ -144,11 +144,11 @@ def load(sim: Simulation) -> None:
     d = sim.disks
     middle = 0.5 * sc.box.width
     half = 0.5 * cfg.strip_over_radius * sc.disks.radius
-    d.marked[: d.n] = np.abs(d.pos[: d.n, 0] - middle) < half
+    sim.mark(np.abs(d.pos[: d.n, 0] - middle) < half)
     strip.stage = 2
     speed = cfg.shear_speed.per_second(sim.dt0)
     top = walls.body_index("top")
-    walls.vel[top, 0] = speed
+    sim.move_body("top", vx=speed)
     start = float(walls.disp[top, 0])
     sim.snapshot()
     sim.begin_stage("shear", lambda s: (s.walls.disp[top, 0] - start) / cfg.shear_distance)

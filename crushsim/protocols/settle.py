@@ -6,7 +6,8 @@ forces plus weight) divided by the mean contact force stays below ``[settle] rat
 catch a creeping pile in a quiet moment). With no contact at all the ratio is infinite.
 """
 
-from crushsim.engine import Simulation, Tally
+from crushsim.engine import Simulation
+from crushsim.study import Tally
 from crushsim.errors import PreparationFailure
 
 

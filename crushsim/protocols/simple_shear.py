@@ -145,7 +145,7 @@ def load(sim: Simulation) -> None:
     sim.observe = lambda s: observe(layer, s)
     distance = cfg.shear_strain * layer.height0
     speed = cfg.shear_speed.per_second(sim.dt0)
-    walls.vel[top, 0] = speed
+    sim.move_body("top", vx=speed)
     sim.snapshot()
     sim.begin_stage("shear", lambda s: (s.walls.disp[top, 0] - start) / distance)
     sim.run(travel_steps(distance, speed, sim.dt0),

@@ -1,6 +1,5 @@
 """Rolling resistance (the ``spring`` rolling sub-model) against closed forms and its books."""
 
-import math
 
 import numpy as np
 import pytest

@@ -6,6 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from systems import disks_in_box
 
+from crushsim import books
 from crushsim.kernels.neighbours import brute_force_pairs, build_pairs
 from crushsim.protocols.settle import settle
 
@@ -50,6 +51,6 @@ def test_shear_history_survives_forced_rebuilds():
     assert loaded.sum() >= 10 and int(c.wp_count[0]) > 0
     n = plain.disks.n
     np.testing.assert_array_equal(plain.disks.pos[:n], rebuilt.disks.pos[:n])
-    a, b = plain.snapshot_arrays(), rebuilt.snapshot_arrays()
+    a, b = books.snapshot_arrays(plain), books.snapshot_arrays(rebuilt)
     for key in ("pair_i", "pair_j", "fs", "fn", "wall_i", "wall_w", "wall_fs"):
         np.testing.assert_array_equal(a[key], b[key])

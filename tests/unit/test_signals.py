@@ -38,7 +38,7 @@ def test_a_library_run_keeps_the_callers_handlers_and_a_stop_request_is_used_up(
 
 def test_the_command_line_turns_a_signal_into_a_stop_request_and_restores_the_handlers():
     from crushsim.cli import stop_on_signals
-    from crushsim.engine import stop_pending
+    from crushsim.stops import stop_pending
 
     before = signal.getsignal(signal.SIGTERM)
     with stop_on_signals():

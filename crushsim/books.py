@@ -1,0 +1,126 @@
+"""What a run records of itself, read from a ``Simulation``: the energy budget, the history row,
+the snapshot arrays. Nothing here changes the simulation.
+
+Energy budget (J), sampled with every history row at the last step of the chunk:
+
+    E_kin + E_strain + D_friction + D_damping + D_viscous + D_bonds + D_breakage + D_edits
+        + D_rolling - W_boundary - W_gravity = E_0
+
+E_0 is the kinetic plus strain energy at the start (E_strain: normal, shear and rolling
+springs); D_rolling what rolling slip dissipated (under [contact] rolling = "spring"); D_bonds the spring energy released by
+contact bonds as they broke; D_breakage the kinetic and strain energy that breakage took out
+(the removed mass, the parent's contacts); D_edits what construction steps took out (deleting
+disks or a wall, lifting the wheel out). W_boundary includes the work of the force and the
+speed constraint on a driven disk. The closure error reported is the
+left-hand side minus E_0, divided by E_0 + |W_boundary| + |W_gravity| (the energy that entered
+the system); it measures the time-integration error of the run.
+"""
+
+import numpy as np
+
+from crushsim.kernels import layout as L
+from crushsim.kernels.energy import strain_energy
+
+
+def mechanical_energy(sim) -> float:
+    """Kinetic energy of the current velocities plus the energy in the contact springs, J."""
+    d = sim.disks
+    n = d.n
+    kinetic = 0.5 * float((d.mass[:n] * (d.vel[:n] ** 2).sum(axis=1)).sum()
+                          + (d.inertia[:n] * d.spin[:n] ** 2).sum())
+    return kinetic + strain_energy(n, *sim._bundles(), sim.params, sim.iparams)
+
+
+def budget(sim) -> dict[str, float]:
+    """The energy budget at the last sample (see the module docstring), J."""
+    s, own = sim.sample, L.N_SAMPLE_OWN
+    e = {
+        "e_kin": s[L.E_KIN_TRANS] + s[L.E_KIN_ROT],
+        "e_kin_rot": s[L.E_KIN_ROT],
+        "e_strain": sum((s[i] for i in L.STRAIN[1:]), s[L.STRAIN[0]]),
+        "w_boundary": s[own + L.W_BOUNDARY],
+        "w_gravity": s[own + L.W_GRAVITY],
+    }
+    for column, index, model in L.DISSIPATION:  # a model's column only where it is on
+        if model is None or sim.iparams[model[0]] == model[1]:
+            e[column] = s[own + index]
+    e0 = sim.e0 or 0.0
+    e["d_breakage"] = sim.d_breakage
+    e["d_edits"] = sim.d_edits
+    held = e["e_kin"] + e["e_strain"]
+    for column in [c for c, _, _ in L.DISSIPATION if c in e] + ["d_breakage", "d_edits"]:
+        held += e[column]
+    supplied = e0 + e["w_boundary"] + e["w_gravity"]
+    scale = e0 + abs(e["w_boundary"]) + abs(e["w_gravity"])
+    e["energy_error"] = (held - supplied) / scale if scale > 0 else 0.0
+    return {k: float(v) for k, v in e.items()}
+
+def unbalanced_ratio(sim) -> float:
+    """Mean unbalanced force over mean contact force at the last sample (inf with no contact)."""
+    s = sim.sample
+    if s[L.N_CONTACTS] == 0 or s[L.SUM_CONTACT] == 0:
+        return float("inf")
+    return float((s[L.SUM_UNBALANCED] / sim.disks.n) / (s[L.SUM_CONTACT] / s[L.N_CONTACTS]))
+
+def coordination(sim) -> float:
+    """Mean number of force-carrying contacts per disk, walls included."""
+    return float(sim.disks.coord[: sim.disks.n].mean())
+
+def history_row(sim) -> dict[str, float]:
+    row = {"step": float(sim.step), "t": sim.t, "dt": sim.dt, "dt_crit": sim.dt_crit,
+           "n_disks": float(sim.disks.n), "coordination": coordination(sim),
+           "unbalanced_ratio": unbalanced_ratio(sim)}
+    row.update(budget(sim))
+    if sim.sc.breakage is not None:
+        gen = sim.disks.generation[: sim.disks.n]
+        row.update({f"n_gen{g}": float((gen == g).sum()) for g in range(3)})
+        row.update({"n_gen3plus": float((gen >= 3).sum()), "n_broken": float(sim.n_broken),
+                    "mass_removed": sim.mass_removed, "mass_added": sim.mass_added})
+    if sim.contacts.bonded or sim.records_bonds:
+        row["n_bonds"] = float(sim.n_bonds)
+        row["bonds_lost"] = float(sim.iparams[L.BONDS_LOST])
+    if sim.observe is not None:
+        row.update(sim.observe(sim))
+    return row
+
+
+def snapshot_arrays(sim) -> dict[str, np.ndarray]:
+    d, c, w = sim.disks, sim.contacts, sim.walls
+    n = d.n
+    n_pairs = int(c.rowptr[n])
+    pair_i = np.repeat(np.arange(n), np.diff(c.rowptr[: n + 1]))
+    live = c.fn[:n_pairs] != 0  # bonds carry tension
+    nw = int(c.wp_count[0])
+    wlive = c.wp_fn[:nw] > 0
+    return {
+        "x": d.pos[:n, 0].copy(), "y": d.pos[:n, 1].copy(), "r": d.radius[:n].copy(),
+        "vx": d.vel[:n, 0].copy(), "vy": d.vel[:n, 1].copy(), "spin": d.spin[:n].copy(),
+        "id": d.ids[:n].copy(), "generation": d.generation[:n].copy(),
+        "parent": d.parent[:n].copy(), "marked": d.marked[:n].copy(),
+        "crushable": d.crushable[:n].copy(),
+        "pair_i": pair_i[live], "pair_j": c.col[:n_pairs][live].copy(),
+        "fn": c.fn[:n_pairs][live].copy(), "fs": c.fs[:n_pairs][live].copy(),
+        "wall_i": c.wp_disk[:nw][wlive].copy(), "wall_w": c.wp_wall[:nw][wlive].copy(),
+        "wall_fn": c.wp_fn[:nw][wlive].copy(), "wall_fs": c.wp_fs[:nw][wlive].copy(),
+        "walls": w.seg.copy(),
+    }
+
+
+def instability_message(sim, code: int, i: int) -> str:
+    """Why the step loop stopped as unstable (code, disk row i), and what to change."""
+    where = f"disk {int(sim.disks.ids[i])} at step {sim.step}, t = {sim.t:.6g} s"
+    if code == L.UNSTABLE_NAN:
+        d = sim.disks
+        g = np.array([0.0, sim.params[L.GY]])
+        v = d.vel[i] + (d.force[i] / d.mass[i] + g) * sim.dt
+        if np.isfinite(v).all():
+            what = (f"a disk would move {float(np.hypot(*v)) * sim.dt:.3g} m in one step, more "
+                    f"than half the neighbour-list skin ({0.5 * sim.params[L.SKIN]:.3g} m), "
+                    "past contacts the list cannot see coming")
+        else:
+            what = "a velocity became NaN or infinite"
+    else:
+        what = (f"an overlap exceeded {sim.sc.numerics.max_overlap_over_radius:g} of the disk "
+                "radius")
+    return (f"unstable run: {what} ({where}, dt = {sim.dt:.4g} s, dt_crit = {sim.dt_crit:.4g} s);"
+            " lower [numerics] safety or dt, or slow the loading")
