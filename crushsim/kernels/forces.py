@@ -201,29 +201,20 @@ def pair_forces(lo, hi, split, d, p, halo, acc, sample, params, iparams, last):
             fy = -fn_tot * ny + fs * ty
             force[i, 0] += fx
             force[i, 1] += fy
-            if rolling:
-                torque[i] += arm_i * fs + m_roll
-            else:
-                torque[i] += arm_i * fs
+            torque[i] += arm_i * fs + m_roll  # m_roll = 0 without rolling resistance
             coord[i] += 1
             _keep_largest(i, fn_el, nx, ny, pmax, pdir)
             if j < split:
                 force[j, 0] -= fx
                 force[j, 1] -= fy
-                if rolling:
-                    torque[j] += arm_j * fs - m_roll
-                else:
-                    torque[j] += arm_j * fs
+                torque[j] += arm_j * fs - m_roll
                 coord[j] += 1
                 _keep_largest(j, fn_el, nx, ny, pmax, pdir)
             else:
                 h = j - split
                 hforce[h, 0] -= fx
                 hforce[h, 1] -= fy
-                if rolling:
-                    htorque[h] += arm_j * fs - m_roll
-                else:
-                    htorque[h] += arm_j * fs
+                htorque[h] += arm_j * fs - m_roll
                 hcoord[h] += 1
                 _keep_largest(h, fn_el, nx, ny, hpmax, hpdir)
             if last:
@@ -299,10 +290,7 @@ def wall_forces(d, w, p, kbody, acc, sample, params, iparams, last):
         fy = -fn_tot * ny + fs * ty
         force[i, 0] += fx
         force[i, 1] += fy
-        if rolling:
-            torque[i] += arm_i * fs + m_roll
-        else:
-            torque[i] += arm_i * fs
+        torque[i] += arm_i * fs + m_roll
         wforce[s, 0] -= fx
         wforce[s, 1] -= fy
         kbody[b] += k_n
