@@ -53,6 +53,27 @@ def serial_contact_forces(n, d, p, energy, sample, params, iparams, last):
     return pair_forces(0, n, n, d, p, halo, energy, sample, params, iparams, last)
 
 
+@jit
+def _chunk_forces(c, bounds, d, p, bufs, width, params, iparams, last):
+    """Chunk c of the parallel contact pass: zero its block and its halo, then its pairs."""
+    fbuf, tbuf, cbuf, pbuf, dbuf, abuf, sbuf = bufs
+    lo = bounds[c]
+    hi = bounds[c + 1]
+    _clear(lo, hi, d)
+    top = hi
+    for k in range(p.rowptr[lo], p.rowptr[hi]):
+        top = max(top, p.col[k] + 1)
+    width[c] = top - hi
+    fbuf[c, : width[c]] = 0.0
+    tbuf[c, : width[c]] = 0.0
+    cbuf[c, : width[c]] = 0
+    pbuf[c, : width[c]] = 0.0
+    abuf[c] = 0.0
+    sbuf[c] = 0.0
+    return pair_forces(lo, hi, hi, d, p, (fbuf[c], tbuf[c], cbuf[c], pbuf[c], dbuf[c]),
+                       abuf[c], sbuf[c], params, iparams, last)
+
+
 @jit_parallel
 def parallel_contact_forces(n, chunks, bounds, d, p, energy, sample, params, iparams, last, bufs):
     """``pair_forces`` on ``chunks`` threads without races. Chunk c takes the contiguous block
@@ -61,27 +82,14 @@ def parallel_contact_forces(n, chunks, bounds, d, p, energy, sample, params, ipa
     buffers (``bufs`` = force, torque, coord, pmax, pdir, energy and sample buffers, first axis
     the chunk), added in afterwards. As rows hold j > i, no chunk ever writes below its own
     block. With the disks sorted spatially the halos span a few hundred disks. Same results as
-    the serial pass within round-off (sums grouped by chunk)."""
+    the serial pass within round-off (sums grouped by chunk). The parallel loop only calls
+    ``_chunk_forces``: numba's parfor pass rewrites array statements in its body, and through
+    a named tuple's fields it got a slice assignment wrong."""
     fbuf, tbuf, cbuf, pbuf, dbuf, abuf, sbuf = bufs
-    rowptr, col = p.rowptr, p.col
     bad = np.full(chunks, -1, np.int64)
     width = np.zeros(chunks, np.int64)
     for c in prange(chunks):
-        lo = bounds[c]
-        hi = bounds[c + 1]
-        _clear(lo, hi, d)
-        top = hi
-        for k in range(rowptr[lo], rowptr[hi]):
-            top = max(top, col[k] + 1)
-        width[c] = top - hi
-        fbuf[c, : width[c]] = 0.0
-        tbuf[c, : width[c]] = 0.0
-        cbuf[c, : width[c]] = 0
-        pbuf[c, : width[c]] = 0.0
-        abuf[c] = 0.0
-        sbuf[c] = 0.0
-        bad[c] = pair_forces(lo, hi, hi, d, p, (fbuf[c], tbuf[c], cbuf[c], pbuf[c], dbuf[c]),
-                             abuf[c], sbuf[c], params, iparams, last)
+        bad[c] = _chunk_forces(c, bounds, d, p, bufs, width, params, iparams, last)
     force, torque, coord, pmax, pdir = d.force, d.torque, d.coord, d.pmax, d.pdir
     for c in range(chunks):
         hi = bounds[c + 1]
