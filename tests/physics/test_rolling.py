@@ -3,7 +3,7 @@
 
 import numpy as np
 import pytest
-from systems import disk_on_wall, disks_in_box
+from systems import disk_on_wall, disks_in_box, two_disks
 
 from crushsim.kernels import layout as L
 from crushsim.protocols.settle import settle
@@ -46,6 +46,29 @@ def test_without_rolling_resistance_the_disk_rolls_on():
     assert s == pytest.approx(0.05 * sim.t, rel=1e-6)
     assert "d_rolling" not in sim.budget()  # no column where the model is off
     assert sim.contacts.width == L.H_FN + 1  # nor history columns
+
+
+@pytest.mark.kernels
+def test_a_spinning_disk_pressed_on_another_meets_the_capped_rolling_moment():
+    # head-on at 0.05 m/s each, frictionless, disk 0 spinning: while they touch, the rolling
+    # moment on disk 0
+    # opposes its spin relative to disk 1, never exceeds mu_r r_r fn, and acts on both disks
+    # with opposite signs (the spins change by equal and opposite moments over equal inertias)
+    sim = two_disks(0.003, 0.003, speed=0.05, extra=f"[numerics]\ndt = 2e-7\n\n{ROLLING}")
+    sim.disks.spin[0] = 100.0
+    capped = 0
+    for _ in range(1200):  # contact after about 500 steps, for about 420
+        sim.run(1)
+        c = sim.contacts
+        if sim.disks.coord[0] == 0:
+            continue
+        moment, fn = float(c.mr[0]), float(c.fn[0])
+        cap = MU_R * 0.0015 * fn  # r_r = r r / (r + r)
+        assert moment <= 0.0 and abs(moment) <= cap * (1 + 1e-12)
+        capped += abs(moment) > 0.999 * cap
+    assert capped > 0
+    d = sim.disks
+    assert d.spin[0] + d.spin[1] == pytest.approx(100.0, rel=1e-9)  # the moments cancel
 
 
 def pair_caps(sim):
