@@ -51,9 +51,8 @@ def test_without_rolling_resistance_the_disk_rolls_on():
 @pytest.mark.kernels
 def test_a_spinning_disk_pressed_on_another_meets_the_capped_rolling_moment():
     # head-on at 0.05 m/s each, frictionless, disk 0 spinning: while they touch, the rolling
-    # moment on disk 0
-    # opposes its spin relative to disk 1, never exceeds mu_r r_r fn, and acts on both disks
-    # with opposite signs (the spins change by equal and opposite moments over equal inertias)
+    # moment on disk 0 opposes its spin relative to disk 1, never exceeds mu_r r_r fn, and acts
+    # on both disks with opposite signs (equal and opposite spin changes, equal inertias)
     sim = two_disks(0.003, 0.003, speed=0.05, extra=f"[numerics]\ndt = 2e-7\n\n{ROLLING}")
     sim.disks.spin[0] = 100.0
     capped = 0
