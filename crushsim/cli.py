@@ -226,7 +226,7 @@ def report(
     scenarios: Annotated[Path, typer.Option(help="folder of the scenario files the sections "
                                                  "link to")] = Path("scenarios"),
 ) -> None:
-    """The eight studies in one document: analyze every finished run in RESULTS, then write
+    """Every study in one document: analyze every finished run in RESULTS, then write
     RESULTS/report.md and RESULTS/report.html (crushable against unbreakable, key figures,
     the figures of analyze)."""
     from crushsim.analysis.document import write_report

@@ -1,4 +1,4 @@
-"""``crushsim report RESULTS_DIR``: the eight studies in one document, Markdown and HTML.
+"""``crushsim report RESULTS_DIR``: every study in one document, Markdown and HTML.
 
 From whatever finished runs the folder holds (``make all`` writes them to results/all), it runs
 ``crushsim analyze`` into ``RESULTS_DIR/analysis`` and writes ``RESULTS_DIR/report.md`` and
@@ -199,7 +199,7 @@ def write_report(folder: Path, scenarios: Path = Path("scenarios"),
         by_study.setdefault(s["protocol"], {}).setdefault(s["name"], {})[variant] = (path, s)
 
     doc = Document()
-    title = "crushsim: the eight studies, crushable against unbreakable"
+    title = "crushsim: the studies, crushable against unbreakable"
     doc.heading(1, title)
     total = sum(s.get("wall_seconds") or 0.0 for s in summaries.values())
     doc.para(f"Written by crushsim {__version__} (`crushsim report {folder}`) from the "
@@ -345,9 +345,13 @@ def _ensemble_part(doc: Document, name: str, folder: Path) -> None:
 
 def _source_part(doc: Document, protocol: str, rows: list[dict]) -> None:
     """The study's findings in the source study against this folder's runs, with verdicts."""
+    doc.heading(3, "Against the source study", anchor=f"{protocol}-source")
+    if not any(f.protocol == protocol for f in source_study.FINDINGS):
+        doc.para("The source study has no test of this kind: nothing to hold these runs "
+                 "against.")
+        return
     if not rows:
         return
-    doc.heading(3, "Against the source study", anchor=f"{protocol}-source")
     doc.para("Each finding of the source study (Lobo-Guerrero's PFC2D study of this breakage "
              "model) as a band of values, against the 95 % interval of our ensemble's mean: "
              "reproduced when the interval lies inside the band, not reproduced when it misses "

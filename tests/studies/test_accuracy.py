@@ -5,7 +5,7 @@ import json
 from pathlib import Path
 
 from crushsim.accuracy import REFERENCE_SAFETY, SAFETIES, SPEED_FACTORS, run_study, variants
-from crushsim.scenario import load, loads
+from crushsim.scenario import load, loads, table_names, table_of
 
 ROOT = Path(__file__).parents[2]
 
@@ -13,10 +13,10 @@ ROOT = Path(__file__).parents[2]
 def differences(a, b) -> set[str]:
     """Names 'table.key' where two scenarios differ."""
     out = set()
-    for f in dataclasses.fields(a):
-        ta, tb = getattr(a, f.name), getattr(b, f.name)
+    for name in table_names(a):
+        ta, tb = table_of(a, name), table_of(b, name)
         if ta != tb:
-            out |= {f"{f.name}.{k.name}" for k in dataclasses.fields(ta)
+            out |= {f"{name}.{k.name}" for k in dataclasses.fields(ta)
                     if getattr(ta, k.name) != getattr(tb, k.name)}
     return out
 

@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
+from crushsim.analysis import source_study
 from crushsim.analysis.document import titles
 from crushsim.cli import app
 from crushsim.output.hdf5 import read_attrs
@@ -83,7 +84,7 @@ def test_the_report_has_every_study_and_says_which_were_not_run(results):
     md = (folder / "report.md").read_text()
     for title in titles().values():
         assert f"## {title}" in md
-    assert md.count("Not run:") == 6
+    assert md.count("Not run:") == len(titles()) - 2  # the fixture ran two studies
     assert "Left out: stopped.h5: interrupted." in md
     assert "[scenario file](../scenarios/oedometer.toml)" in md
 
@@ -114,8 +115,10 @@ def test_every_figure_the_report_shows_exists_in_markdown_and_html(results):
     for src in images:
         assert (folder / src).stat().st_size > 1000, src
         assert f"src='{src}'" in page
-    # the run list, two parts' twins, the ensemble, and one source table per study
-    assert page.count("<table>") == len(re.findall(r"^\|---", md, re.M)) == 4 + len(titles())
+    # the run list, two parts' twins, the ensemble, and one source table per study the source
+    # study has findings of
+    held = {f.protocol for f in source_study.FINDINGS}
+    assert page.count("<table>") == len(re.findall(r"^\|---", md, re.M)) == 4 + len(held)
     assert any(i.endswith("ensembles/oedometer/ensemble_curve.png") for i in images)
 
 
