@@ -7,8 +7,8 @@ Energy budget (J), sampled with every history row at the last step of the chunk:
         + D_rolling - W_boundary - W_gravity = E_0
 
 E_0 is the kinetic plus strain energy at the start (E_strain: normal, shear and rolling
-springs); D_rolling what rolling slip dissipated (under [contact] rolling = "spring"); D_bonds the spring energy released by
-contact bonds as they broke; D_breakage the kinetic and strain energy that breakage took out
+springs); D_rolling what rolling slip dissipated (under [contact] rolling = "spring"); D_bonds
+the spring energy released by contact bonds as they broke; D_breakage the kinetic and strain energy that breakage took out
 (the removed mass, the parent's contacts); D_edits what construction steps took out (deleting
 disks or a wall, lifting the wheel out). W_boundary includes the work of the force and the
 speed constraint on a driven disk. The closure error reported is the
@@ -20,6 +20,16 @@ import numpy as np
 
 from crushsim.kernels import layout as L
 from crushsim.kernels.energy import strain_energy
+
+
+#: every column the engine may write in a history row (a study's observer adds its own); the
+#: breakage columns come with [breakage], the bond columns where a study makes bonds, a
+#: sub-model's dissipation where it is on
+ENGINE_COLUMNS = ("step", "t", "dt", "dt_crit", "n_disks", "coordination", "unbalanced_ratio",
+                  "e_kin", "e_kin_rot", "e_strain", "w_boundary", "w_gravity",
+                  *(column for column, _, _ in L.DISSIPATION), "d_breakage", "d_edits",
+                  "energy_error", "n_gen0", "n_gen1", "n_gen2", "n_gen3plus", "n_broken",
+                  "mass_removed", "mass_added", "n_bonds", "bonds_lost")
 
 
 def mechanical_energy(sim) -> float:

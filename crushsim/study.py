@@ -7,6 +7,7 @@ record holds everything the rest of crushsim knows of it:
   ``check(sc)`` that raises ValueError for a combination of keys the fields cannot check);
 - its run code: ``build(sc) -> (disks, walls)``, ``prepare(sim)`` (the stages up to the recorded
   sample that twins share) and ``load(sim)`` (the loading);
+- its history columns (what its observer adds to each row);
 - how it is read: title, deformation axis and main curve, the scenario key of its loading
   speed (the study ladder), ``summary(run) -> dict`` (the numbers it is run for),
   ``headlines(run, summary)`` (the columns of studies, sweeps and ensembles), the report's key
@@ -95,6 +96,8 @@ class Study:
     summary: Callable            #: summary(run) -> dict, the numbers the study is run for
     headlines: Callable          #: headlines(run, summary) -> {name: float}
     key_figures: tuple = ()      #: (label, path into summary.json, scale) for the report
+    #: the history columns its observer adds to the engine's (crushsim.books.ENGINE_COLUMNS)
+    columns: tuple[str, ...] = ()
     figures: tuple[FigureSpec, ...] = ()  #: its own figures (output.plots.draw)
     #: columns the figures use that the history does not hold: name -> f(history) -> array
     derived: dict = field(default_factory=dict)

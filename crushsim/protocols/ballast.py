@@ -182,6 +182,8 @@ STUDY = register(Study(
     (("load cycles", ("study", "cycles"), 1.0),
      ("permanent deformation after the last cycle [mm]",
       ("study", "permanent_deformation_final"), 1e3)),
+    columns=("stage", "cycle", "permanent_deformation", "sleeper_disp", "sleeper_force",
+             "sleeper_force_1", "sleeper_force_2", "sleeper_force_3"),
     figures=(FigureSpec("ballast", (
         Panel(Axis("sleeper_disp", "sleeper displacement [mm] (down > 0)", 1e3),
               (Curve("sleeper_force", scale=1e-3),), "sleeper force [kN]", kind="coloured",

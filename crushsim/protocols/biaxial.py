@@ -261,6 +261,9 @@ STUDY = register(Study(
     (("peak deviator stress [kPa]", ("study", "peak_deviator"), 1e-3),
      ("mobilised friction angle at the peak [deg]", ("study", "phi_deg"), 1.0),
      ("axial strain at the peak", ("study", "axial_strain_at_peak"), 1.0)),
+    columns=("stage", "axial_strain", "deviator", "sigma_target", "sigma_xx", "sigma_yy", "sin_phi",
+             "top_y", "void_ratio", "void_ratio_lower", "void_ratio_upper", "volumetric_strain",
+             "width"),
     figures=(FigureSpec("biaxial", (
         Panel(Axis("mean_stress", "isotropic stress [kPa]", 1e-3),
               (Curve("void_ratio", "whole"), Curve("void_ratio_upper", "upper half"),

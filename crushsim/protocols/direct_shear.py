@@ -145,9 +145,12 @@ STUDY = register(Study(
     "Direct shear", Axis("shear_displacement", "shear displacement [mm]", 1e3),
     Axis("tau_over_sigma", "tau / sigma [-]"), "shear_speed",
     friction_summary("tau_over_sigma"), friction_headlines, friction_figures("tau / sigma"),
+    columns=("stage", "n_outside", "normal_force", "porosity_left", "porosity_right",
+             "shear_displacement", "shear_force", "sigma", "tau", "tau_over_sigma", "top_y"),
     figures=(FigureSpec("shear", (
         Panel(Axis("shear_displacement", "shear displacement [mm]", 1e3),
               (Curve("tau_over_sigma"),), "tau / sigma [-]", rows=1, relative=True),
         Panel(Axis("shear_displacement", "shear displacement [mm]", 1e3),
-              (Curve("top_y", scale=1e3, relative=True),), "top platen rise [mm]", rows=1, relative=True)),
+              (Curve("top_y", scale=1e3, relative=True),), "top platen rise [mm]", rows=1,
+              relative=True)),
         needs=("tau_over_sigma", "top_y"), stacked=True),)))

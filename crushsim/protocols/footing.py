@@ -136,6 +136,7 @@ STUDY = register(Study(
     (("bearing capacity q_ult [kPa]", ("study", "bearing_capacity", "q_ult"), 1e-3),
      ("settlement at q_ult [mm]", ("study", "bearing_capacity", "settlement"), 1e3),
      ("N_gamma", ("study", "n_gamma"), 1.0)),
+    columns=("stage", "footing_force", "footing_pressure", "settlement"),
     figures=(FigureSpec("footing", (Panel(
         Axis("settlement", "settlement [mm]", 1e3),
         (Curve("footing_pressure", "footing pressure", 1e-3),), "footing pressure [kPa]",

@@ -191,6 +191,8 @@ STUDY = register(Study(
      ("yield stress [kPa]", ("study", "yield", "stress"), 1e-3),
      ("first break: contact force P [N]", ("breakage", "first_break", "P"), 1.0),
      ("first break: axial strain", ("breakage", "first_break", "strain"), 1.0)),
+    columns=("stage", "bottom_force", "inertial_number", "strain", "top_force", "top_y",
+             "void_ratio", "void_ratio_lower", "void_ratio_upper"),
     figures=(FigureSpec("force_void_ratio", (Panel(
         Axis("top_force", "top wall force [N]"), VOID_RATIOS, "void ratio e [-]", rows="all"),),
         needs=("top_force", "void_ratio")),),

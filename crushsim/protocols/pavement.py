@@ -238,6 +238,7 @@ STUDY = register(Study(
     (("wheel passes (the first seats the wheel)", ("study", "pass", "count"), 1.0),
      ("surface settlement after the last pass [mm]", ("study", "surface_settlement", -1), 1e3),
      ("breaks in the passes", ("study", "n_broken", "sum"), 1.0)),
+    columns=("stage", "pass", "surface_settlement", "wheel_load", "wheel_x", "wheel_y"),
     figures=(FigureSpec("pavement", (
         Panel(PASS, (Curve("n_broken"),), "grains broken in the pass", kind="increase_of",
               by="pass"),

@@ -146,6 +146,7 @@ STUDY = register(Study(
      ("shaft force, peak [kN]", ("study", "shaft_force", "peak"), 1e-3),
      ("shaft force, mean [kN]", ("study", "shaft_force", "mean"), 1e-3),
      ("penetration [m]", ("study", "penetration"), 1.0)),
+    columns=("stage", "penetration", "pile_force", "pile_side_force", "shaft_force", "tip_force"),
     figures=(FigureSpec("pile", (Panel(
         Axis("penetration", "penetration [cm]", 1e2),
         (Curve("tip_force", "tip", 1e-3), Curve("shaft_force", "shaft", 1e-3),

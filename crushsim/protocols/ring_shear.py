@@ -162,6 +162,8 @@ STUDY = register(Study(
     "Ring shear", Axis("shear_displacement", "shear displacement [cm]", 1e2),
     Axis("friction", "mobilised friction [-]"), "shear_speed",
     friction_summary("friction"), friction_headlines, friction_figures("mobilised friction"),
+    columns=("stage", "fractal_dimension", "friction", "normal_force", "porosity",
+             "shear_displacement", "shear_force", "top_y"),
     figures=(FigureSpec("shear", (
         Panel(Axis("shear_displacement", "shear displacement [cm]", 1e2),
               (Curve("friction"),), "mobilised friction [-]", relative=True),

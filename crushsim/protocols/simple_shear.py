@@ -78,7 +78,8 @@ class Layer:
 def finned_wall(x0: float, x1: float, y0: float, fin: float, pitch: float) -> list:
     """Segments of a wall on y = y0 from x0 to x1 with fins ``fin`` high (negative: pointing
     down) every ``pitch`` (none where fin is 0)."""
-    fins = [] if fin == 0.0 else [(x, y0, x, y0 + fin) for x in np.arange(x0 + 0.5 * pitch, x1, pitch)]
+    feet = np.arange(x0 + 0.5 * pitch, x1, pitch)
+    fins = [] if fin == 0.0 else [(x, y0, x, y0 + fin) for x in feet]
     return [(x0, y0, x1, y0)] + fins
 
 
@@ -158,6 +159,8 @@ STUDY = register(Study(
     "simple_shear", SimpleShearTable, "normal_stress (Pa) and the shear", build, prepare, load,
     "Simple shear", STRAIN, Axis("tau_over_sigma", "tau / sigma [-]"), "shear_speed",
     friction_summary("tau_over_sigma"), friction_headlines, friction_figures("tau / sigma"),
+    columns=("stage", "normal_force", "porosity", "shear_displacement", "shear_force",
+             "shear_strain", "tau_over_sigma", "top_y"),
     figures=(FigureSpec("shear", (
         Panel(STRAIN, (Curve("tau_over_sigma"),), "tau / sigma [-]", rows=1),
         Panel(STRAIN, (Curve("top_y", scale=1e3, relative=True),), "dilation [mm]", rows=1),

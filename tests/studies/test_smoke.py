@@ -5,9 +5,11 @@ import h5py
 import pytest
 from typer.testing import CliRunner
 
+from crushsim.books import ENGINE_COLUMNS
 from crushsim.cli import app
-from crushsim.output.hdf5 import read_attrs
+from crushsim.output.hdf5 import read_attrs, read_history
 from crushsim.scenario import load, loads
+from crushsim.study import registry
 from helpers import SCENARIOS
 
 runner = CliRunner()
@@ -25,3 +27,7 @@ def test_every_scenario_runs_a_few_steps(path, tmp_path):
         assert loads(f["scenario"].attrs["toml"]) == load(path)
         assert f["history/step"][-1] == 400
     assert read_attrs(out, "run")["status"] == "step limit reached"
+    # the history holds the engine's columns and those the study declares, no other
+    declared = set(registry()[load(path).run.protocol].columns)
+    columns = set(read_history(out))
+    assert declared <= columns and columns - declared <= set(ENGINE_COLUMNS)
