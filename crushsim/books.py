@@ -20,6 +20,7 @@ import numpy as np
 
 from crushsim.kernels import layout as L
 from crushsim.kernels.energy import strain_energy
+from crushsim.study import registry
 
 
 #: every column the engine may write in a history row (a study's observer adds its own); the
@@ -86,7 +87,8 @@ def history_row(sim) -> dict[str, float]:
         row.update({f"n_gen{g}": float((gen == g).sum()) for g in range(3)})
         row.update({"n_gen3plus": float((gen >= 3).sum()), "n_broken": float(sim.n_broken),
                     "mass_removed": sim.mass_removed, "mass_added": sim.mass_added})
-    if sim.contacts.bonded or sim.records_bonds:
+    study = registry().get(sim.sc.run.protocol)
+    if sim.contacts.bonded or (study is not None and study.makes_bonds):
         row["n_bonds"] = float(sim.n_bonds)
         row["bonds_lost"] = float(sim.iparams[L.BONDS_LOST])
     if sim.observe is not None:

@@ -165,7 +165,7 @@ class Checkpoints:
 #: step_limit, which may be None)
 _SCALARS = ("step", "t", "kernel_seconds", "particle_steps", "dt_crit", "dt", "dt0", "dt_crit0",
             "d_breakage", "mass_removed", "mass_added", "n_broken", "d_edits", "turns",
-            "records_bonds", "stage", "sorted_at", "calls")
+            "stage", "sorted_at", "calls")
 
 
 def state_dict(sim) -> dict:

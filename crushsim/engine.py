@@ -103,7 +103,6 @@ class Simulation(Editing):
         # progress: ``progress(sim)`` after every chunk; protocols name the stage under way and,
         # where its end is known, how far along it is (``fraction(sim)`` in [0, 1])
         self.progress: Callable[["Simulation"], None] | None = None
-        self.records_bonds = False  # history has bond columns (set by a protocol that bonds)
         self.stage = ""
         self.fraction: Callable[["Simulation"], float] | None = None
         # the strength law construction stages compare forces with: the scenario's, or (set by

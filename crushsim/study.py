@@ -98,6 +98,9 @@ class Study:
     key_figures: tuple = ()      #: (label, path into summary.json, scale) for the report
     #: the history columns its observer adds to the engine's (crushsim.books.ENGINE_COLUMNS)
     columns: tuple[str, ...] = ()
+    #: it makes contact bonds: the history has the bond columns from its first row on (the
+    #: columns of a run file are fixed by its first row)
+    makes_bonds: bool = False
     figures: tuple[FigureSpec, ...] = ()  #: its own figures (output.plots.draw)
     #: columns the figures use that the history does not hold: name -> f(history) -> array
     derived: dict = field(default_factory=dict)

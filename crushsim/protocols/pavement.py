@@ -123,7 +123,6 @@ def prepare(sim: Simulation) -> None:
     sc, cfg = sim.sc, sim.sc.study
     test = Passes(top_row=np.zeros(0, np.int64))
     sim.observe = lambda s: observe(test, s)
-    sim.records_bonds = True  # the history's columns are fixed from the first row
     settle(sim)
     sim.notes.update(compact(sim, cfg.compact_speed.per_second(sim.dt0),
                              lambda s: overloaded(s) >= cfg.compact_breaks, sc.box.width))
@@ -238,6 +237,7 @@ STUDY = register(Study(
     (("wheel passes (the first seats the wheel)", ("study", "pass", "count"), 1.0),
      ("surface settlement after the last pass [mm]", ("study", "surface_settlement", -1), 1e3),
      ("breaks in the passes", ("study", "n_broken", "sum"), 1.0)),
+    makes_bonds=True,
     columns=("stage", "pass", "surface_settlement", "wheel_load", "wheel_x", "wheel_y"),
     figures=(FigureSpec("pavement", (
         Panel(PASS, (Curve("n_broken"),), "grains broken in the pass", kind="increase_of",
