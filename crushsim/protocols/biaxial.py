@@ -121,10 +121,10 @@ def observe(test: Test, sim: Simulation) -> dict[str, float]:
         row["volumetric_strain"] = (test.area0 - width * height) / test.area0
     d = sim.disks
     x, y, r = d.pos[: d.n, 0], d.pos[: d.n, 1], d.radius[: d.n]
-    for key, (y0, y1) in (("void_ratio", (0.0, top)), ("void_ratio_lower", (0.0, 0.5 * top)),
-                          ("void_ratio_upper", (0.5 * top, top))):
+    for column, (y0, y1) in (("void_ratio", (0.0, top)), ("void_ratio_lower", (0.0, 0.5 * top)),
+                             ("void_ratio_upper", (0.5 * top, top))):
         solid = geometry.disk_area_in_rect(x, y, r, left, right, y0, y1).sum()
-        row[key] = float(geometry.void_ratio(solid, width * (y1 - y0)))
+        row[column] = float(geometry.void_ratio(solid, width * (y1 - y0)))
     return row
 
 

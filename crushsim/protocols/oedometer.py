@@ -82,10 +82,10 @@ def observe(test: Oedometer, sim: Simulation) -> dict[str, float]:
     if test.stage == 1:
         yc, r = d.pos[: d.n, 1], d.radius[: d.n]
         mid = 0.5 * top_y
-        for key, (y0, y1) in (("void_ratio", (0.0, top_y)), ("void_ratio_lower", (0.0, mid)),
-                              ("void_ratio_upper", (mid, top_y))):
+        for column, (y0, y1) in (("void_ratio", (0.0, top_y)), ("void_ratio_lower", (0.0, mid)),
+                                 ("void_ratio_upper", (mid, top_y))):
             solid = geometry.disk_area_in_band(yc, r, y0, y1).sum()
-            row[key] = float(geometry.void_ratio(solid, test.width * (y1 - y0)))
+            row[column] = float(geometry.void_ratio(solid, test.width * (y1 - y0)))
         stress = top_force / test.width
         if stress > 0:
             density = sim.sc.disks.density
@@ -106,8 +106,7 @@ def prepare(sim: Simulation) -> None:
 
 
 def load(sim: Simulation) -> None:
-    sc, cfg, walls = sim.sc, sim.sc.study, sim.walls
-    top = walls.body_index("top")
+    sc, cfg = sim.sc, sim.sc.study
     place_at = place_above(sim, "top", cfg.gap_over_radius * sc.disks.radius)
     speed = cfg.wall_speed.per_second(sim.dt0)
     sim.move_body("top", 0.0, -speed)
