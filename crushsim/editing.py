@@ -20,7 +20,8 @@ from crushsim.kernels import layout as L
 from crushsim.kernels.disks import disk_mass
 from crushsim.kernels.neighbours import min_image_of, relabel_pairs
 from crushsim.parameters import set_threads
-from crushsim.state import add_body, delete_disks, forget_contacts, grow_disks, remove_body
+from crushsim.state import (add_body, delete_disks, forget_contacts, grow_disks, remove_body,
+                            widen_history)
 
 
 class Editing:
@@ -176,6 +177,11 @@ class Editing:
             if self.sc.breakage is not None:
                 assign_strengths(self, n0, n0 + k)
         return d.ids[new].copy()
+
+    def use_bonds(self) -> None:
+        """Switch the bond sub-model on: the history gets its bond columns (all unbonded)."""
+        self.iparams[L.BONDS_MODEL] = L.BONDS_CONTACT
+        widen_history(self.contacts, L.hist_width(self.iparams))
 
     def bond(self, disk_ids: np.ndarray, normal_strength: float, shear_strength: float,
              gap: float) -> int:

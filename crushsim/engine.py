@@ -25,7 +25,7 @@ from crushsim.kernels.step import advance, rebuild
 from crushsim.parameters import PARALLEL_MIN_DISKS, kernel_params
 from crushsim.scenario import Scenario
 from crushsim.state import (Contacts, Disks, Walls, grow_pairs, grow_wall_pairs, make_contacts,
-                            permute_disks, widen_history)
+                            permute_disks)
 from crushsim.stops import Interrupted, StepLimit, _stop_requests
 from crushsim.timestep import critical_timestep
 
@@ -121,11 +121,6 @@ class Simulation(Editing):
         self.kept: dict[str, object] = {}  # protocol state that changes inside run(): keep()
 
     # --- set-up -------------------------------------------------------------------------------
-    def use_bonds(self) -> None:
-        """Switch the bond sub-model on: the history gets its bond columns (all unbonded)."""
-        self.iparams[L.BONDS_MODEL] = L.BONDS_CONTACT
-        widen_history(self.contacts, L.hist_width(self.iparams))
-
     def update_timestep(self) -> None:
         """Recompute dt_crit (after breakage made smaller disks) and, unless fixed, dt."""
         self.dt_crit = critical_timestep(self.disks, self.walls)
