@@ -303,6 +303,15 @@ class Scenario:
         return replace(self, **{name: table})
 
 
+def periodic_needed(sc: Scenario) -> str | None:
+    """The message for a study whose strip is periodic in x (its table's ``check``) when the
+    file has no [periodic] table; None when it has one."""
+    if sc.periodic is None:
+        return (f"run.protocol = {sc.run.protocol!r} needs a [periodic] table (the strip is "
+                "periodic in x); add [periodic]")
+    return None
+
+
 def tables() -> dict[str, type]:
     """Every table a scenario file may hold and its class: the general ones, then each study's
     (its name: [oedometer])."""

@@ -34,7 +34,7 @@ from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.consolidate import consolidate
 from crushsim.protocols.platen import place_above
 from crushsim.protocols.settle import settle
-from crushsim.scenario import Scenario, ScenarioError, Speed, key
+from crushsim.scenario import Scenario, ScenarioError, Speed, key, periodic_needed
 from crushsim.protocols.readings import friction_figures, friction_headlines, friction_summary
 from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, register
 from crushsim.state import make_disks, make_walls
@@ -64,9 +64,8 @@ class RingShearTable:
         gt=0.0, lt=1.0)
 
     def check(self, sc) -> None:
-        if sc.periodic is None:
-            raise ValueError("run.protocol = 'ring_shear' needs a [periodic] table (the strip is "
-                             "periodic in x); add [periodic]")
+        if message := periodic_needed(sc):
+            raise ValueError(message)
 
 
 @dataclass
@@ -84,9 +83,8 @@ def wave(x0: float, x1: float, y0: float, length: float, height: float, per_wave
 
 
 def build(sc: Scenario) -> tuple:
-    if sc.periodic is None:
-        raise ScenarioError("run.protocol = 'ring_shear' needs a [periodic] table (the strip is "
-                            "periodic in x); add [periodic]")
+    if message := periodic_needed(sc):  # a scenario made in Python, not read from a file
+        raise ScenarioError(message)
     d, cfg, width = sc.disks, sc.study, sc.box.width
     rng = np.random.default_rng(sc.run.seed)
     radii = draw_radii(rng, d.count, d.radius, d.radius_spread)

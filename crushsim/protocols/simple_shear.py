@@ -39,7 +39,7 @@ from crushsim.protocols.consolidate import consolidate
 from crushsim.protocols.platen import place_above
 from crushsim.protocols.readings import friction_figures, friction_headlines, friction_summary
 from crushsim.protocols.settle import settle
-from crushsim.scenario import Scenario, Speed, key
+from crushsim.scenario import Scenario, Speed, key, periodic_needed
 from crushsim.state import make_disks, make_walls
 from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, register
 
@@ -63,9 +63,8 @@ class SimpleShearTable:
         gt=0.0, lt=1.0)
 
     def check(self, sc) -> None:
-        if sc.periodic is None:
-            raise ValueError("run.protocol = 'simple_shear' needs a [periodic] table (the strip "
-                             "is periodic in x); add [periodic]")
+        if message := periodic_needed(sc):
+            raise ValueError(message)
 
 
 @dataclass
