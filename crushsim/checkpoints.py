@@ -1,32 +1,21 @@
 """Checkpoints of a run, and resuming from them (``crushsim run --resume``).
 
-A run's checkpoints live in the folder ``<run file stem>.checkpoints`` beside the run file:
+A run's checkpoints live in the folder ``<run file stem>.checkpoints`` beside the run file: one
+file, ``latest.h5``, written every ``[output] checkpoint_every`` steps and when Ctrl-C or
+SIGTERM stops the run, each replacing the last under a temporary name renamed when complete
+(a kill never leaves half a checkpoint).
 
-``latest.h5``
-    the state in the middle of a call of ``Simulation.run``, written every ``[output]
-    checkpoint_every`` steps and when Ctrl-C or SIGTERM stops the run; each replaces the last.
-``call_NNNNNN.h5``
-    the state at the end of call N of ``Simulation.run``, for every call of at least a tenth of
-    the checkpoint interval; all are kept until the run ends.
-
-Each holds ``state_dict(sim)`` (every array at full capacity, the books, the protocol
-state registered with ``Simulation.keep``) and, as attrs, where in the run it was taken and how
-many history rows, snapshots and table rows the run file held then. Every file is written under
-a temporary name and renamed when complete, so a kill never leaves half a checkpoint.
-
-A protocol is Python code that calls ``Simulation.run`` between its own steps (placing a wall,
-deleting disks), and its local variables are not state that can be saved. A resume therefore
-replays the protocol from the run's start (the built scene or the recorded sample) with the run
-file detached: a call that has an end-of-call checkpoint is not computed but set to its saved
-end state; a short call without one is computed again; at the call under way at the last
-checkpoint, the saved state is set, the run file is cut back to what it held then and attached,
-and the run goes on. The code between calls sees the same state as the first time, so it does
-the same, and the finished file equals an uninterrupted run's dataset for dataset.
+It holds ``state_dict(sim)``: every array at full capacity, the step loop's parameters and
+books, the index of the stage under way and the step it runs to, and the fields of the stages'
+state (crushsim.stages); and, as attrs, the scenario, the sample the run started from and how
+many history rows, snapshots and table rows the run file held then. A resume sets a simulation
+to that state, cuts the run file back to what it held, rebuilds the protocol's stage list from
+the scenario and goes on inside the stage under way: nothing is replayed, and the finished file
+equals an uninterrupted run's dataset for dataset.
 """
 
 from __future__ import annotations
 
-import re
 import shutil
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -36,16 +25,14 @@ import numpy as np
 from crushsim import __version__
 from crushsim.errors import InputError
 from crushsim.output.checkpoints import read_meta, read_state, write_state
+from crushsim.stages import saved, set_saved
 from crushsim.state import Contacts, Disks, Walls
 
 LATEST = "latest.h5"
-ENTRY = "call_{:06d}.h5"
-ENTRY_PATTERN = re.compile(r"call_(\d{6})\.h5$")
-ENTRY_FRACTION = 10  # calls of at least interval / ENTRY_FRACTION steps get an end checkpoint
 
 
 class ResumeError(InputError):
-    """A run cannot be resumed (no checkpoint, another scenario, diverging replay)."""
+    """A run cannot be resumed (no checkpoint, another scenario or sample, other code)."""
 
 
 def folder_of(run_file: Path) -> Path:
@@ -56,28 +43,20 @@ def folder_of(run_file: Path) -> Path:
 
 @dataclass(frozen=True)
 class ResumePoint:
-    """The last checkpoint of a run: call ``call``, in its middle or at its ``end``."""
+    """The last checkpoint of a run: taken at ``step`` in stage ``stage``."""
 
-    call: int
-    end: bool
     path: Path
     step: int
-    entries: dict[int, Path]  # end-of-call checkpoints before it
+    stage: int
 
 
 def resume_point(folder: Path, scenario_toml: str, origin: str) -> ResumePoint | None:
-    """The latest checkpoint in ``folder`` (None if there is none); refuses one written for
-    another scenario or from another start (``origin``: the SHA-256 of the recorded sample the
-    run starts from, "" for a scene built from the scenario)."""
-    if not folder.is_dir():
+    """The checkpoint in ``folder`` (None if there is none); refuses one written for another
+    scenario or from another start (``origin``: the SHA-256 of the recorded sample the run
+    starts from, "" for a scene built from the scenario)."""
+    path = folder / LATEST
+    if not path.is_file():
         return None
-    candidates = [(int(m.group(1)), True, p) for p in folder.iterdir()
-                  if (m := ENTRY_PATTERN.match(p.name))]
-    if (folder / LATEST).is_file():
-        candidates.append((read_meta(folder / LATEST)["call"], False, folder / LATEST))
-    if not candidates:
-        return None
-    call, end, path = max(candidates, key=lambda c: (c[0], c[1]))
     meta = read_meta(path)
     if meta["scenario"] != scenario_toml:
         raise ResumeError(f"the checkpoints in {folder} were written for another scenario (the "
@@ -85,75 +64,51 @@ def resume_point(folder: Path, scenario_toml: str, origin: str) -> ResumePoint |
     if meta.get("origin") != origin:
         raise ResumeError(f"the checkpoints in {folder} were written for a run from another "
                           "sample (it was recorded again since); run it again with --overwrite")
-    entries = {c: p for c, e, p in candidates if e and c < call}
-    return ResumePoint(call=call, end=end, path=path, step=int(meta["step"]), entries=entries)
+    if "stage" not in meta:
+        raise ResumeError(f"the checkpoint {path} was written by crushsim "
+                          f"{meta.get('crushsim_version', '?')}, which replayed protocols; "
+                          "run it again with --overwrite")
+    return ResumePoint(path=path, step=int(meta["step"]), stage=int(meta["stage"]))
+
+
+def resume_from(sim, point: ResumePoint, writer) -> None:
+    """Set ``sim`` (with its stage list, ``sim.stages``) to the checkpoint ``point`` and cut
+    the run file (``writer``) back to what it held then."""
+    state, meta = read_state(point.path)
+    restore(sim, state)
+    try:
+        set_saved(sim.stages, state["stages"])
+    except ValueError as exc:
+        raise ResumeError(f"{point.path}: {exc}; run it again with --overwrite") from None
+    writer.truncate(meta["counts"])
 
 
 # --- while the run goes ------------------------------------------------------------------------------
 
 class Checkpoints:
-    """``Simulation.checkpoints``: writes a run's checkpoints and, given a ``ResumePoint``,
-    replays the run up to it (``replaying`` until then). ``writer`` is the run file's
-    ``RunWriter``; while replaying, the simulation has none."""
+    """``Simulation.checkpoints``: writes a run's checkpoint every ``interval`` steps into
+    ``folder``; ``writer`` is the run file's ``RunWriter``."""
 
     def __init__(self, folder: Path, interval: int, writer, scenario_toml: str, origin: str,
-                 start_step: int, point: ResumePoint | None = None):
+                 start_step: int):
         self.folder = folder
         self.interval = interval
-        self.entry_steps = max(interval // ENTRY_FRACTION, 1)
         self.writer = writer
         self.scenario_toml = scenario_toml
         self.origin = origin
         self.last_step = start_step
-        self.point = point
-        self.replaying = point is not None
         folder.mkdir(parents=True, exist_ok=True)
 
     def due(self, sim) -> bool:
-        return not self.replaying and sim.step - self.last_step >= self.interval
+        return sim.step - self.last_step >= self.interval
 
-    def _write(self, path: Path, sim, **where) -> None:
+    def save(self, sim) -> None:
+        """The checkpoint now (between two chunks of the stage under way)."""
         meta = {"scenario": self.scenario_toml, "origin": self.origin,
-                "crushsim_version": __version__, "step": sim.step,
-                "counts": self.writer.counts(), **where}
-        write_state(path, state_dict(sim), meta)
+                "crushsim_version": __version__, "step": sim.step, "stage": sim.stage_index,
+                "target": sim.stage_target, "counts": self.writer.counts()}
+        write_state(self.folder / LATEST, state_dict(sim), meta)
         self.last_step = sim.step
-
-    def save(self, sim, call: int, start: int, target: int) -> None:
-        """The checkpoint in the middle of call ``call`` (begun at step ``start``, to end at
-        ``target``)."""
-        if not self.replaying:  # (the file and the state are not yet those of the run)
-            self._write(self.folder / LATEST, sim, call=call, start=start, target=target)
-
-    def called(self, sim, call: int, start: int, finished: bool) -> None:
-        """Call ``call`` of run() returned ``finished``: an end checkpoint if it was long."""
-        if not self.replaying and sim.step - start >= self.entry_steps:
-            self._write(self.folder / ENTRY.format(call), sim, call=call, start=start,
-                        returned=finished)
-
-    def replay(self, sim, call: int, start: int, max_steps: int) -> tuple[bool, int | bool]:
-        """Call ``call`` of run() during a replay: (True, what it returned) when it is set to its
-        saved end, or (False, the step it is to run to) when it is to be computed, again (before
-        the resume point) or on from the resume point (which ends the replay)."""
-        p = self.point
-        if call < p.call and call not in p.entries:
-            return False, start + max_steps
-        path = p.path if call == p.call else p.entries[call]
-        state, meta = read_state(path)
-        if meta["call"] != call or meta["start"] != start:
-            raise ResumeError(f"the replay reached call {call} of the step loop at step {start}, "
-                              f"but {path} was taken in call {meta['call']} begun at step "
-                              f"{meta['start']}: it was written by other code; run it again "
-                              "with --overwrite")
-        restore(sim, state)
-        if call == p.call:
-            self.writer.truncate(meta["counts"])
-            sim.writer = self.writer
-            self.replaying = False
-            self.last_step = sim.step
-        if "returned" in meta:  # an end-of-call checkpoint: the call is done
-            return True, meta["returned"]
-        return False, meta["target"]
 
     def remove(self) -> None:
         """The run is over: its checkpoints are no longer needed."""
@@ -165,14 +120,14 @@ class Checkpoints:
 #: step_limit, which may be None)
 _SCALARS = ("step", "t", "kernel_seconds", "particle_steps", "dt_crit", "dt", "dt0", "dt_crit0",
             "d_breakage", "mass_removed", "mass_added", "n_broken", "d_edits", "turns",
-            "stage", "sorted_at", "calls")
+            "stage", "sorted_at", "stage_index", "stage_target")
 
 
 def state_dict(sim) -> dict:
     """Everything the future of the run depends on, as plain arrays and numbers: the disk,
     wall and contact arrays at their full capacity, the step loop's parameters and books,
-    and the kept protocol state. Callables (observe, until, on_turn) are not in it: a resume
-    recreates them by replaying the protocol."""
+    and the fields of the stages' state. The stages' functions are not in it: a resume
+    rebuilds them from the scenario."""
     scalars = {k: getattr(sim, k) for k in _SCALARS}
     scalars.update(e0=np.nan if sim.e0 is None else sim.e0,
                    driven_id=-1 if sim.driven_id is None else sim.driven_id,
@@ -184,18 +139,16 @@ def state_dict(sim) -> dict:
         "arrays": {k: getattr(sim, k) for k in ("energy", "sample", "params", "iparams")},
         "scalars": scalars,
         "notes": dict(sim.notes),
-        "kept": {name: {f.name: getattr(obj, f.name) for f in fields(obj)}
-                 for name, obj in sim.kept.items()},
+        "stages": saved(sim.stages),
     }
 
 
 def restore(sim, state: dict) -> None:
     """Set the simulation to a ``state_dict``: arrays are set on the existing disk, wall and
-    contact objects (a protocol's local names for them stay valid), kept objects get their
-    fields back; nothing is rebuilt, so the run goes on exactly as it would have."""
-    for obj, saved in ((sim.disks, state["disks"]), (sim.walls, state["walls"]),
-                       (sim.contacts, state["contacts"])):
-        for name, value in saved.items():
+    contact objects; nothing is rebuilt, so the run goes on exactly as it would have."""
+    for obj, values in ((sim.disks, state["disks"]), (sim.walls, state["walls"]),
+                        (sim.contacts, state["contacts"])):
+        for name, value in values.items():
             setattr(obj, name, value)
     for name, value in state["arrays"].items():
         setattr(sim, name, value)
@@ -208,11 +161,4 @@ def restore(sim, state: dict) -> None:
     for name, value in sc.items():
         setattr(sim, name, type(getattr(sim, name))(value))
     sim.notes = dict(state["notes"])
-    missing = sorted(set(state["kept"]) - set(sim.kept))
-    if missing:
-        raise RuntimeError(f"the checkpoint keeps protocol state {missing} that this replay "
-                           "did not register: it was written by other code")
-    for name, saved in state["kept"].items():
-        for key, value in saved.items():
-            setattr(sim.kept[name], key, value)
-    sim.__dict__.pop("_break_forces", None)  # caches of the state replaced
+    sim.derived.clear()  # figures of the state replaced

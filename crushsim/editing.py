@@ -48,6 +48,14 @@ class Editing:
         self.params[L.SERVO_GAIN] = gain
         self.iparams[L.SERVO_ON] = 1
 
+    def retarget_servo(self, body: str, force: float) -> None:
+        """Set the force (N) the servo on ``body`` holds, keeping its axis, cap and gain."""
+        self.walls.servo_force[self.walls.body_index(body)] = force
+
+    def servo_target(self, body: str) -> float:
+        """The force (N) the servo on ``body`` holds."""
+        return float(self.walls.servo_force[self.walls.body_index(body)])
+
     def release_servo(self, body: str) -> None:
         """Stop servo control of ``body``; it keeps its velocity across the axis, none along."""
         w = self.walls
@@ -86,7 +94,7 @@ class Editing:
             d.vel[row], d.spin[row] = 0.0, 0.0
 
     def write_events(self, table: str, row: dict) -> None:
-        """Append one row to the events table ``table`` of the run file (none while replaying)."""
+        """Append one row to the events table ``table`` of the run file (if it has one)."""
         if self.writer is not None:
             self.writer.write_table(table, {k: np.array([v]) for k, v in row.items()})
 
@@ -125,11 +133,6 @@ class Editing:
         self.iparams[L.DRIVEN] = -1
         self.params[L.DRIVEN_FX] = self.params[L.DRIVEN_FY] = 0.0
         self.params[L.DRIVEN_VX] = np.nan
-
-    def begin_stage(self, name: str, fraction=None) -> None:
-        """Name the stage under way (progress display, log) and how far along it is."""
-        self.stage = name
-        self.fraction = fraction
 
     @contextmanager
     def edit(self):

@@ -24,6 +24,7 @@ from crushsim.kernels.neighbours import relabel_pairs
 from crushsim.kernels.step import advance, rebuild
 from crushsim.parameters import PARALLEL_MIN_DISKS, kernel_params
 from crushsim.scenario import Scenario
+from crushsim.stages import Stage
 from crushsim.state import (Contacts, Disks, Walls, grow_pairs, grow_wall_pairs, make_contacts,
                             permute_disks)
 from crushsim.stops import Interrupted, StepLimit, _stop_requests
@@ -114,11 +115,14 @@ class Simulation(Editing):
         self.sorted_at = self.step
         if disks.n >= PARALLEL_MIN_DISKS:
             self.sort_spatially()
-        # checkpoints (crushsim.checkpoints.Checkpoints or None): written from run(), and on a
-        # resume they replay the protocol's calls of run() up to the one that was under way
+        # checkpoints (crushsim.checkpoints.Checkpoints or None), written from the step loop
         self.checkpoints = None
-        self.calls = 0  # calls of run() so far: how a replay finds its place
-        self.kept: dict[str, object] = {}  # protocol state that changes inside run(): keep()
+        self.stages: list[Stage] = []  # the protocol run_stages runs, and where it is in it
+        self.stage_index = -1
+        self.stage_target = 0  # the step the stage under way runs to at most
+        # figures computed from the state that stage checks read often (the break forces of
+        # protocols.construct), with the key they were computed for; cleared on a restore
+        self.derived: dict[str, tuple] = {}
 
     # --- set-up -------------------------------------------------------------------------------
     def update_timestep(self) -> None:
@@ -168,15 +172,6 @@ class Simulation(Editing):
         return (self.disks.kernel_arrays(), self.walls.kernel_arrays(),
                 self.contacts.kernel_arrays())
 
-    # --- checkpoint state ------------------------------------------------------------------------
-    def keep(self, name: str, obj):
-        """Register ``obj`` (a dataclass of numbers, strings and arrays) as protocol state that
-        changes while run() goes (a counter in an ``until`` check, what an ``observe`` or
-        ``on_turn`` updates): checkpoints save its fields and a resume restores them. Returns
-        ``obj``; a later call with the same name replaces the registration."""
-        self.kept[name] = obj
-        return obj
-
     # --- the loop -------------------------------------------------------------------------------
     def _advance(self, n_steps: int) -> None:
         d = self.disks
@@ -211,28 +206,40 @@ class Simulation(Editing):
             if d.n >= PARALLEL_MIN_DISKS and self.step - self.sorted_at >= SORT_EVERY:
                 self.sort_spatially()
 
+    def run_stages(self, stages: list[Stage], first: int = 0, target: int | None = None) -> None:
+        """Run ``stages`` (crushsim.stages) in turn from stage ``first``; with ``target`` (a
+        resume) the first is already under way, to run to step ``target``: its ``begin`` is
+        not called again."""
+        self.stages = stages
+        for k in range(first, len(stages)):
+            s = stages[k]
+            self.stage_index = k
+            self.observe, self.on_turn, self.fraction = s.observe, s.on_turn, s.fraction
+            if target is None or k != first:
+                steps = s.begin(self)
+                self.stage_target = self.step + steps
+            else:
+                self.stage_target = target
+            self.stage = s.name
+            finished = self._run_to(self.stage_target, s.until, s.check_every)
+            if s.end is not None:
+                s.end(self, finished)
+
     def run(self, max_steps: int, until: Callable[["Simulation"], bool] | None = None,
             check_every: int | None = None) -> bool:
         """Advance up to ``max_steps`` steps; stop early, returning True, once ``until(sim)``
-        holds at a check (every ``check_every`` steps, default the history interval). With
-        ``checkpoints`` set, checkpoints are written between chunks, and during a resume the
-        call is replayed instead (crushsim.checkpoints)."""
+        holds at a check (every ``check_every`` steps, default the history interval)."""
+        return self._run_to(self.step + max_steps, until, check_every)
+
+    def _run_to(self, target: int, until, check_every: int | None) -> bool:
         check = Every(check_every or self.history_every.interval)
-        self.calls += 1
-        call, start, target = self.calls, self.step, self.step + max_steps
         cp = self.checkpoints
-        if cp is not None and cp.replaying:  # a resume: this call done before, or under way
-            done, value = cp.replay(self, call, start, max_steps)
-            if done:
-                return value
-            target = value
-        finished = False
         while self.step < target:
             if cp is not None and cp.due(self):
-                cp.save(self, call, start, target)
+                cp.save(self)
             if _stop_requests:
                 if cp is not None:  # so that --resume goes on from exactly here
-                    cp.save(self, call, start, target)
+                    cp.save(self)
                 raise Interrupted(_stop_requests[-1])
             if self.step_limit is not None and self.step >= self.step_limit:
                 raise StepLimit(f"step limit {self.step_limit} reached")
@@ -247,11 +254,8 @@ class Simulation(Editing):
             if self.snapshot_every.due(self.step):
                 self.snapshot()
             if until is not None and check.due(self.step) and until(self):
-                finished = True
-                break
-        if cp is not None:
-            cp.called(self, call, start, finished)
-        return finished
+                return True
+        return False
 
     def _steps_to_limit(self) -> int:
         return self.step_limit - self.step if self.step_limit is not None else 1 << 62

@@ -21,7 +21,7 @@ from pathlib import Path
 
 from crushsim.engine import Simulation, UnstableRun
 from crushsim.stops import Interrupted, StepLimit, clear_stop_requests
-from crushsim.checkpoints import Checkpoints, ResumeError, folder_of, resume_point
+from crushsim.checkpoints import Checkpoints, ResumeError, folder_of, resume_from, resume_point
 from crushsim.output.hdf5 import RunWriter, read_attrs
 from crushsim.output.plots import plot_run
 from crushsim.output.states import file_digest, load_state, save_state
@@ -103,15 +103,17 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
         sim.step_limit = None if max_steps is None else first_step + max_steps
         if checkpoints and sc.output.checkpoint_every > 0:
             cp = Checkpoints(folder, sc.output.checkpoint_every, writer, dump(sc), origin,
-                             sim.step, point)
+                             sim.step)
             sim.checkpoints = cp
-        if point is not None:
-            sim.writer = None  # until the replay reaches the resume point
-        (protocol.run if sample is None else protocol.load)(sim)
-        if cp is not None and cp.replaying:
-            raise ResumeError(f"the replay ended before it reached the checkpoint at step "
-                              f"{point.step}: it was written by other code; run it again "
-                              "with --overwrite")
+        stages = protocol.stages(sc, from_sample=sample is not None)
+        if point is None:
+            sim.run_stages(stages)
+        else:
+            sim.stages = stages
+            resume_from(sim, point, writer)
+            if cp is not None:
+                cp.last_step = sim.step
+            sim.run_stages(stages, first=point.stage, target=sim.stage_target)
         status, ended = "completed", True
     except StepLimit:
         status, ended = "step limit reached", True
@@ -121,15 +123,14 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
         clear_stop_requests()  # served: the next run starts afresh
         status = "interrupted"
         where = f"at step {sim.step}, t = {sim.t:.6g} s" if sim is not None else "at the start"
-        then = ("; run it again with --resume to go on from there" if cp is not None
-                and not cp.replaying else "")
+        then = "; run it again with --resume to go on from there" if cp is not None else ""
         failure = RunInterrupted(f"interrupted by {exc or 'SIGINT'} {where}; {path} holds the "
                                  f"run up to there{then}")
     except Exception as exc:  # recorded as failed in the file, then raised as it was
         unexpected = exc
         raise
     finally:
-        if sim is not None and sim.writer is not None:  # (a replay that failed adds nothing)
+        if sim is not None:
             if sim.step > first_step and not sim.history_every.due(sim.step):
                 sim.record(check=False)
             if not sim.snapshot_every.due(sim.step):
@@ -186,7 +187,7 @@ def record_sample(sc: Scenario, path: Path, progress=None) -> Path:
     sim.strength_model = sc.breakage  # construction stages compare forces with this strength
     sim.progress = progress
     try:
-        protocol.prepare(sim)
+        sim.run_stages(protocol.prepare(unbroken))
     except (Interrupted, KeyboardInterrupt) as exc:
         clear_stop_requests()
         raise RunInterrupted(f"interrupted by {exc or 'SIGINT'} while recording the sample "

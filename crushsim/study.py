@@ -5,8 +5,9 @@ record holds everything the rest of crushsim knows of it:
 
 - its scenario table: a frozen dataclass of ``scenario.key`` fields (with, if it needs one, a
   ``check(sc)`` that raises ValueError for a combination of keys the fields cannot check);
-- its run code: ``build(sc) -> (disks, walls)``, ``prepare(sim)`` (the stages up to the recorded
-  sample that twins share) and ``load(sim)`` (the loading);
+- its run code: ``build(sc) -> (disks, walls)``, ``prepare(sc)`` (its stages up to the recorded
+  sample that twins share) and ``load(sc)`` (the loading's stages), each a list of
+  ``crushsim.stages.Stage`` built from the scenario alone;
 - its history columns (what its observer adds to each row);
 - how it is read: title, deformation axis and main curve, the scenario key of its loading
   speed (the study ladder), ``summary(run) -> dict`` (the numbers it is run for),
@@ -87,8 +88,8 @@ class Study:
     table: type                  #: the scenario table [name]
     table_doc: str               #: what the table holds (for the missing-table message)
     build: Callable              #: build(sc) -> (disks, walls)
-    prepare: Callable            #: prepare(sim): up to the recorded sample
-    load: Callable               #: load(sim): the loading
+    prepare: Callable            #: prepare(sc) -> [Stage]: up to the recorded sample
+    load: Callable               #: load(sc) -> [Stage]: the loading
     title: str
     deformation: Axis            #: what the study's loading advances along
     main_curve: Axis             #: the response drawn against ``deformation``
@@ -119,18 +120,10 @@ class Study:
     def protocol(self) -> str:
         return self.name
 
-    def run(self, sim) -> None:
-        """The whole protocol: prepare, then load."""
-        self.prepare(sim)
-        self.load(sim)
-
-
-@dataclass
-class Tally:
-    """A number a protocol's check carries from one check to the next (a streak, a peak);
-    register it with ``Simulation.keep`` so that checkpoints carry it too."""
-
-    value: float = 0.0
+    def stages(self, sc, from_sample: bool = False) -> list:
+        """The stages of a run of ``sc``: prepare's and load's, or (a run from a recorded
+        sample) load's alone."""
+        return self.load(sc) if from_sample else self.prepare(sc) + self.load(sc)
 
 
 _REGISTRY: dict[str, Study] = {}

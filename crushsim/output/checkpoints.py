@@ -29,9 +29,9 @@ def write_state(path: Path, state: dict, meta: dict) -> None:
                     g.attrs[name] = json.dumps(value)
         f.attrs["scalars"] = json.dumps({k: _plain(v) for k, v in state["scalars"].items()})
         f.attrs["notes"] = json.dumps({k: _plain(v) for k, v in state["notes"].items()})
-        kept = f.create_group("kept")
-        for name, obj in state["kept"].items():
-            g = kept.create_group(name)
+        stages = f.create_group("stages")
+        for name, obj in state["stages"].items():
+            g = stages.create_group(name)
             for key, value in obj.items():
                 if isinstance(value, np.ndarray):
                     g.create_dataset(key, data=value)
@@ -50,9 +50,9 @@ def read_state(path: Path) -> tuple[dict, dict]:
             state[part].update({k: json.loads(v) for k, v in g.attrs.items()})
         state["scalars"] = json.loads(f.attrs["scalars"])
         state["notes"] = json.loads(f.attrs["notes"])
-        state["kept"] = {name: {**{k: ds[()] for k, ds in g.items()},
+        state["stages"] = {name: {**{k: ds[()] for k, ds in g.items()},
                                 **{k: json.loads(v) for k, v in g.attrs.items()}}
-                         for name, g in f["kept"].items()}
+                         for name, g in f["stages"].items()}
         meta = json.loads(f.attrs["meta"])
     return state, meta
 

@@ -1,16 +1,15 @@
 """The studies: one module each, registered as it is imported (crushsim.study).
 
 Each module holds its scenario table, ``build(sc) -> (disks, walls)`` (the initial sample and
-geometry), ``prepare(sim)`` (its stages up to the recorded sample that twin runs share),
-``load(sim)`` (the stages from that sample to the end of loading), how it is read and its
-figures, and ends in ``register(Study(...))``. A new study is a module and a line below; the
-order of the lines is the order studies are listed in (reports, ``crushsim check``).
+geometry), ``prepare(sc)`` (its stages up to the recorded sample that twin runs share) and
+``load(sc)`` (the stages from that sample to the end of loading), both lists of
+``crushsim.stages.Stage``; how it is read and its figures; and it ends in
+``register(Study(...))``. A new study is a module and a line below; the order of the lines is
+the order studies are listed in (reports, ``crushsim check``).
 
-A resume replays a protocol to its last checkpoint (crushsim.checkpoints), so a protocol keeps
-to one rule: Python state that changes while ``sim.run`` goes (a streak counted by an ``until``
-check, what ``observe`` or ``on_turn`` updates) lives in a dataclass registered with
-``sim.keep(name, obj)``; whatever it computes between calls from the simulation's state may be
-plain local variables.
+A stage list is built from the scenario alone, and a resume rebuilds it and goes on inside the
+stage under way (crushsim.checkpoints): whatever a stage's ``begin`` measures that its other
+functions use lives in a dataclass of its ``state``, never in a local variable.
 """
 
 from crushsim.protocols import oedometer  # noqa: F401  (each module registers its study)

@@ -19,7 +19,7 @@ permanent_deformation, max_disp (m), n_broken (disks broken so far).
 """
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -29,6 +29,7 @@ from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.construct import (ConstructionError, compact_to_force, container, embed,
                                           force_ratio, layer_report)
 from crushsim.protocols.settle import settle
+from crushsim.stages import Stage, edit, observed
 from crushsim.scenario import Scenario, Speed, key
 from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, register
 
@@ -77,7 +78,6 @@ class Cycles:
     completed: int = 0
     permanent: float = np.nan
     max_disp: float = 0.0
-    rows: dict = field(default_factory=dict)
 
 
 def build(sc: Scenario) -> tuple:
@@ -113,36 +113,55 @@ def sleeper_segments(cfg) -> list:
     return segments
 
 
-def prepare(sim: Simulation) -> None:
-    sc, cfg = sim.sc, sim.sc.study
-    test = sim.keep("cycles", Cycles(reference=np.nan))  # observe() updates it
-    sim.observe = lambda s: observe(test, s)
-    settle(sim)
-    sim.notes.update(compact_to_force(sim, cfg.compact_speed.per_second(sim.dt0), cfg.compact_to))
-    settle(sim)
-    sim.notes.update(layer_report(sim, sc.box.width, sc.gravity.g if sc.gravity else 0.0))
-    sim.notes["embedding_deleted"] = embed(sim, SLEEPERS, sleeper_segments(cfg))
-    settle(sim)
-    # seat: down until the largest contact force is seat_to of the break force, back up
-    w = sim.walls
-    b = w.body_index(SLEEPERS)
-    speed = cfg.seat_speed.per_second(sim.dt0)
-    w.vel[b] = (0.0, -speed)
-    budget = travel_steps(cfg.bed, speed, sim.dt0)
-    sim.run(budget, until=lambda s: force_ratio(s) >= cfg.seat_to, check_every=10)
-    w.vel[b] = (0.0, speed)
-    sim.run(budget, until=lambda s: s.walls.body_force(SLEEPERS)[1] <= 0.0, check_every=10)
-    w.vel[b] = 0.0
-    settle(sim)
-    sim.notes["reference_level"] = base_level(sim)
-    sim.notes["seat_travel"] = cfg.bed - base_level(sim)
+def seat(sc) -> list[Stage]:
+    """Seat the sleepers: down until the largest contact force is ``seat_to`` of the break
+    force, back up until they carry no force, stopped."""
+    cfg = sc.study
+
+    def move(direction: float):
+        def begin(sim: Simulation) -> int:
+            speed = cfg.seat_speed.per_second(sim.dt0)
+            sim.move_body(SLEEPERS, 0.0, direction * speed)
+            return travel_steps(cfg.bed, speed, sim.dt0)
+        return begin
+
+    return [Stage("seat", move(-1.0), until=lambda s: force_ratio(s) >= cfg.seat_to,
+                  check_every=10),
+            Stage("seat: lift", move(1.0), until=lambda s: s.walls.body_force(SLEEPERS)[1] <= 0.0,
+                  check_every=10),
+            edit("seated", lambda s: s.move_body(SLEEPERS, 0.0, 0.0))]
 
 
-def load(sim: Simulation) -> None:
-    cfg = sim.sc.study
-    test = sim.keep("cycles", Cycles(reference=float(sim.notes["reference_level"]), stage=1))
-    sim.observe = lambda s: observe(test, s)
-    def turned(s: Simulation) -> None:
+def prepare(sc: Scenario) -> list[Stage]:
+    cfg = sc.study
+
+    def embed_sleepers(sim: Simulation) -> None:
+        sim.notes.update(layer_report(sim, sc.box.width, sc.gravity.g if sc.gravity else 0.0))
+        sim.notes["embedding_deleted"] = embed(sim, SLEEPERS, sleeper_segments(cfg))
+
+    def reference(sim: Simulation) -> None:
+        sim.notes["reference_level"] = base_level(sim)
+        sim.notes["seat_travel"] = cfg.bed - base_level(sim)
+
+    stages = [settle(sc), *compact_to_force(sc), settle(sc),
+              edit("embed the sleepers", embed_sleepers), settle(sc), *seat(sc), settle(sc),
+              edit("reference level", reference)]
+    return observed(observe, Cycles(reference=np.nan), stages)
+
+
+def load(sc: Scenario) -> list[Stage]:
+    cfg = sc.study
+    test = Cycles(reference=np.nan, stage=1)
+
+    def begin(sim: Simulation) -> int:
+        test.reference = float(sim.notes["reference_level"])
+        speed = cfg.cycle_speed.per_second(sim.dt0)
+        sim.set_cycle(SLEEPERS, (0.0, -1.0), speed, cfg.cycle_force, 0.0)
+        sim.snapshot()
+        stroke = int(0.1 * cfg.bed / (speed * sim.dt0))  # a generous bound on one way of a cycle
+        return 2 * stroke * cfg.cycles * 50
+
+    def turned(s: Simulation) -> None:  # one events/cycles row per cycle, the force back to 0
         if s.cycle_direction(SLEEPERS) < 0:  # turned back at the top force
             return
         test.completed += 1
@@ -155,14 +174,14 @@ def load(sim: Simulation) -> None:
         if test.completed >= cfg.cycles:
             s.stop_cycle(SLEEPERS)
 
-    sim.on_turn = turned  # one events/cycles row per cycle, when the force is back to zero
-    speed = cfg.cycle_speed.per_second(sim.dt0)
-    sim.set_cycle(SLEEPERS, (0.0, -1.0), speed, cfg.cycle_force, 0.0)
-    sim.snapshot()
-    sim.begin_stage("load cycles", lambda s: test.completed / cfg.cycles)
-    stroke = int(0.1 * cfg.bed / (speed * sim.dt0))  # a generous bound on one way of a cycle
-    if not sim.run(2 * stroke * cfg.cycles * 50, until=lambda s: test.completed >= cfg.cycles):
-        raise ConstructionError(f"{cfg.cycles} load cycles did not complete; lower cycle_force")
+    def end(s: Simulation, finished: bool) -> None:
+        if not finished:
+            raise ConstructionError(f"{cfg.cycles} load cycles did not complete; lower "
+                                    "cycle_force")
+
+    return observed(observe, test, [Stage(
+        "load cycles", begin, until=lambda s: test.completed >= cfg.cycles,
+        fraction=lambda s: test.completed / cfg.cycles, on_turn=turned, end=end)])
 
 
 # --- how the study is read ----------------------------------------------------------------

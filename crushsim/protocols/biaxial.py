@@ -44,7 +44,8 @@ from crushsim.protocols.settle import settle
 from crushsim.scenario import Scenario, Speed, key
 from crushsim.measures import strength
 from crushsim.protocols.readings import first_break_steps
-from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, Tally, register
+from crushsim.stages import Stage, Tally, edit, observed
+from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, register
 from crushsim.state import make_disks, make_walls
 
 STRESS_LEVELS = (1e5, 5e5, 1e6, 1.8e6)  # Pa, the isotropic stresses held on the way to sigma3
@@ -103,8 +104,7 @@ def hold(sim: Simulation, sigma: float, bodies=tuple(SERVOS)) -> None:
     left, right, top = box_extent(sim)
     for body in bodies:
         length = top if body in ("left", "right") else right - left
-        b = sim.walls.body_index(body)
-        sim.walls.servo_force[b] = sigma * length
+        sim.retarget_servo(body, sigma * length)
 
 
 def observe(test: Test, sim: Simulation) -> dict[str, float]:
@@ -128,78 +128,94 @@ def observe(test: Test, sim: Simulation) -> dict[str, float]:
     return row
 
 
-def reach(sim: Simulation, test: Test, sigma: float, tolerance: float, checks: int = 10,
-          max_steps: int = 3_000_000) -> None:
-    """Hold the isotropic stress ``sigma`` until every servo is within ``tolerance``."""
-    test.sigma = sigma
-    held = sim.keep("reach", Tally())
+def reach(test: Test, sigma: float, tolerance: float, checks: int = 10,
+          max_steps: int = 3_000_000) -> Stage:
+    """The stage that holds the isotropic stress ``sigma`` until every servo is within
+    ``tolerance`` of it for ``checks`` successive checks."""
+    held = Tally()
+
+    def begin(sim: Simulation) -> int:
+        test.stage, test.sigma = 1, sigma
+        hold(sim, sigma)
+        return max_steps
 
     def steady(s: Simulation) -> bool:
         hold(s, sigma)
-        ok = all(abs(s.servo_force(b) / s.walls.servo_force[s.walls.body_index(b)] - 1.0)
-                 < tolerance for b in SERVOS)
+        ok = all(abs(s.servo_force(b) / s.servo_target(b) - 1.0) < tolerance for b in SERVOS)
         held.value = held.value + 1 if ok else 0
         return held.value >= checks
 
-    hold(sim, sigma)
-    if not sim.run(max_steps, until=steady):
-        raise NotConsolidated(f"the servos did not reach {sigma:g} Pa within {tolerance:g} in "
-                              f"{max_steps} steps; raise [biaxial] servo_max_speed")
+    def end(s: Simulation, reached: bool) -> None:
+        if not reached:
+            raise NotConsolidated(f"the servos did not reach {sigma:g} Pa within {tolerance:g} "
+                                  f"in {max_steps} steps; raise [biaxial] servo_max_speed")
+
+    return Stage(f"isotropic {sigma:g} Pa", begin, until=steady, end=end, state=(held,))
 
 
-def prepare(sim: Simulation) -> None:
-    sc, cfg = sim.sc, sim.sc.study
-    test = Test()
-    sim.observe = lambda s: observe(test, s)
-    settle(sim)
-    place_above(sim, "top", 0.5 * sc.disks.radius)
-    vmax = cfg.servo_max_speed.per_second(sim.dt0)
-    for body, axis in SERVOS.items():
-        sim.set_servo(body, axis, 0.0, vmax, cfg.servo_gain)
-    if cfg.axial_strain > 0.0:  # the isotropic test compresses in load(), breakage on
-        compress(sim, test)
-
-
-def compress(sim: Simulation, test: Test) -> None:
+def compress(sc: Scenario, test: Test) -> list[Stage]:
     """Isotropic compression: each of STRESS_LEVELS below sigma3 in turn, then sigma3."""
-    cfg = sim.sc.study
-    test.stage = 1
-    for sigma in [s for s in STRESS_LEVELS if s < cfg.confining_stress] + [cfg.confining_stress]:
-        reach(sim, test, sigma, cfg.tolerance)
+    cfg = sc.study
+    levels = [s for s in STRESS_LEVELS if s < cfg.confining_stress] + [cfg.confining_stress]
+    return [reach(test, sigma, cfg.tolerance) for sigma in levels]
 
 
-def load(sim: Simulation) -> None:
-    cfg = sim.sc.study
-    if cfg.axial_strain == 0.0:
-        test = Test()
-        sim.observe = lambda s: observe(test, s)
+def servos(sc: Scenario):
+    """The edit that puts the left, right and top walls under servo control (targets 0)."""
+    cfg = sc.study
+
+    def change(sim: Simulation) -> None:
         vmax = cfg.servo_max_speed.per_second(sim.dt0)
-        for body, axis in SERVOS.items():  # a resumed sample: the servos as prepare left them
+        for body, axis in SERVOS.items():
             sim.set_servo(body, axis, 0.0, vmax, cfg.servo_gain)
-        sim.snapshot()  # the state the twin starts from: the grading's reference
-        compress(sim, test)
-        return
+    return change
+
+
+def prepare(sc: Scenario) -> list[Stage]:
+    cfg = sc.study
+    test = Test()
+
+    def place(sim: Simulation) -> None:
+        place_above(sim, "top", 0.5 * sc.disks.radius)
+        servos(sc)(sim)
+
+    stages = [settle(sc), edit("servos", place)]
+    if cfg.axial_strain > 0.0:  # the isotropic test compresses in load(), breakage on
+        stages += compress(sc, test)
+    return observed(observe, test, stages)
+
+
+def load(sc: Scenario) -> list[Stage]:
+    cfg = sc.study
+    test = Test()
+    if cfg.axial_strain == 0.0:
+        def start(sim: Simulation) -> None:
+            servos(sc)(sim)  # a resumed sample: the servos as prepare left them
+            sim.snapshot()  # the state the twin starts from: the grading's reference
+
+        return observed(observe, test, [edit("servos", start), *compress(sc, test)])
     sigma3 = cfg.confining_stress
-    left, right, top = box_extent(sim)
-    test = Test(stage=2, sigma=sigma3, height0=top, area0=(right - left) * top)
-    sim.observe = lambda s: observe(test, s)
-    vmax = cfg.servo_max_speed.per_second(sim.dt0)
-    for body, axis in SERVOS.items():  # a resumed sample: the servos as prepare left them
-        sim.set_servo(body, axis, 0.0, vmax, cfg.servo_gain)
-    hold(sim, sigma3)
-    sim.release_servo("top")
-    speed = cfg.axial_speed.per_second(sim.dt0)
-    sim.move_body("top", 0.0, -speed)
-    sim.snapshot()
-    sim.begin_stage("axial loading",
-                    lambda s: (top - box_extent(s)[2]) / top / cfg.axial_strain)
+
+    def begin(sim: Simulation) -> int:
+        left, right, top = box_extent(sim)
+        test.stage, test.sigma, test.height0, test.area0 = 2, sigma3, top, (right - left) * top
+        servos(sc)(sim)  # a resumed sample: the servos as prepare left them
+        hold(sim, sigma3)
+        sim.release_servo("top")
+        speed = cfg.axial_speed.per_second(sim.dt0)
+        sim.move_body("top", 0.0, -speed)
+        sim.snapshot()
+        return travel_steps(cfg.axial_strain * top, speed, sim.dt0)
+
+    def strain(s: Simulation) -> float:
+        return (test.height0 - box_extent(s)[2]) / test.height0
 
     def done(s: Simulation) -> bool:
         hold(s, sigma3, ("left", "right"))
-        return (top - box_extent(s)[2]) / top >= cfg.axial_strain
+        return strain(s) >= cfg.axial_strain
 
-    steps = travel_steps(cfg.axial_strain * top, speed, sim.dt0)
-    sim.run(steps, until=done)
+    return observed(observe, test, [Stage("axial loading", begin, until=done,
+                                          fraction=lambda s: strain(s) / cfg.axial_strain)])
 
 
 # --- how the study is read ----------------------------------------------------------------

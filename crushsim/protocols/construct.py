@@ -12,13 +12,15 @@ table, or (while the twins' shared sample is made with breakage off) the crushab
 (``Simulation.strength_model``), or the [breakage] defaults when the scenario has none.
 """
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from crushsim.breakage import strengths
 from crushsim.assembly.packing import random_sample
 from crushsim.assembly.walls import open_box
 from crushsim.engine import Simulation
-from crushsim.study import Tally
+from crushsim.stages import Stage
 from crushsim.errors import PreparationFailure
 from crushsim.kernels.disks import THICKNESS, break_force, counted_contacts
 from crushsim.kernels.neighbours import distance_to_segments
@@ -41,13 +43,13 @@ def break_forces(sim: Simulation) -> np.ndarray:
     d = sim.disks
     n = d.n
     key = (n, sim.sorted_at, sim.n_broken, int(d.ids[:n].sum()))
-    cached = getattr(sim, "_break_forces", None)
+    cached = sim.derived.get("break_forces")
     if cached is not None and cached[0] == key:
         return cached[1]
     model = sim.strength_model or Breakage()
     sigma = strengths(model, sim.sc.run.seed, d.radius[:n], d.ids[:n])
     forces = np.where(d.crushable[:n] == 1, break_force(sigma, d.radius[:n]), np.inf)
-    sim._break_forces = (key, forces)
+    sim.derived["break_forces"] = (key, forces)
     return forces
 
 
@@ -67,34 +69,52 @@ def overloaded(sim: Simulation) -> int:
     return int(((d.pmax[:n] > break_forces(sim)) & (coord <= model.max_coordination)).sum())
 
 
-def compact(sim: Simulation, speed: float, until, width: float, check_every: int = 10) -> dict:
-    """Compact with a temporary top wall across ``width``: down at ``speed`` (m/s) until
-    ``until(sim)`` (checked every ``check_every`` steps), back up at the same speed until it
-    carries no force, then deleted. Returns the wall's travel down, its largest force and the
-    force ratio (``force_ratio``) it stopped at."""
-    sim.add_body(PLATEN, [(0.0, 0.0, width, 0.0)], sim.sc.walls.kn, sim.sc.walls.ks,
-                 sim.sc.walls.mu)
-    start = place_above(sim, PLATEN, 0.5 * sim.sc.disks.radius)
-    sim.move_body(PLATEN, 0.0, -speed)
-    sim.begin_stage("compaction")
-    peak = sim.keep("compaction_peak", Tally())
+@dataclass
+class Compaction:
+    """What the compaction stages measure and report (into ``sim.notes``, under ``prefix``)."""
 
-    def reached(s: Simulation) -> bool:
-        peak.value = max(peak.value, float(s.walls.body_force(PLATEN)[1]))
-        return until(s)
+    start: float = 0.0  # the wall's height when placed, m
+    speed: float = 0.0  # m/s
+    peak: float = 0.0  # its largest force, N
 
-    budget = travel_steps(start, speed, sim.dt0)
-    if not sim.run(budget, until=reached, check_every=check_every):
-        raise ConstructionError(
-            f"the compaction wall travelled the whole sample height ({start:.3g} m) without "
-            "reaching its stop condition; lower compact_to or compact_breaks")
-    bottom = float(sim.walls.segments(PLATEN)[0, 1])
-    ratio = force_ratio(sim)
-    sim.move_body(PLATEN, 0.0, speed)
-    sim.run(budget, until=lambda s: s.walls.body_force(PLATEN)[1] <= 0.0, check_every=10)
-    sim.remove_body(PLATEN)
-    return {"compaction_travel": start - bottom, "compaction_peak_force": peak.value,
-            "compaction_force_ratio": ratio}
+
+def compact(sc, until, width: float, check_every: int = 10, prefix: str = "") -> list[Stage]:
+    """Compaction by a temporary top wall across ``width``: down at ``[<study>] compact_speed``
+    until ``until(sim)`` (checked every ``check_every`` steps), back up at the same speed until
+    it carries no force, then deleted. Reports into ``sim.notes`` (names after ``prefix``) the
+    wall's travel down, its largest force and the force ratio (``force_ratio``) it stopped at."""
+    c = Compaction()
+
+    def place(sim: Simulation) -> int:
+        w = sim.sc.walls
+        sim.add_body(PLATEN, [(0.0, 0.0, width, 0.0)], w.kn, w.ks, w.mu)
+        c.start = place_above(sim, PLATEN, 0.5 * sim.sc.disks.radius)
+        c.speed = sc.study.compact_speed.per_second(sim.dt0)
+        sim.move_body(PLATEN, 0.0, -c.speed)
+        return travel_steps(c.start, c.speed, sim.dt0)
+
+    def reached(sim: Simulation) -> bool:
+        c.peak = max(c.peak, float(sim.walls.body_force(PLATEN)[1]))
+        return until(sim)
+
+    def stopped(sim: Simulation, finished: bool) -> None:
+        if not finished:
+            raise ConstructionError(
+                f"the compaction wall travelled the whole sample height ({c.start:.3g} m) "
+                "without reaching its stop condition; lower compact_to or compact_breaks")
+        bottom = float(sim.walls.segments(PLATEN)[0, 1])
+        sim.notes.update({f"{prefix}compaction_travel": c.start - bottom,
+                          f"{prefix}compaction_peak_force": c.peak,
+                          f"{prefix}compaction_force_ratio": force_ratio(sim)})
+
+    def lift(sim: Simulation) -> int:
+        sim.move_body(PLATEN, 0.0, c.speed)
+        return travel_steps(c.start, c.speed, sim.dt0)
+
+    return [Stage("compaction", place, until=reached, check_every=check_every, end=stopped,
+                  state=(c,)),
+            Stage("compaction: lift", lift, until=lambda s: s.walls.body_force(PLATEN)[1] <= 0.0,
+                  check_every=10, end=lambda s, _: s.remove_body(PLATEN), state=(c,))]
 
 
 def surface_height(sim: Simulation, x0: float, x1: float, bin_width: float | None = None) -> float:
@@ -164,6 +184,8 @@ def container(sc) -> tuple:
     return disks, walls
 
 
-def compact_to_force(sim: Simulation, speed: float, fraction: float) -> dict:
-    """``compact`` until the largest contact force is ``fraction`` of the break force."""
-    return compact(sim, speed, lambda s: force_ratio(s) >= fraction, sim.sc.box.width)
+def compact_to_force(sc, prefix: str = "") -> list[Stage]:
+    """``compact`` until the largest contact force is ``[<study>] compact_to`` of the break
+    force."""
+    return compact(sc, lambda s: force_ratio(s) >= sc.study.compact_to, sc.box.width,
+                   prefix=prefix)

@@ -34,6 +34,7 @@ from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.consolidate import consolidate
 from crushsim.protocols.platen import place_above
 from crushsim.protocols.settle import settle
+from crushsim.stages import Shear, Stage, observed
 from crushsim.scenario import Scenario, Speed, key
 from crushsim.protocols.readings import friction_figures, friction_headlines, friction_summary
 from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, register
@@ -107,36 +108,48 @@ def observe(box: Box, sim: Simulation) -> dict[str, float]:
     return row
 
 
-def prepare(sim: Simulation) -> None:
-    sc, cfg = sim.sc, sim.sc.study
+def prepare(sc: Scenario) -> list[Stage]:
+    cfg = sc.study
     box = Box(width=sc.box.width, split=cfg.split_over_height * sc.box.height)
-    sim.observe = lambda s: observe(box, s)
-    settle(sim)
-    surface = sim.disks.highest_point()
-    # a loose settled sample may stand above the box until the platen consolidates it (the
-    # lips, at the split, stay as they are)
-    sim.cut_body("upper", max(sc.box.height, surface + 2 * sc.disks.radius), above=box.split)
-    place_above(sim, "top", cfg.gap_over_radius * sc.disks.radius)
-    sim.set_servo("top", (0.0, -1.0), cfg.normal_force, cfg.servo_max_speed.per_second(sim.dt0),
-                  cfg.servo_gain)
-    consolidate(sim, "top", cfg.normal_force, cfg.tolerance)
+
+    def place(sim: Simulation) -> None:
+        surface = sim.disks.highest_point()
+        # a loose settled sample may stand above the box until the platen consolidates it (the
+        # lips, at the split, stay as they are)
+        sim.cut_body("upper", max(sc.box.height, surface + 2 * sc.disks.radius), above=box.split)
+        place_above(sim, "top", cfg.gap_over_radius * sc.disks.radius)
+        servo(sim)
+
+    def servo(sim: Simulation) -> None:
+        sim.set_servo("top", (0.0, -1.0), cfg.normal_force,
+                      cfg.servo_max_speed.per_second(sim.dt0), cfg.servo_gain)
+
+    stages = [settle(sc), consolidate("top", cfg.normal_force, cfg.tolerance, begin=place)]
+    return observed(observe, box, stages)
 
 
-def load(sim: Simulation) -> None:
-    sc, cfg, walls = sim.sc, sim.sc.study, sim.walls
+def load(sc: Scenario) -> list[Stage]:
+    cfg = sc.study
     box = Box(width=sc.box.width, split=cfg.split_over_height * sc.box.height, stage=1)
-    sim.observe = lambda s: observe(box, s)
-    sim.set_servo("top", (0.0, -1.0), cfg.normal_force, cfg.servo_max_speed.per_second(sim.dt0),
-                  cfg.servo_gain)
-    speed = cfg.shear_speed.per_second(sim.dt0)
-    for body in ("upper", "top"):
-        sim.move_body(body, vx=speed)
-    start = float(walls.disp[walls.body_index("upper"), 0])
-    sim.snapshot()
-    upper = walls.body_index("upper")
-    sim.begin_stage("shear", lambda s: (s.walls.disp[upper, 0] - start) / cfg.shear_distance)
-    steps = travel_steps(cfg.shear_distance, speed, sim.dt0)
-    sim.run(steps, until=lambda s: s.walls.disp[upper, 0] - start >= cfg.shear_distance)
+    shear = Shear()
+
+    def begin(sim: Simulation) -> int:
+        walls = sim.walls
+        sim.set_servo("top", (0.0, -1.0), cfg.normal_force,
+                      cfg.servo_max_speed.per_second(sim.dt0), cfg.servo_gain)
+        speed = cfg.shear_speed.per_second(sim.dt0)
+        for body in ("upper", "top"):
+            sim.move_body(body, vx=speed)
+        shear.start = float(walls.disp[walls.body_index("upper"), 0])
+        sim.snapshot()
+        return travel_steps(cfg.shear_distance, speed, sim.dt0)
+
+    def moved(s: Simulation) -> float:
+        return s.walls.disp[s.walls.body_index("upper"), 0] - shear.start
+
+    return observed(observe, box, [Stage(
+        "shear", begin, until=lambda s: moved(s) >= cfg.shear_distance,
+        fraction=lambda s: moved(s) / cfg.shear_distance, state=(shear,))])
 
 
 # --- how the study is read ----------------------------------------------------------------

@@ -25,6 +25,7 @@ from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.construct import (compact_to_force, container, embed, layer_report,
                                           surface_height)
 from crushsim.protocols.settle import settle
+from crushsim.stages import Shear, Stage, edit, observed
 from crushsim.scenario import Scenario, Speed, key
 from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, register
 from crushsim.measures import strength
@@ -83,40 +84,45 @@ def grid_colours(x: np.ndarray, y: np.ndarray, cell: float) -> np.ndarray:
     return 1 + (np.floor(x / cell).astype(np.int64) + np.floor(y / cell).astype(np.int64)) % 2
 
 
-def prepare(sim: Simulation) -> None:
-    sc, cfg = sim.sc, sim.sc.study
-    test = Loading(width=cfg.width)
-    sim.observe = lambda s: observe(test, s)
-    settle(sim)
-    sim.set_friction(0.0)
-    sim.notes.update(compact_to_force(sim, cfg.compact_speed.per_second(sim.dt0), cfg.compact_to))
-    sim.notes.update(layer_report(sim, sc.box.width, sc.gravity.g if sc.gravity else 0.0))
-    middle = 0.5 * sc.box.width
-    surface = surface_height(sim, middle - cfg.width, middle + cfg.width)
-    base = surface - cfg.embedment
-    segments = rectangle(middle - 0.5 * cfg.width, base, middle + 0.5 * cfg.width,
-                         base + cfg.height)
-    sim.notes["embedding_deleted"] = embed(sim, FOOTING, segments)
-    sim.notes["footing_base"] = base
-    sim.set_friction(sc.disks.mu)
-    settle(sim)
+def prepare(sc: Scenario) -> list[Stage]:
+    cfg = sc.study
+
+    def embed_footing(sim: Simulation) -> None:
+        sim.notes.update(layer_report(sim, sc.box.width, sc.gravity.g if sc.gravity else 0.0))
+        middle = 0.5 * sc.box.width
+        surface = surface_height(sim, middle - cfg.width, middle + cfg.width)
+        base = surface - cfg.embedment
+        segments = rectangle(middle - 0.5 * cfg.width, base, middle + 0.5 * cfg.width,
+                             base + cfg.height)
+        sim.notes["embedding_deleted"] = embed(sim, FOOTING, segments)
+        sim.notes["footing_base"] = base
+        sim.set_friction(sc.disks.mu)
+
+    stages = [settle(sc), edit("frictionless", lambda s: s.set_friction(0.0)),
+              *compact_to_force(sc), edit("embed the footing", embed_footing), settle(sc)]
+    return observed(observe, Loading(width=cfg.width), stages)
 
 
-def load(sim: Simulation) -> None:
-    cfg = sim.sc.study
-    test = Loading(width=cfg.width, stage=1)
-    sim.observe = lambda s: observe(test, s)
-    d = sim.disks
-    sim.mark(grid_colours(d.pos[: d.n, 0], d.pos[: d.n, 1], cfg.grid))
-    w = sim.walls
-    b = w.body_index(FOOTING)
-    start = float(w.disp[b, 1])
-    speed = cfg.speed.per_second(sim.dt0)
-    w.vel[b] = (0.0, -speed)
-    sim.snapshot()
-    sim.begin_stage("loading", lambda s: (start - s.walls.disp[b, 1]) / cfg.settlement)
-    steps = travel_steps(cfg.settlement, speed, sim.dt0)
-    sim.run(steps, until=lambda s: start - s.walls.disp[b, 1] >= cfg.settlement)
+def load(sc: Scenario) -> list[Stage]:
+    cfg = sc.study
+    push = Shear(distance=cfg.settlement)
+
+    def begin(sim: Simulation) -> int:
+        d = sim.disks
+        sim.mark(grid_colours(d.pos[: d.n, 0], d.pos[: d.n, 1], cfg.grid))
+        b = sim.walls.body_index(FOOTING)
+        push.start = float(sim.walls.disp[b, 1])
+        speed = cfg.speed.per_second(sim.dt0)
+        sim.move_body(FOOTING, 0.0, -speed)
+        sim.snapshot()
+        return travel_steps(cfg.settlement, speed, sim.dt0)
+
+    def settled(s: Simulation) -> float:
+        return push.start - s.walls.disp[s.walls.body_index(FOOTING), 1]
+
+    return observed(observe, Loading(width=cfg.width, stage=1), [Stage(
+        "loading", begin, until=lambda s: settled(s) >= cfg.settlement,
+        fraction=lambda s: settled(s) / cfg.settlement, state=(push,))])
 
 
 # --- how the study is read ----------------------------------------------------------------

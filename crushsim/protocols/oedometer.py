@@ -27,6 +27,7 @@ from crushsim.protocols.settle import settle
 from crushsim.measures import strength
 from crushsim.protocols.readings import first_break_steps
 from crushsim.scenario import Scenario, Speed, key
+from crushsim.stages import Stage, edit, observed
 from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, register
 from crushsim.state import make_disks, make_walls
 
@@ -93,40 +94,43 @@ def observe(test: Oedometer, sim: Simulation) -> dict[str, float]:
     return row
 
 
-def prepare(sim: Simulation) -> None:
-    sc = sim.sc
-    test = Oedometer(width=sc.box.width)
-    sim.observe = lambda s: observe(test, s)
-    settle(sim)
-    surface = sim.disks.highest_point()
-    # the sides were as tall as the generation region: cut them to the box, or just above a
-    # loose sample that stands higher until the platen compresses it
-    for side in ("left", "right"):
-        sim.cut_body(side, max(sc.box.height, surface + 2 * sc.disks.radius))
+def prepare(sc: Scenario) -> list[Stage]:
+    def cut_sides(sim: Simulation) -> None:
+        # the sides were as tall as the generation region: cut them to the box, or just above
+        # a loose sample that stands higher until the platen compresses it
+        surface = sim.disks.highest_point()
+        for side in ("left", "right"):
+            sim.cut_body(side, max(sc.box.height, surface + 2 * sc.disks.radius))
+
+    return observed(observe, Oedometer(width=sc.box.width),
+                    [settle(sc), edit("cut the side walls", cut_sides)])
 
 
-def load(sim: Simulation) -> None:
-    sc, cfg = sim.sc, sim.sc.study
-    place_at = place_above(sim, "top", cfg.gap_over_radius * sc.disks.radius)
-    speed = cfg.wall_speed.per_second(sim.dt0)
-    sim.move_body("top", 0.0, -speed)
-    test = Oedometer(width=sc.box.width, stage=1, height0=place_at, strain_rate=speed / place_at)
-    sim.observe = lambda s: observe(test, s)
-    sim.snapshot()
-    sim.begin_stage("compression", lambda s: max(
-        s.walls.body_force("top")[1] / cfg.stop_force if cfg.stop_force else 0.0,
-        (place_at - s.walls.segments("top")[0, 1]) / place_at / cfg.stop_strain
-        if cfg.stop_strain else 0.0))
+def load(sc: Scenario) -> list[Stage]:
+    cfg = sc.study
+    test = Oedometer(width=sc.box.width, stage=1)
+
+    def begin(sim: Simulation) -> int:
+        test.height0 = place_above(sim, "top", cfg.gap_over_radius * sc.disks.radius)
+        speed = cfg.wall_speed.per_second(sim.dt0)
+        test.strain_rate = speed / test.height0
+        sim.move_body("top", 0.0, -speed)
+        sim.snapshot()
+        # at most the steps to travel the stop strain (or 90 % of the height) at dt0, with
+        # room for breakage to shrink dt (budget.DT_ROOM); the stop condition ends it sooner
+        return travel_steps((cfg.stop_strain or 0.9) * test.height0, speed, sim.dt0)
 
     def done(s: Simulation) -> bool:
         row = observe(test, s)
         return ((cfg.stop_force is not None and row["top_force"] >= cfg.stop_force)
                 or (cfg.stop_strain is not None and row["strain"] >= cfg.stop_strain))
 
-    # at most the steps to travel the stop strain (or 90 % of the height) at dt0, with room
-    # for breakage to shrink dt (budget.DT_ROOM); `done` ends it much sooner
-    travel = (cfg.stop_strain or 0.9) * place_at
-    sim.run(travel_steps(travel, speed, sim.dt0), until=done)
+    def fraction(s: Simulation) -> float:
+        return max(s.walls.body_force("top")[1] / cfg.stop_force if cfg.stop_force else 0.0,
+                   (test.height0 - s.walls.segments("top")[0, 1]) / test.height0
+                   / cfg.stop_strain if cfg.stop_strain else 0.0)
+
+    return observed(observe, test, [Stage("compression", begin, until=done, fraction=fraction)])
 
 
 # --- how the study is read ----------------------------------------------------------------

@@ -30,6 +30,7 @@ from crushsim.engine import Simulation
 from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.construct import compact, container, layer_report, overloaded
 from crushsim.protocols.settle import settle
+from crushsim.stages import Stage, edit, observed
 from crushsim.scenario import Scenario, Speed, key
 from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, register
 
@@ -81,6 +82,8 @@ class Passes:
     stage: int = 0
     current: int = 0
     surface0: float = np.nan
+    broken0: int = 0  # breaks before the current pass
+    step0: int = 0  # the step it began at
 
 
 def build(sc: Scenario) -> tuple:
@@ -119,25 +122,26 @@ def observe(test: Passes, sim: Simulation) -> dict[str, float]:
     return row
 
 
-def prepare(sim: Simulation) -> None:
-    sc, cfg = sim.sc, sim.sc.study
-    test = Passes(top_row=np.zeros(0, np.int64))
-    sim.observe = lambda s: observe(test, s)
-    settle(sim)
-    sim.notes.update(compact(sim, cfg.compact_speed.per_second(sim.dt0),
-                             lambda s: overloaded(s) >= cfg.compact_breaks, sc.box.width))
-    settle(sim)
-    sim.notes.update(layer_report(sim, sc.box.width, sc.gravity.g if sc.gravity else 0.0))
-    sim.notes["base_surface"] = sim.notes["layer_thickness"]
-    r = cfg.asphalt_radius
-    x, y, rows = hexagonal_layer(sc.box.width, r, cfg.asphalt_rows,
-                                 sim.disks.highest_point() + r + 0.1 * r)
-    d = sc.disks
-    ids = sim.add_disks(x, y, np.full(len(x), r), d.density, d.kn, d.ks, d.mu, crushable=False)
-    sim.notes["n_asphalt"] = len(ids)
-    sim.notes["n_bonds"] = sim.bond(ids, cfg.bond_normal, cfg.bond_shear, BOND_GAP * r)
-    sim.notes["asphalt_top_row_first_id"] = int(ids[rows == rows.max()][0])
-    settle(sim)
+def prepare(sc: Scenario) -> list[Stage]:
+    cfg = sc.study
+
+    def lay_asphalt(sim: Simulation) -> None:
+        sim.notes.update(layer_report(sim, sc.box.width, sc.gravity.g if sc.gravity else 0.0))
+        sim.notes["base_surface"] = sim.notes["layer_thickness"]
+        r = cfg.asphalt_radius
+        x, y, rows = hexagonal_layer(sc.box.width, r, cfg.asphalt_rows,
+                                     sim.disks.highest_point() + r + 0.1 * r)
+        d = sc.disks
+        ids = sim.add_disks(x, y, np.full(len(x), r), d.density, d.kn, d.ks, d.mu,
+                            crushable=False)
+        sim.notes["n_asphalt"] = len(ids)
+        sim.notes["n_bonds"] = sim.bond(ids, cfg.bond_normal, cfg.bond_shear, BOND_GAP * r)
+        sim.notes["asphalt_top_row_first_id"] = int(ids[rows == rows.max()][0])
+
+    stages = [settle(sc), *compact(sc, lambda s: overloaded(s) >= cfg.compact_breaks,
+                                   sc.box.width),
+              settle(sc), edit("lay the asphalt", lay_asphalt), settle(sc)]
+    return observed(observe, Passes(top_row=np.zeros(0, np.int64)), stages)
 
 
 def place_wheel(sim: Simulation, test: Passes) -> None:
@@ -152,53 +156,70 @@ def place_wheel(sim: Simulation, test: Passes) -> None:
     sim.place_disk(rows_of(sim, [test.wheel])[0], x, y)
 
 
-def wheel_pass(sim: Simulation, test: Passes, force: float) -> dict:
-    """One pass at ``force``: place, ramp the force up with the wheel held, roll to the right."""
-    cfg, width = sim.sc.study, sim.sc.box.width
-    place_wheel(sim, test)
-    broken0, step0 = sim.n_broken, sim.step
+def wheel_pass(sc: Scenario, test: Passes, p: int, force: float) -> list[Stage]:
+    """Pass ``p`` at ``force``: place the wheel, ramp the force up in RAMP_CHUNKS steps with the
+    wheel held, roll it to the right; then one events/passes row and a snapshot."""
+    cfg, width = sc.study, sc.box.width
     chunk = max(cfg.ramp_steps // RAMP_CHUNKS, 1)
-    for k in range(1, RAMP_CHUNKS + 1):
-        sim.drive_disk(test.wheel, (0.0, -force * k / RAMP_CHUNKS), 0.0)
-        sim.run(chunk)
-    speed = cfg.wheel_speed.per_second(sim.dt0)
-    sim.drive_disk(test.wheel, (0.0, -force), speed)
     end = width - cfg.wheel_margin - cfg.wheel_radius
-    steps = travel_steps(end - cfg.wheel_margin, speed, sim.dt0)
-    sim.run(steps, until=lambda s: s.disks.pos[rows_of(s, [test.wheel])[0], 0] >= end,
-            check_every=50)
-    d = sim.disks
-    new = (d.born[: d.n] >= step0) & (d.generation[: d.n] > 0)  # fragments made in this pass
-    depth = float(np.mean(sim.notes["base_surface"] - d.pos[: d.n, 1][new])) if new.any() else np.nan
-    top = rows_of(sim, test.top_row)
-    return {"pass": test.current, "force": force, "step": step0,
-            "n_broken": sim.n_broken - broken0,
+
+    def ramp(k: int):
+        def begin(sim: Simulation) -> int:
+            if k == 1:
+                test.current = p
+                place_wheel(sim, test)
+                test.broken0, test.step0 = sim.n_broken, sim.step
+            sim.drive_disk(test.wheel, (0.0, -force * k / RAMP_CHUNKS), 0.0)
+            return chunk
+        return begin
+
+    def roll(sim: Simulation) -> int:
+        speed = cfg.wheel_speed.per_second(sim.dt0)
+        sim.drive_disk(test.wheel, (0.0, -force), speed)
+        return travel_steps(end - cfg.wheel_margin, speed, sim.dt0)
+
+    def rolled(sim: Simulation, _) -> None:
+        d = sim.disks
+        new = (d.born[: d.n] >= test.step0) & (d.generation[: d.n] > 0)  # this pass's fragments
+        depth = (float(np.mean(sim.notes["base_surface"] - d.pos[: d.n, 1][new])) if new.any()
+                 else np.nan)
+        top = rows_of(sim, test.top_row)
+        sim.write_events("events/passes", {
+            "pass": test.current, "force": force, "step": test.step0,
+            "n_broken": sim.n_broken - test.broken0,
             "surface_settlement": test.surface0 - float(sim.disks.pos[top, 1].mean()),
-            "break_depth": depth}
-
-
-def load(sim: Simulation) -> None:
-    sc, cfg = sim.sc, sim.sc.study
-    d = sim.disks
-    first_top = int(sim.notes["asphalt_top_row_first_id"])
-    per_row = int(np.floor(sc.box.width / (2.0 * cfg.asphalt_radius) + 1e-9))
-    top_ids = np.arange(first_top, first_top + per_row - ((cfg.asphalt_rows - 1) % 2))
-    test = Passes(top_row=top_ids, stage=1)
-    top = rows_of(sim, top_ids)
-    test.surface0 = float(d.pos[top, 1].mean())
-    test.wheel = int(sim.add_disks([cfg.wheel_margin + cfg.wheel_radius], [sim.disks.highest_point()
-                                    + 2 * cfg.wheel_radius], [cfg.wheel_radius],
-                                   cfg.wheel_density, cfg.wheel_kn, cfg.wheel_ks, cfg.wheel_mu,
-                                   crushable=False)[0])
-    sim.observe = lambda s: observe(test, s)
-    sim.snapshot()
-    sim.begin_stage("wheel passes", lambda s: test.current / (cfg.passes + 1))
-    for p in range(cfg.passes + 1):
-        test.current = p
-        row = wheel_pass(sim, test, cfg.seating_force if p == 0 else cfg.wheel_force)
-        sim.write_events("events/passes", row)
+            "break_depth": depth})
         sim.snapshot()
-    sim.stop_drive()
+
+    def progress(s: Simulation) -> float:
+        return test.current / (cfg.passes + 1)
+
+    return [*(Stage(f"wheel pass {p}: ramp", ramp(k), fraction=progress)
+              for k in range(1, RAMP_CHUNKS + 1)),
+            Stage(f"wheel pass {p}", roll, check_every=50, fraction=progress, end=rolled,
+                  until=lambda s: s.disks.pos[rows_of(s, [test.wheel])[0], 0] >= end)]
+
+
+def load(sc: Scenario) -> list[Stage]:
+    cfg = sc.study
+    test = Passes(top_row=np.zeros(0, np.int64), stage=1)
+
+    def wheel_on(sim: Simulation) -> None:
+        first_top = int(sim.notes["asphalt_top_row_first_id"])
+        per_row = int(np.floor(sc.box.width / (2.0 * cfg.asphalt_radius) + 1e-9))
+        test.top_row = np.arange(first_top, first_top + per_row - ((cfg.asphalt_rows - 1) % 2))
+        test.surface0 = float(sim.disks.pos[rows_of(sim, test.top_row), 1].mean())
+        test.wheel = int(sim.add_disks(
+            [cfg.wheel_margin + cfg.wheel_radius], [sim.disks.highest_point()
+                                                    + 2 * cfg.wheel_radius],
+            [cfg.wheel_radius], cfg.wheel_density, cfg.wheel_kn, cfg.wheel_ks, cfg.wheel_mu,
+            crushable=False)[0])
+        sim.snapshot()
+
+    stages = [edit("the wheel", wheel_on)]
+    for p in range(cfg.passes + 1):
+        stages += wheel_pass(sc, test, p, cfg.seating_force if p == 0 else cfg.wheel_force)
+    return observed(observe, test, stages)
 
 
 # --- how the study is read ----------------------------------------------------------------

@@ -25,6 +25,7 @@ from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.construct import (compact_to_force, container, layer_report,
                                           surface_height)
 from crushsim.protocols.settle import settle
+from crushsim.stages import Stage, edit, observed
 from crushsim.scenario import Scenario, Speed, key
 from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, register
 
@@ -85,43 +86,43 @@ def observe(test: Driving, sim: Simulation) -> dict[str, float]:
     return row
 
 
-def prepare(sim: Simulation) -> None:
-    sc, cfg = sim.sc, sim.sc.study
-    test = Driving()
-    sim.observe = lambda s: observe(test, s)
-    settle(sim)
-    speed = cfg.compact_speed.per_second(sim.dt0)
-    first = compact_to_force(sim, speed, cfg.compact_to)
-    sim.set_friction(0.0)
-    second = compact_to_force(sim, speed, cfg.compact_to)
-    sim.set_friction(sc.disks.mu)
-    settle(sim)
-    sim.notes.update({f"first_{k}": v for k, v in first.items()})
-    sim.notes.update({f"second_{k}": v for k, v in second.items()})
-    sim.notes.update(layer_report(sim, sc.box.width, sc.gravity.g if sc.gravity else 0.0))
+def prepare(sc: Scenario) -> list[Stage]:
+    def report(sim: Simulation) -> None:
+        sim.notes.update(layer_report(sim, sc.box.width, sc.gravity.g if sc.gravity else 0.0))
+
+    stages = [settle(sc), *compact_to_force(sc, "first_"),
+              edit("frictionless", lambda s: s.set_friction(0.0)),
+              *compact_to_force(sc, "second_"),
+              edit("friction back", lambda s: s.set_friction(sc.disks.mu)),
+              settle(sc), edit("layer report", report)]
+    return observed(observe, Driving(), stages)
 
 
-def load(sim: Simulation) -> None:
-    sc, cfg = sim.sc, sim.sc.study
-    middle = 0.5 * sc.box.width
-    half = 0.5 * cfg.width
-    surface = surface_height(sim, middle - 4 * cfg.width, middle + 4 * cfg.width)
-    d = sim.disks
-    under = np.abs(d.pos[: d.n, 0] - middle) < half + d.radius[: d.n]
-    tip0 = float((d.pos[: d.n, 1] + d.radius[: d.n])[under].max()) + 0.5 * sc.disks.radius
-    length = (tip0 - surface) + cfg.penetration + 0.1 * sc.box.height + half
-    sim.add_body(PILE, pile_segments(middle, tip0, cfg.width, cfg.tip_angle, length),
-                 sc.walls.kn, sc.walls.ks, sc.walls.mu)
-    test = Driving(stage=1, surface=surface, tip0=tip0)
-    sim.observe = lambda s: observe(test, s)
-    speed = cfg.speed.per_second(sim.dt0)
-    sim.move_body(PILE, 0.0, -speed)
-    sim.snapshot()
-    sim.begin_stage("driving", lambda s: (tip0 - s.walls.segments(PILE)[0, 1]) /
-                    (tip0 - surface + cfg.penetration))
-    travel = tip0 - surface + cfg.penetration
-    steps = travel_steps(travel, speed, sim.dt0)
-    sim.run(steps, until=lambda s: surface - s.walls.segments(PILE)[0, 1] >= cfg.penetration)
+def load(sc: Scenario) -> list[Stage]:
+    cfg = sc.study
+    test = Driving(stage=1)
+
+    def begin(sim: Simulation) -> int:
+        middle = 0.5 * sc.box.width
+        half = 0.5 * cfg.width
+        test.surface = surface_height(sim, middle - 4 * cfg.width, middle + 4 * cfg.width)
+        d = sim.disks
+        under = np.abs(d.pos[: d.n, 0] - middle) < half + d.radius[: d.n]
+        test.tip0 = float((d.pos[: d.n, 1] + d.radius[: d.n])[under].max()) + 0.5 * sc.disks.radius
+        length = (test.tip0 - test.surface) + cfg.penetration + 0.1 * sc.box.height + half
+        sim.add_body(PILE, pile_segments(middle, test.tip0, cfg.width, cfg.tip_angle, length),
+                     sc.walls.kn, sc.walls.ks, sc.walls.mu)
+        speed = cfg.speed.per_second(sim.dt0)
+        sim.move_body(PILE, 0.0, -speed)
+        sim.snapshot()
+        return travel_steps(test.tip0 - test.surface + cfg.penetration, speed, sim.dt0)
+
+    def tip(s: Simulation) -> float:
+        return float(s.walls.segments(PILE)[0, 1])
+
+    return observed(observe, test, [Stage(
+        "driving", begin, until=lambda s: test.surface - tip(s) >= cfg.penetration,
+        fraction=lambda s: (test.tip0 - tip(s)) / (test.tip0 - test.surface + cfg.penetration))])
 
 
 # --- how the study is read ----------------------------------------------------------------

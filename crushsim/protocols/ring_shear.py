@@ -34,6 +34,7 @@ from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.consolidate import consolidate
 from crushsim.protocols.platen import place_above
 from crushsim.protocols.settle import settle
+from crushsim.stages import Shear, Stage, edit, observed
 from crushsim.scenario import Scenario, ScenarioError, Speed, key, periodic_needed
 from crushsim.protocols.readings import friction_figures, friction_headlines, friction_summary
 from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, register
@@ -119,39 +120,48 @@ def observe(strip: Strip, sim: Simulation) -> dict[str, float]:
             "fractal_dimension": dim}
 
 
-def prepare(sim: Simulation) -> None:
-    sc, cfg = sim.sc, sim.sc.study
-    strip = Strip(width=sc.box.width)
-    sim.observe = lambda s: observe(strip, s)
-    settle(sim)
-    place_above(sim, "top", 0.5 * sc.disks.radius)
-    sim.set_servo("top", (0.0, -1.0), cfg.normal_force, cfg.servo_max_speed.per_second(sim.dt0),
-                  cfg.servo_gain)
-    consolidate(sim, "top", cfg.normal_force, cfg.tolerance)
+def prepare(sc: Scenario) -> list[Stage]:
+    cfg = sc.study
+
+    def place(sim: Simulation) -> None:
+        place_above(sim, "top", 0.5 * sc.disks.radius)
+        sim.set_servo("top", (0.0, -1.0), cfg.normal_force,
+                      cfg.servo_max_speed.per_second(sim.dt0), cfg.servo_gain)
+
+    stages = [settle(sc), consolidate("top", cfg.normal_force, cfg.tolerance, begin=place)]
+    return observed(observe, Strip(width=sc.box.width), stages)
 
 
-def load(sim: Simulation) -> None:
-    sc, cfg, walls = sim.sc, sim.sc.study, sim.walls
+def load(sc: Scenario) -> list[Stage]:
+    cfg = sc.study
     strip = Strip(width=sc.box.width, stage=1)
-    sim.observe = lambda s: observe(strip, s)
+    shear = Shear()
     target = cfg.raise_to or cfg.normal_force
-    sim.set_servo("top", (0.0, -1.0), target, cfg.servo_max_speed.per_second(sim.dt0),
-                  cfg.servo_gain)
-    if cfg.raise_to is not None:
-        consolidate(sim, "top", target, cfg.tolerance)
-    d = sim.disks
-    middle = 0.5 * sc.box.width
-    half = 0.5 * cfg.strip_over_radius * sc.disks.radius
-    sim.mark(np.abs(d.pos[: d.n, 0] - middle) < half)
-    strip.stage = 2
-    speed = cfg.shear_speed.per_second(sim.dt0)
-    top = walls.body_index("top")
-    sim.move_body("top", vx=speed)
-    start = float(walls.disp[top, 0])
-    sim.snapshot()
-    sim.begin_stage("shear", lambda s: (s.walls.disp[top, 0] - start) / cfg.shear_distance)
-    steps = travel_steps(cfg.shear_distance, speed, sim.dt0)
-    sim.run(steps, until=lambda s: s.walls.disp[top, 0] - start >= cfg.shear_distance)
+
+    def servo(sim: Simulation) -> None:
+        sim.set_servo("top", (0.0, -1.0), target, cfg.servo_max_speed.per_second(sim.dt0),
+                      cfg.servo_gain)
+
+    def begin(sim: Simulation) -> int:
+        d, walls = sim.disks, sim.walls
+        middle = 0.5 * sc.box.width
+        half = 0.5 * cfg.strip_over_radius * sc.disks.radius
+        sim.mark(np.abs(d.pos[: d.n, 0] - middle) < half)
+        strip.stage = 2
+        speed = cfg.shear_speed.per_second(sim.dt0)
+        sim.move_body("top", vx=speed)
+        shear.start = float(walls.disp[walls.body_index("top"), 0])
+        sim.snapshot()
+        return travel_steps(cfg.shear_distance, speed, sim.dt0)
+
+    def moved(s: Simulation) -> float:
+        return s.walls.disp[s.walls.body_index("top"), 0] - shear.start
+
+    stages = [consolidate("top", target, cfg.tolerance, begin=servo) if cfg.raise_to is not None
+              else edit("servo", servo),
+              Stage("shear", begin, until=lambda s: moved(s) >= cfg.shear_distance,
+                    fraction=lambda s: moved(s) / cfg.shear_distance, state=(shear,))]
+    return observed(observe, strip, stages)
 
 
 # --- how the study is read ----------------------------------------------------------------

@@ -7,8 +7,8 @@ catch a creeping pile in a quiet moment). With no contact at all the ratio is in
 """
 
 from crushsim.engine import Simulation
-from crushsim.study import Tally
 from crushsim.errors import PreparationFailure
+from crushsim.stages import Stage, Tally
 
 
 class NotSettled(PreparationFailure):
@@ -18,21 +18,21 @@ class NotSettled(PreparationFailure):
 QUIET_CHECKS = 3
 
 
-def settle(sim: Simulation) -> int:
-    """Run until quiescent; returns the number of steps taken."""
-    cfg = sim.sc.settle
-    sim.begin_stage("settle")
-    start = sim.step
-    streak = sim.keep("settle", Tally())
+def settle(sc) -> Stage:
+    """The stage that runs until the sample is quiescent."""
+    cfg = sc.settle
+    streak = Tally()
 
     def quiet_now(s: Simulation) -> bool:
         streak.value = streak.value + 1 if s.unbalanced_ratio() < cfg.ratio else 0
         return streak.value >= QUIET_CHECKS
 
-    quiet = sim.run(cfg.max_steps, until=quiet_now, check_every=cfg.check_every)
-    if not quiet:
-        raise NotSettled(
-            f"the sample did not settle in [settle] max_steps = {cfg.max_steps} steps (unbalanced "
-            f"force ratio {sim.unbalanced_ratio():.3g} > [settle] ratio = {cfg.ratio:g}); raise "
-            "max_steps or ratio, or add a [damping] table")
-    return sim.step - start
+    def end(s: Simulation, quiet: bool) -> None:
+        if not quiet:
+            raise NotSettled(
+                f"the sample did not settle in [settle] max_steps = {cfg.max_steps} steps "
+                f"(unbalanced force ratio {s.unbalanced_ratio():.3g} > [settle] ratio = "
+                f"{cfg.ratio:g}); raise max_steps or ratio, or add a [damping] table")
+
+    return Stage("settle", lambda s: cfg.max_steps, until=quiet_now,
+                 check_every=cfg.check_every, end=end, state=(streak,))

@@ -39,6 +39,7 @@ from crushsim.protocols.consolidate import consolidate
 from crushsim.protocols.platen import place_above
 from crushsim.protocols.readings import friction_figures, friction_headlines, friction_summary
 from crushsim.protocols.settle import settle
+from crushsim.stages import Shear, Stage, observed
 from crushsim.scenario import Scenario, Speed, key, periodic_needed
 from crushsim.state import make_disks, make_walls
 from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, register
@@ -121,35 +122,43 @@ def observe(layer: Layer, sim: Simulation) -> dict[str, float]:
             "porosity": float(geometry.porosity(solid, layer.width * (top_y - bottom_y)))}
 
 
-def prepare(sim: Simulation) -> None:
-    sc, cfg = sim.sc, sim.sc.study
-    layer = Layer(width=sc.box.width)
-    sim.observe = lambda s: observe(layer, s)
-    settle(sim)
-    place_above(sim, "top", 0.5 * sc.disks.radius)
+def prepare(sc: Scenario) -> list[Stage]:
+    cfg = sc.study
     force = cfg.normal_stress * sc.box.width
-    sim.set_servo("top", (0.0, -1.0), force, cfg.servo_max_speed.per_second(sim.dt0),
-                  cfg.servo_gain)
-    consolidate(sim, "top", force, cfg.tolerance)
+
+    def place(sim: Simulation) -> None:
+        place_above(sim, "top", 0.5 * sc.disks.radius)
+        sim.set_servo("top", (0.0, -1.0), force, cfg.servo_max_speed.per_second(sim.dt0),
+                      cfg.servo_gain)
+
+    stages = [settle(sc), consolidate("top", force, cfg.tolerance, begin=place)]
+    return observed(observe, Layer(width=sc.box.width), stages)
 
 
-def load(sim: Simulation) -> None:
-    sc, cfg, walls = sim.sc, sim.sc.study, sim.walls
+def load(sc: Scenario) -> list[Stage]:
+    cfg = sc.study
     force = cfg.normal_stress * sc.box.width
-    sim.set_servo("top", (0.0, -1.0), force, cfg.servo_max_speed.per_second(sim.dt0),
-                  cfg.servo_gain)
-    top = walls.body_index("top")
-    start = float(walls.disp[top, 0])
-    layer = Layer(width=sc.box.width, stage=1,
-                  height0=base(walls, "top") - base(walls, "bottom"))
-    sim.observe = lambda s: observe(layer, s)
-    distance = cfg.shear_strain * layer.height0
-    speed = cfg.shear_speed.per_second(sim.dt0)
-    sim.move_body("top", vx=speed)
-    sim.snapshot()
-    sim.begin_stage("shear", lambda s: (s.walls.disp[top, 0] - start) / distance)
-    sim.run(travel_steps(distance, speed, sim.dt0),
-            until=lambda s: s.walls.disp[top, 0] - start >= distance)
+    layer = Layer(width=sc.box.width, stage=1)
+    shear = Shear()
+
+    def begin(sim: Simulation) -> int:
+        walls = sim.walls
+        sim.set_servo("top", (0.0, -1.0), force, cfg.servo_max_speed.per_second(sim.dt0),
+                      cfg.servo_gain)
+        shear.start = float(walls.disp[walls.body_index("top"), 0])
+        layer.height0 = base(walls, "top") - base(walls, "bottom")
+        shear.distance = cfg.shear_strain * layer.height0
+        speed = cfg.shear_speed.per_second(sim.dt0)
+        sim.move_body("top", vx=speed)
+        sim.snapshot()
+        return travel_steps(shear.distance, speed, sim.dt0)
+
+    def moved(s: Simulation) -> float:
+        return s.walls.disp[s.walls.body_index("top"), 0] - shear.start
+
+    return observed(observe, layer, [Stage(
+        "shear", begin, until=lambda s: moved(s) >= shear.distance,
+        fraction=lambda s: moved(s) / shear.distance, state=(shear,))])
 
 
 # --- how the study is read ----------------------------------------------------------------

@@ -112,7 +112,7 @@ def test_disk_on_incline_rolls_or_slides(angle, mu):
 def test_bottom_wall_carries_the_weight_with_frictionless_walls():
     sim = disks_in_box(40, 0.04, 0.1, mu=0.5, wall_mu=0.0,
                        extra="[gravity]\n\n[damping]\n\n[settle]\nratio = 1e-4\ncheck_every = 500")
-    settle(sim)
+    sim.run_stages([settle(sim.sc)])
     sim.run(2000)  # forces at the last step are those of the settled state
     weight = float(sim.disks.mass[: sim.disks.n].sum()) * sim.sc.gravity.g
     bottom = -sim.walls.body_force("bottom")[1]

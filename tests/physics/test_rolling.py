@@ -110,6 +110,6 @@ def test_rolling_resistance_settles_a_sample_on_fewer_contacts():
     results = {}
     for name, extra in (("none", ""), ("spring", '\n\n[contact]\nrolling = "spring"\nrolling_friction = 0.3')):
         sim = disks_in_box(100, 0.06, 0.15, extra="[gravity]\n\n[damping]" + extra)
-        settle(sim)
+        sim.run_stages([settle(sim.sc)])
         results[name] = sim.coordination()
     assert results["spring"] < results["none"]

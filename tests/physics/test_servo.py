@@ -11,7 +11,7 @@ def servo_bed(extra=""):
     sim = disks_in_box(40, 0.04, 0.08, seed=5, mu=0.5, wall_mu=0.0, extra=(
         "[gravity]\n\n[damping]\n\n[settle]\nratio = 1e-3\ncheck_every = 500\n\n[breakage]"
         + extra))
-    settle(sim)
+    sim.run_stages([settle(sim.sc)])
     top = sim.walls.body_index("top")
     surface = float((sim.disks.pos[: sim.disks.n, 1] + sim.disks.radius[: sim.disks.n]).max())
     sim.walls.translate_body("top", 0.0, surface + 0.001 - sim.walls.seg[sim.walls.body == top][0, 1])

@@ -35,7 +35,7 @@ def test_shear_history_survives_forced_rebuilds():
     def settled():
         sim = disks_in_box(30, 0.04, 0.06, seed=2, mu=0.5, wall_mu=0.5,
                            extra="[gravity]\n\n[damping]\n\n[settle]\nratio = 1e-2")
-        settle(sim)
+        sim.run_stages([settle(sim.sc)])
         top = sim.walls.body_index("top")
         sim.walls.vel[top] = (0.002, -0.002)  # shear and press the lid a little
         return sim

@@ -85,11 +85,14 @@ def test_a_run_killed_by_an_unexpected_error_is_recorded_as_failed_not_completed
 
     from crushsim.output.hdf5 import read_attrs
     from crushsim.runner import finished_run
+    from crushsim.stages import Stage
     from crushsim.study import registry
 
-    def broken_load(sim):
-        sim.run(500)
+    def broken(sim, finished):
         raise ValueError("a bug in a protocol")
+
+    def broken_load(sc):
+        return [Stage("broken", lambda sim: 500, end=broken)]
 
     monkeypatch.setitem(registry(), "oedometer",
                         dataclasses.replace(registry()["oedometer"], load=broken_load))
