@@ -49,14 +49,6 @@ class Tally:
     value: float = 0.0
 
 
-@dataclass
-class Shear:
-    """A body moved a distance: its displacement when the stage began and the distance, m."""
-
-    start: float = 0.0
-    distance: float = 0.0
-
-
 def edit(name: str, change: Callable[..., None]) -> Stage:
     """A stage of no steps: ``change(sim)``, an edit between two stages that run."""
 

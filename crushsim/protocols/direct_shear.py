@@ -30,11 +30,11 @@ import numpy as np
 from crushsim.measures import geometry
 from crushsim.assembly.packing import random_sample
 from crushsim.engine import Simulation
-from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.consolidate import consolidate
 from crushsim.protocols.platen import place_above
 from crushsim.protocols.settle import settle
-from crushsim.stages import Shear, Stage, observed
+from crushsim.protocols.travel import travel
+from crushsim.stages import Stage, observed
 from crushsim.scenario import Scenario, Speed, key
 from crushsim.protocols.readings import friction_figures, friction_headlines, friction_summary
 from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, register
@@ -131,25 +131,13 @@ def prepare(sc: Scenario) -> list[Stage]:
 def load(sc: Scenario) -> list[Stage]:
     cfg = sc.study
     box = Box(width=sc.box.width, split=cfg.split_over_height * sc.box.height, stage=1)
-    shear = Shear()
 
-    def begin(sim: Simulation) -> int:
-        walls = sim.walls
+    def servo(sim: Simulation, _) -> None:
         sim.set_servo("top", (0.0, -1.0), cfg.normal_force,
                       cfg.servo_max_speed.per_second(sim.dt0), cfg.servo_gain)
-        speed = cfg.shear_speed.per_second(sim.dt0)
-        for body in ("upper", "top"):
-            sim.move_body(body, vx=speed)
-        shear.start = float(walls.disp[walls.body_index("upper"), 0])
-        sim.snapshot()
-        return travel_steps(cfg.shear_distance, speed, sim.dt0)
 
-    def moved(s: Simulation) -> float:
-        return s.walls.disp[s.walls.body_index("upper"), 0] - shear.start
-
-    return observed(observe, box, [Stage(
-        "shear", begin, until=lambda s: moved(s) >= cfg.shear_distance,
-        fraction=lambda s: moved(s) / cfg.shear_distance, state=(shear,))])
+    return observed(observe, box, [travel("shear", ("upper", "top"), (1.0, 0.0), cfg.shear_speed,
+                                          cfg.shear_distance, setup=servo)])
 
 
 # --- how the study is read ----------------------------------------------------------------

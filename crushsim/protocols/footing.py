@@ -21,11 +21,11 @@ import numpy as np
 
 from crushsim.assembly.walls import rectangle
 from crushsim.engine import Simulation
-from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.construct import (compact_to_force, container, embed, layer_report,
                                           surface_height)
 from crushsim.protocols.settle import settle
-from crushsim.stages import Shear, Stage, edit, observed
+from crushsim.protocols.travel import travel
+from crushsim.stages import Stage, edit, observed
 from crushsim.scenario import Scenario, Speed, key
 from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, register
 from crushsim.measures import strength
@@ -105,24 +105,13 @@ def prepare(sc: Scenario) -> list[Stage]:
 
 def load(sc: Scenario) -> list[Stage]:
     cfg = sc.study
-    push = Shear(distance=cfg.settlement)
 
-    def begin(sim: Simulation) -> int:
+    def mark(sim: Simulation, _) -> None:
         d = sim.disks
         sim.mark(grid_colours(d.pos[: d.n, 0], d.pos[: d.n, 1], cfg.grid))
-        b = sim.walls.body_index(FOOTING)
-        push.start = float(sim.walls.disp[b, 1])
-        speed = cfg.speed.per_second(sim.dt0)
-        sim.move_body(FOOTING, 0.0, -speed)
-        sim.snapshot()
-        return travel_steps(cfg.settlement, speed, sim.dt0)
 
-    def settled(s: Simulation) -> float:
-        return push.start - s.walls.disp[s.walls.body_index(FOOTING), 1]
-
-    return observed(observe, Loading(width=cfg.width, stage=1), [Stage(
-        "loading", begin, until=lambda s: settled(s) >= cfg.settlement,
-        fraction=lambda s: settled(s) / cfg.settlement, state=(push,))])
+    return observed(observe, Loading(width=cfg.width, stage=1), [travel(
+        "loading", (FOOTING,), (0.0, -1.0), cfg.speed, cfg.settlement, setup=mark)])
 
 
 # --- how the study is read ----------------------------------------------------------------

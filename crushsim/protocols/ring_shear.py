@@ -30,11 +30,11 @@ import numpy as np
 from crushsim.measures import geometry, grading
 from crushsim.assembly.packing import draw_radii, generation_height, place_disks
 from crushsim.engine import Simulation
-from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.consolidate import consolidate
 from crushsim.protocols.platen import place_above
 from crushsim.protocols.settle import settle
-from crushsim.stages import Shear, Stage, edit, observed
+from crushsim.protocols.travel import travel
+from crushsim.stages import Stage, edit, observed
 from crushsim.scenario import Scenario, ScenarioError, Speed, key, periodic_needed
 from crushsim.protocols.readings import friction_figures, friction_headlines, friction_summary
 from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, register
@@ -135,32 +135,23 @@ def prepare(sc: Scenario) -> list[Stage]:
 def load(sc: Scenario) -> list[Stage]:
     cfg = sc.study
     strip = Strip(width=sc.box.width, stage=1)
-    shear = Shear()
     target = cfg.raise_to or cfg.normal_force
 
     def servo(sim: Simulation) -> None:
         sim.set_servo("top", (0.0, -1.0), target, cfg.servo_max_speed.per_second(sim.dt0),
                       cfg.servo_gain)
 
-    def begin(sim: Simulation) -> int:
-        d, walls = sim.disks, sim.walls
+    def mark(sim: Simulation, _) -> None:
+        d = sim.disks
         middle = 0.5 * sc.box.width
         half = 0.5 * cfg.strip_over_radius * sc.disks.radius
         sim.mark(np.abs(d.pos[: d.n, 0] - middle) < half)
         strip.stage = 2
-        speed = cfg.shear_speed.per_second(sim.dt0)
-        sim.move_body("top", vx=speed)
-        shear.start = float(walls.disp[walls.body_index("top"), 0])
-        sim.snapshot()
-        return travel_steps(cfg.shear_distance, speed, sim.dt0)
-
-    def moved(s: Simulation) -> float:
-        return s.walls.disp[s.walls.body_index("top"), 0] - shear.start
 
     stages = [consolidate("top", target, cfg.tolerance, begin=servo) if cfg.raise_to is not None
               else edit("servo", servo),
-              Stage("shear", begin, until=lambda s: moved(s) >= cfg.shear_distance,
-                    fraction=lambda s: moved(s) / cfg.shear_distance, state=(shear,))]
+              travel("shear", ("top",), (1.0, 0.0), cfg.shear_speed, cfg.shear_distance,
+                     setup=mark)]
     return observed(observe, strip, stages)
 
 

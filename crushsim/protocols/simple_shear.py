@@ -34,12 +34,12 @@ import numpy as np
 from crushsim.assembly.packing import draw_radii, generation_height, place_disks
 from crushsim.engine import Simulation
 from crushsim.measures import geometry
-from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.consolidate import consolidate
 from crushsim.protocols.platen import place_above
 from crushsim.protocols.readings import friction_figures, friction_headlines, friction_summary
 from crushsim.protocols.settle import settle
-from crushsim.stages import Shear, Stage, observed
+from crushsim.protocols.travel import travel
+from crushsim.stages import Stage, observed
 from crushsim.scenario import Scenario, Speed, key, periodic_needed
 from crushsim.state import make_disks, make_walls
 from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, register
@@ -139,26 +139,15 @@ def load(sc: Scenario) -> list[Stage]:
     cfg = sc.study
     force = cfg.normal_stress * sc.box.width
     layer = Layer(width=sc.box.width, stage=1)
-    shear = Shear()
 
-    def begin(sim: Simulation) -> int:
-        walls = sim.walls
+    def setup(sim: Simulation, shear) -> None:
         sim.set_servo("top", (0.0, -1.0), force, cfg.servo_max_speed.per_second(sim.dt0),
                       cfg.servo_gain)
-        shear.start = float(walls.disp[walls.body_index("top"), 0])
-        layer.height0 = base(walls, "top") - base(walls, "bottom")
+        layer.height0 = base(sim.walls, "top") - base(sim.walls, "bottom")
         shear.distance = cfg.shear_strain * layer.height0
-        speed = cfg.shear_speed.per_second(sim.dt0)
-        sim.move_body("top", vx=speed)
-        sim.snapshot()
-        return travel_steps(shear.distance, speed, sim.dt0)
 
-    def moved(s: Simulation) -> float:
-        return s.walls.disp[s.walls.body_index("top"), 0] - shear.start
-
-    return observed(observe, layer, [Stage(
-        "shear", begin, until=lambda s: moved(s) >= shear.distance,
-        fraction=lambda s: moved(s) / shear.distance, state=(shear,))])
+    return observed(observe, layer, [travel("shear", ("top",), (1.0, 0.0), cfg.shear_speed,
+                                            setup=setup)])
 
 
 # --- how the study is read ----------------------------------------------------------------

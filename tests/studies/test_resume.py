@@ -1,11 +1,11 @@
 """Checkpoints and --resume: a run stopped anywhere and resumed gives the file an uninterrupted
 run gives, dataset for dataset, bit for bit (crushsim.checkpoints).
 
-The stops fall in every kind of place: inside the first call of the step loop, inside a later
-one after construction edits (compaction wall removed, sleepers embedded, bonds made), inside a
-call whose callbacks change protocol state (the ballast's cycle counter), between the wheel
-passes of the pavement, in a run from a recorded sample; and, through the command line, at
-random moments by SIGKILL and at one by SIGTERM.
+The stops fall in every kind of place: inside the first stage, inside a later one after
+construction edits (compaction wall removed, sleepers embedded, bonds made), inside a stage
+whose functions change its state (the ballast's cycle counter, the servo stages' steadiness
+counters), between and inside the wheel passes of the pavement, in a run from a recorded
+sample; and, through the command line, at random moments by SIGKILL and at one by SIGTERM.
 """
 
 import os
@@ -75,7 +75,7 @@ LAB = {  # shortened: the stages all run, the loading is cut short
     pytest.param(name, marks=[pytest.mark.smoke] if name == "direct_shear" else [])
     for name in sorted(LAB)])
 def test_a_resumed_lab_test_equals_an_uninterrupted_one(tmp_path, name):
-    """The servo stages (their steadiness counters are kept state), the periodic strip with its
+    """The servo stages (their steadiness counters are stage state), the periodic strip with its
     breaks, the biaxial's stress levels."""
     settings, step = LAB[name]
     sc = with_settings(load(ROOT / "scenarios" / f"{name}.toml"),
