@@ -8,6 +8,9 @@ B2 crushed bed: B1's bed less its 3,000 highest disks, with 400 disks broken int
    1:36 (and a timestep 36 times smaller, so the same steps cover less time).
 B3 small systems: 48 and 230 disks settled in a box, wall-clock time per step.
 B4 scaling: B1 and B2 on 1 and 2 threads.
+B5 a busy machine: B1 beside one competing CPU-bound process (a Python busy loop), on 1 and 2
+   threads and on the automatic choice (``threads = 0``: each kernel call on the count that has
+   measured faster, crushsim.threads), for five times B1's steps.
 
 Each case reports particle-steps per second (disks x steps / seconds of the timed run), the
 coordination number, neighbour-list rebuilds per 1000 steps, the cost of one rebuild per disk,
@@ -17,6 +20,7 @@ core cannot pass unseen.
 """
 
 import json
+from contextlib import contextmanager
 import resource
 import subprocess
 import sys
@@ -119,14 +123,15 @@ def bed(cache: Path, progress=None) -> Path:
     return path
 
 
-def from_state(path: Path, threads: int, keep: int | None = None) -> Simulation:
+def from_state(path: Path, threads: int, keep: int | None = None,
+               every: int = 1000) -> Simulation:
     """A simulation resumed from a saved bed; ``keep`` the number of lowest disks kept."""
     d, w, c, saved = load_state(path)
     if keep is not None:
         order = np.argsort(d.pos[: d.n, 1])[:keep]
         d = disks_from_arrays(keep, {k: v[: d.n][np.sort(order)] for k, v in d.arrays().items()})
         c = None  # the lists are rebuilt (a fresh shear history: the bed is at rest)
-    return Simulation(scenario(threads), d, w, contacts=c, step=int(saved["step"]),
+    return Simulation(scenario(threads, every), d, w, contacts=c, step=int(saved["step"]),
                       t=float(saved["t"]), dt0=float(saved["dt0"]))
 
 
@@ -192,7 +197,7 @@ def timed(case: str, code: str, sim: Simulation, steps: int, warm: int = 200) ->
     for _ in range(3):
         sim.rebuild()
     rebuild_ns = (time.perf_counter() - t1) / 3 / n * 1e9
-    return Result(case=case, code=code, threads=int(sim.iparams[L.THREADS]), disks=n, steps=steps,
+    return Result(case=case, code=code, threads=sim.threads.current, disks=n, steps=steps,
                   seconds=wall, particle_steps_per_second=n * steps / wall,
                   us_per_step=wall / steps * 1e6, coordination=sim.coordination(),
                   rebuilds_per_1000_steps=1000.0 * rebuilds / steps,
@@ -263,9 +268,28 @@ def run_all(cache: Path, with_lammps: bool = False, repeats: int = 3, steps: int
             results.append(_median(runs))
             if lmp:
                 results.append(_median(lmp))
+    with competitor():
+        for threads in (1, 2, 0):
+            progress(f"B5: B1 beside a competing process, {threads or 'auto'} thread(s)")
+            sim = from_state(bed_path, threads, every=500)
+            r = timed("B5 busy B1" + (" auto" if threads == 0 else ""), "crushsim", sim,
+                      5 * steps)
+            results.append(r)
     extra = {"peak_memory_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
     extra.update(compile_times())
     return results, extra
+
+
+@contextmanager
+def competitor():
+    """A CPU-bound process beside the timed one while the block runs."""
+    proc = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    try:
+        time.sleep(0.5)
+        yield
+    finally:
+        proc.kill()
+        proc.wait()
 
 
 def _median(runs: list[Result]) -> Result:

@@ -13,6 +13,7 @@ import time
 from dataclasses import dataclass
 from typing import Callable
 
+import numba
 import numpy as np
 
 from crushsim import books
@@ -27,6 +28,7 @@ from crushsim.scenario import Scenario
 from crushsim.stages import Stage
 from crushsim.state import (Contacts, Disks, Walls, grow_pairs, grow_wall_pairs, make_contacts,
                             permute_disks)
+from crushsim.threads import ThreadChoice
 from crushsim.stops import Interrupted, StepLimit, _stop_requests
 from crushsim.timestep import critical_timestep
 
@@ -89,6 +91,7 @@ class Simulation(Editing):
         self.e0: float | None = e0  # set when the first step is taken (books.mechanical_energy)
         self.params = np.zeros(L.N_PARAMS)
         self.iparams = np.zeros(L.N_IPARAMS, np.int64)
+        self.threads: ThreadChoice | None = None  # threads of each kernel call (set_threads)
         kernel_params(self)
         # breakage books: energy taken out (J), mass removed and added by scaling (kg)
         self.d_breakage = 0.0
@@ -181,11 +184,15 @@ class Simulation(Editing):
         while remaining > 0:
             if self.driven_id is not None:  # its row changes as disks are sorted or break
                 self.iparams[L.DRIVEN] = int(np.flatnonzero(d.ids[: d.n] == self.driven_id)[0])
+            numba.set_num_threads(self.threads.current)
+            self.iparams[L.THREADED] = int(self.threads.current > 1)
             t0 = time.perf_counter()
             self.iparams[L.STEP0] = self.step
             done, code, info = advance(remaining, d.n, *self._bundles(), self.params,
                                        self.iparams, self.energy, self.sample)
-            self.kernel_seconds += time.perf_counter() - t0
+            seconds = time.perf_counter() - t0
+            self.kernel_seconds += seconds
+            self.threads.measured(seconds, done * d.n)
             self.particle_steps += done * d.n
             self.step += done
             self.t += done * self.dt

@@ -5,8 +5,12 @@ import numpy as np
 
 from crushsim.kernels import layout as L
 from crushsim.state import widen_history
+from crushsim.threads import ThreadChoice
 
 PARALLEL_MIN_DISKS = 2000  # measured on the B1 bed: 1 thread wins below ~1800 disks
+#: blocks of the parallel passes from PARALLEL_MIN_DISKS disks on: at most this many threads
+#: work on them, and the results are the same on any number
+PARALLEL_BLOCKS = 4
 
 
 def kernel_params(sim) -> None:
@@ -50,11 +54,18 @@ def contact_models(sim) -> None:
 
 
 def set_threads(sim) -> None:
-    """Serial below PARALLEL_MIN_DISKS disks, where thread start-up costs more than it
-    saves; otherwise [numerics] threads, 0 meaning all of numba's threads."""
+    """Below PARALLEL_MIN_DISKS disks the serial passes, where thread start-up costs more than
+    it saves; from there on the passes in PARALLEL_BLOCKS blocks, run on [numerics] threads of
+    numba's (0: all of them, each kernel call on the count that has measured faster,
+    crushsim.threads). The blocks depend on the system alone, so the results do not depend on
+    the thread count."""
     # asked always: it also starts numba's threading layer, which the compiled step loop
     # links to; loaded from the cache without it, that loop crashes (seen with threads = 1)
-    available = numba.get_num_threads()
-    wanted = sim.sc.numerics.threads or available
-    auto = sim.sc.numerics.threads == 0
-    sim.iparams[L.THREADS] = 1 if auto and sim.disks.n < PARALLEL_MIN_DISKS else wanted
+    numba.get_num_threads()
+    available = numba.config.NUMBA_NUM_THREADS
+    asked = sim.sc.numerics.threads
+    big = sim.disks.n >= PARALLEL_MIN_DISKS
+    sim.iparams[L.BLOCKS] = PARALLEL_BLOCKS if big else 1
+    wanted = min(asked or available, available) if big else 1
+    if sim.threads is None or (sim.threads.wanted, sim.threads.auto) != (wanted, asked == 0):
+        sim.threads = ThreadChoice(wanted, adaptive=asked == 0)  # else its measurements stay

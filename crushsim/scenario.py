@@ -27,7 +27,8 @@ its fields are declared by the study (crushsim.study: the registry).
     [numerics]  safety in (0, 1] = 0.2 (dt = safety*dt_crit); dt [s] (fixed; default automatic);
                 skin_over_radius = 0.5 [mean radii]; max_overlap_over_radius in (0, 1] = 1.0
                 (of the smaller radius); max_energy_error = 0.05 (relative budget closure error);
-                threads = 0 (0: all of numba's threads above PARALLEL_MIN_DISKS disks)
+                threads = 0 (above PARALLEL_MIN_DISKS disks; 0: numba's, each kernel call on the
+                count measured faster; the results do not depend on it)
     [settle]    ratio = 1e-3 (mean unbalanced / mean contact force at quiescence);
                 max_steps = 5000000, check_every = 1000 [steps]
     [output]    history_every = 200, snapshot_every = 20000, checkpoint_every = 100000 (0: none)
@@ -215,8 +216,9 @@ class Numerics:
         "overlap beyond this fraction of the smaller radius stops the run", 1.0, gt=0.0, le=1.0)
     max_energy_error: float = _key(
         "relative energy-budget closure error that stops the run", 0.05, gt=0.0)
-    threads: int = _key("threads for the contact and update passes (0: all of numba's, "
-                        "for systems large enough to gain from them)", 0, ge=0)
+    threads: int = _key("threads for the contact and update passes of systems large enough to "
+                        "gain from them (0: numba's, each kernel call on the count that has "
+                        "measured faster); results do not depend on it", 0, ge=0)
 
 
 @dataclass(frozen=True)

@@ -44,7 +44,7 @@ CHECK_EVERY = 3  # steps between breakage checks
 FRAGMENT_DELAY = 4  # steps a fragment must exist before it may break
 STEP0 = 5  # global step number of the first step of this call
 REBUILDS = 6  # neighbour-list builds so far (the kernel counts its own)
-THREADS = 7  # 1: serial; k > 1: contact and update passes in k chunks on numba's threads
+BLOCKS = 7  # 1: serial passes; k > 1: contact and update passes in k blocks, on numba's threads
 SERVO_ON = 8  # 1 when some wall body is servo-controlled
 DRIVEN = 9  # row of the driven disk (the wheel), -1: none
 CYCLIC_ON = 10  # 1 when some wall body is under cyclic loading
@@ -52,7 +52,8 @@ BONDS_LOST = 11  # bonded pairs that moved apart by more than the skin (the bond
 DAMPING_MODEL = 12  # contact damping sub-model: DAMPING_NONE or DAMPING_VISCOUS
 ROLLING_MODEL = 13  # rolling resistance sub-model: ROLLING_NONE or ROLLING_SPRING
 BONDS_MODEL = 14  # bond sub-model: BONDS_NONE or BONDS_CONTACT
-N_IPARAMS = 15
+THREADED = 15  # 1: the blocks run on numba's threads; 0: on the calling thread (same results)
+N_IPARAMS = 16
 
 # sub-model codes, one dispatcher each in kernels.forces (the normal law is always linear and
 # the tangential law always Coulomb: they have no code yet)

@@ -2,7 +2,9 @@
 
 Contiguous blocks of disks (balanced by cost for the contacts); each thread writes only its own
 block and a halo buffer for partners beyond it, so there is no shared force array; the halos are
-added in afterwards. ``serial_contact_forces`` is the one-thread pass the step loop uses below
+added in afterwards, block by block, so the sums do not depend on how many threads ran the
+blocks. ``blocked_*`` run the same blocks on the calling thread alone (the same results, without
+the threading layer); ``serial_contact_forces`` is the one-block pass the step loop uses below
 ``PARALLEL_MIN_DISKS``.
 """
 
@@ -85,11 +87,30 @@ def parallel_contact_forces(n, chunks, bounds, d, p, energy, sample, params, ipa
     the serial pass within round-off (sums grouped by chunk). The parallel loop only calls
     ``_chunk_forces``: numba's parfor pass rewrites array statements in its body, and through
     a named tuple's fields it got a slice assignment wrong."""
-    fbuf, tbuf, cbuf, pbuf, dbuf, abuf, sbuf = bufs
     bad = np.full(chunks, -1, np.int64)
     width = np.zeros(chunks, np.int64)
     for c in prange(chunks):
         bad[c] = _chunk_forces(c, bounds, d, p, bufs, width, params, iparams, last)
+    _add_halos(chunks, bounds, width, d, bufs, energy, sample)
+    return bad.max()
+
+
+@jit
+def blocked_contact_forces(n, chunks, bounds, d, p, energy, sample, params, iparams, last, bufs):
+    """``parallel_contact_forces`` on the calling thread alone: the same blocks and the same
+    sums, so the same results bit for bit, without the threading layer's cost."""
+    bad = -1
+    width = np.zeros(chunks, np.int64)
+    for c in range(chunks):
+        bad = max(bad, _chunk_forces(c, bounds, d, p, bufs, width, params, iparams, last))
+    _add_halos(chunks, bounds, width, d, bufs, energy, sample)
+    return bad
+
+
+@jit
+def _add_halos(chunks, bounds, width, d, bufs, energy, sample):
+    """Add each block's halo buffers and energy and sample accumulators in, block by block."""
+    fbuf, tbuf, cbuf, pbuf, dbuf, abuf, sbuf = bufs
     force, torque, coord, pmax, pdir = d.force, d.torque, d.coord, d.pmax, d.pdir
     for c in range(chunks):
         hi = bounds[c + 1]
@@ -105,13 +126,12 @@ def parallel_contact_forces(n, chunks, bounds, d, p, energy, sample, params, ipa
                 pdir[j, 1] = dbuf[c, h, 1]
         energy += abuf[c]
         sample[: L.N_SAMPLE_OWN] += sbuf[c, : L.N_SAMPLE_OWN]
-    return bad.max()
 
 
 @jit_parallel
 def parallel_integrate(n, chunks, d, params, iparams, energy, sample, last, abuf, sbuf):
     """``integrate`` on ``chunks`` threads, each over a block of disks with its own energy and
-    sample accumulators, summed afterwards."""
+    sample accumulators, summed afterwards block by block."""
     bad = np.full(chunks, -1, np.int64)
     moved2 = np.zeros(chunks)
     for c in prange(chunks):
@@ -119,7 +139,26 @@ def parallel_integrate(n, chunks, d, params, iparams, energy, sample, last, abuf
         sbuf[c] = 0.0
         bad[c], moved2[c] = integrate(c * n // chunks, (c + 1) * n // chunks, d, params, iparams,
                                       abuf[c], sbuf[c], last)
+    _add_sums(chunks, energy, sample, abuf, sbuf)
+    return bad.max(), moved2.max()
+
+
+@jit
+def blocked_integrate(n, chunks, d, params, iparams, energy, sample, last, abuf, sbuf):
+    """``parallel_integrate`` on the calling thread alone: the same blocks and sums."""
+    bad, moved2 = -1, 0.0
+    for c in range(chunks):
+        abuf[c] = 0.0
+        sbuf[c] = 0.0
+        b, m = integrate(c * n // chunks, (c + 1) * n // chunks, d, params, iparams, abuf[c],
+                         sbuf[c], last)
+        bad, moved2 = max(bad, b), max(moved2, m)
+    _add_sums(chunks, energy, sample, abuf, sbuf)
+    return bad, moved2
+
+
+@jit
+def _add_sums(chunks, energy, sample, abuf, sbuf):
     for c in range(chunks):
         energy += abuf[c]
         sample[: L.N_SAMPLE_OWN] += sbuf[c, : L.N_SAMPLE_OWN]
-    return bad.max(), moved2.max()

@@ -11,10 +11,13 @@ Per step, in order (leapfrog / central differences, Cundall & Strack 1979):
    same for the spin;
 4. walls move rigidly with the velocity of their body.
 
-With ``iparams[THREADS] = k > 1`` the contact pass and the update pass run on k of numba's
-threads: contiguous blocks of disks (balanced by cost for the contacts), each thread writing
-only its own block and a halo buffer for partners beyond it (``parallel_contact_forces``), so
-there is no race and no shared force array; walls, rebuilds and breakage checks stay serial.
+With ``iparams[BLOCKS] = k > 1`` the contact pass and the update pass are split into k
+contiguous blocks of disks (balanced by cost for the contacts), each writing only its own block
+and a halo buffer for partners beyond it (``parallel_contact_forces``), so there is no race and
+no shared force array; walls, rebuilds and breakage checks stay serial. The blocks run on as
+many of numba's threads as are set (``numba.set_num_threads``; ``iparams[THREADED] = 0``: on
+the calling thread, ``blocked_*``): the sums are grouped by block, never by thread, so the
+results are the same bit for bit on any number of threads.
 
 Energy integrals are kept as the step goes (layout.W_*, layout.D_*); the sample at the last step
 of a call gives kinetic and strain energy at integer time so that their sum with the integrals is
@@ -31,7 +34,8 @@ from crushsim.kernels._jit import jit
 from crushsim.kernels.disks import counted_contacts, tensile_stress
 from crushsim.kernels.forces import wall_forces
 from crushsim.kernels.motion import boundary_work, cycle_loading, integrate, move_walls, servo
-from crushsim.kernels.parallel import (balance, parallel_contact_forces, parallel_integrate,
+from crushsim.kernels.parallel import (balance, blocked_contact_forces, blocked_integrate,
+                                       parallel_contact_forces, parallel_integrate,
                                        serial_contact_forces)
 from crushsim.kernels.neighbours import (
     build_pairs,
@@ -147,7 +151,8 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
     skin = params[L.SKIN]
     period = params[L.PERIOD]
     n_walls = w.seg.shape[0]
-    chunks = iparams[L.THREADS]
+    chunks = iparams[L.BLOCKS]
+    threaded = iparams[L.THREADED] == 1  # else the same blocks on this thread alone
     size = n if chunks > 1 else 1  # the per-thread buffers, allocated once a call
     bufs = (np.zeros((chunks, size, 2)), np.zeros((chunks, size)),
             np.zeros((chunks, size), np.int64), np.zeros((chunks, size)),
@@ -171,8 +176,12 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
         if chunks > 1:
             if step % 100 == 0:  # and after each rebuild
                 balance(n, chunks, p.rowptr, d.coord, bounds)
-            bad = parallel_contact_forces(n, chunks, bounds, d, p, energy, sample, params,
-                                          iparams, last, bufs)
+            if threaded:
+                bad = parallel_contact_forces(n, chunks, bounds, d, p, energy, sample, params,
+                                              iparams, last, bufs)
+            else:
+                bad = blocked_contact_forces(n, chunks, bounds, d, p, energy, sample, params,
+                                             iparams, last, bufs)
         else:
             bad = serial_contact_forces(n, d, p, energy, sample, params, iparams, last)
         if bad >= 0:
@@ -196,8 +205,12 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
             sample[L.N_SAMPLE_OWN :] = energy
         energy[L.W_BOUNDARY] += boundary_work(n_walls, w.body, w.force, w.vel, 0.5 * dt)
         if chunks > 1:
-            bad, moved2 = parallel_integrate(n, chunks, d, params, iparams, energy, sample, last,
-                                             bufs[5], bufs[6])
+            if threaded:
+                bad, moved2 = parallel_integrate(n, chunks, d, params, iparams, energy, sample,
+                                                 last, bufs[5], bufs[6])
+            else:
+                bad, moved2 = blocked_integrate(n, chunks, d, params, iparams, energy, sample,
+                                                last, bufs[5], bufs[6])
         else:
             bad, moved2 = integrate(0, n, d, params, iparams, energy, sample, last)
         if bad >= 0:

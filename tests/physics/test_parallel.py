@@ -1,7 +1,9 @@
-"""Two threads and spatial sorting change only the order of floating-point sums."""
+"""The blocked passes give the same results on any number of threads, bit for bit; blocks
+and spatial sorting change only the order of floating-point sums."""
 
 import dataclasses
 
+import numba
 import numpy as np
 import pytest
 from systems import disks_in_box
@@ -9,6 +11,7 @@ from systems import disks_in_box
 from crushsim.engine import Simulation
 from crushsim.kernels import layout as L
 from crushsim.output.states import load_state, save_state
+from crushsim.threads import ThreadChoice
 
 R = 0.003
 
@@ -24,12 +27,17 @@ def settled(tmp_path_factory):
     return sim.sc, path
 
 
-def resume(settled, threads):
+def resume(settled, threads, blocks=1):
+    """The settled box on ``threads`` threads, its passes in ``blocks`` blocks (set by hand: a
+    run splits only systems of PARALLEL_MIN_DISKS disks and more)."""
     sc, path = settled
     sc = dataclasses.replace(sc, numerics=dataclasses.replace(sc.numerics, threads=threads))
     d, w, c, a = load_state(path)
-    return Simulation(sc, d, w, contacts=c, step=int(a["step"]), t=float(a["t"]),
-                      dt0=float(a["dt0"]), energy=a["energy"], e0=a["e0"])
+    sim = Simulation(sc, d, w, contacts=c, step=int(a["step"]), t=float(a["t"]),
+                     dt0=float(a["dt0"]), energy=a["energy"], e0=a["e0"])
+    sim.iparams[L.BLOCKS] = blocks
+    sim.threads = ThreadChoice(threads, adaptive=False)
+    return sim
 
 
 def by_id(sim, array):
@@ -38,18 +46,29 @@ def by_id(sim, array):
 
 
 @pytest.mark.kernels
-def test_two_threads_match_one_within_round_off(settled):
-    one, two = resume(settled, 1), resume(settled, 2)
-    assert one.iparams[L.THREADS] == 1 and two.iparams[L.THREADS] == 2
+def test_blocked_passes_give_the_same_results_on_one_and_two_threads_bit_for_bit(settled):
+    one, two = resume(settled, 1, blocks=4), resume(settled, 2, blocks=4)
     assert one.coordination() > 1.0
     one.run(500)
     two.run(500)
-    np.testing.assert_allclose(by_id(two, two.disks.pos), by_id(one, one.disks.pos), rtol=0,
+    assert numba.get_num_threads() == 2  # the last call ran on two
+    for name in ("pos", "vel", "spin", "force", "torque", "pmax"):
+        assert np.array_equal(getattr(one.disks, name), getattr(two.disks, name)), name
+    assert np.array_equal(one.walls.force, two.walls.force)
+    assert np.array_equal(one.energy, two.energy)
+
+
+@pytest.mark.kernels
+def test_blocks_change_only_the_order_of_the_sums(settled):
+    one, four = resume(settled, 1), resume(settled, 2, blocks=4)
+    one.run(500)
+    four.run(500)
+    np.testing.assert_allclose(by_id(four, four.disks.pos), by_id(one, one.disks.pos), rtol=0,
                                atol=1e-9 * R)
-    np.testing.assert_allclose(two.walls.force, one.walls.force, rtol=1e-8, atol=1e-9)
-    b1, b2 = one.budget(), two.budget()
+    np.testing.assert_allclose(four.walls.force, one.walls.force, rtol=1e-8, atol=1e-9)
+    b1, b4 = one.budget(), four.budget()
     for key in ("e_kin", "e_strain", "d_friction", "d_damping", "w_gravity"):
-        assert b2[key] == pytest.approx(b1[key], rel=1e-8, abs=1e-15), key
+        assert b4[key] == pytest.approx(b1[key], rel=1e-8, abs=1e-15), key
 
 
 @pytest.mark.kernels

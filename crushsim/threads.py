@@ -1,0 +1,45 @@
+"""How many of numba's threads each call of the step loop runs on.
+
+The parallel passes are split into a fixed number of blocks (parameters.PARALLEL_BLOCKS), so the
+thread count changes the speed of a run, never its results. ``ThreadChoice`` keeps the count
+fixed where the scenario names one; with ``[numerics] threads = 0`` it measures the throughput
+of every kernel call (seconds per particle-step) and runs the next on the count that has been
+faster, trying the other again every PROBE_SECONDS of kernel time: a second thread that does
+not pay (another process holds a core) is dropped, and taken back once it pays again.
+"""
+
+from __future__ import annotations
+
+PROBE_SECONDS = 15.0  # kernel time between trials of the count not in use
+MIN_WORK = 1_000_000  # particle-steps: shorter calls are not measured (start-up dominates)
+AGE = 0.5  # weight of the newest measurement in the running mean of a count
+
+
+class ThreadChoice:
+    def __init__(self, wanted: int, adaptive: bool):
+        self.wanted = max(int(wanted), 1)
+        self.auto = adaptive
+        self.adaptive = adaptive and self.wanted > 1
+        self.current = self.wanted
+        self.rate: dict[int, float] = {}  # seconds per particle-step, a running mean per count
+        self.since_probe = 0.0
+        self.probing = False
+        self.switches = 0
+
+    def measured(self, seconds: float, particle_steps: int) -> None:
+        """A kernel call on ``current`` threads took ``seconds`` for ``particle_steps``."""
+        if not self.adaptive or particle_steps < MIN_WORK:
+            return
+        k = self.current
+        r = seconds / particle_steps
+        # a trial replaces what the count measured before: that is out of date
+        fresh = k not in self.rate or self.probing
+        self.rate[k] = r if fresh else AGE * r + (1.0 - AGE) * self.rate[k]
+        self.since_probe += seconds
+        other = 1 if k != 1 else self.wanted
+        if not self.probing and (other not in self.rate or self.since_probe >= PROBE_SECONDS):
+            choice, self.probing, self.since_probe = other, True, 0.0
+        else:
+            choice, self.probing = min(self.rate, key=self.rate.get), False
+        self.switches += choice != k
+        self.current = choice
