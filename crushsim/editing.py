@@ -19,7 +19,7 @@ from crushsim.breakage import assign_strengths
 from crushsim.kernels import layout as L
 from crushsim.kernels.disks import disk_mass
 from crushsim.kernels.neighbours import min_image_of, relabel_pairs
-from crushsim.parameters import set_threads
+from crushsim.parameters import contact_models, set_threads
 from crushsim.state import (add_body, delete_disks, forget_contacts, grow_disks, remove_body,
                             widen_history)
 
@@ -226,6 +226,18 @@ class Editing:
             self.walls = remove_body(self.walls, self.contacts, name)
             self.iparams[L.SERVO_ON] = int(self.walls.servo_axis.any())
             self.iparams[L.CYCLIC_ON] = int((self.walls.cycle[:, 2] > 0).any())
+
+    def set_dashpot(self, beta_n: float | None) -> None:
+        """A normal dashpot of ``beta_n`` (fraction of critical damping) on every contact from
+        now on, its loss booked as D_viscous; None: back to the scenario's ([viscous], or
+        none)."""
+        if beta_n is None:
+            sc = self.sc
+            self.params[L.BETA_N] = sc.viscous.beta_n if sc.viscous is not None else 0.0
+            contact_models(self)
+        else:
+            self.params[L.BETA_N] = beta_n
+            self.iparams[L.DAMPING_MODEL] = L.DAMPING_VISCOUS
 
     def set_friction(self, mu: float) -> None:
         """Set every disk's friction coefficient (a frictionless compaction stage and back);

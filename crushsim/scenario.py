@@ -30,7 +30,8 @@ its fields are declared by the study (crushsim.study: the registry).
                 threads = 0 (above PARALLEL_MIN_DISKS disks; 0: numba's, each kernel call on the
                 count measured faster; the results do not depend on it)
     [settle]    ratio = 1e-3 (mean unbalanced / mean contact force at quiescence);
-                max_steps = 5000000, check_every = 1000 [steps]
+                max_steps = 5000000, check_every = 1000 [steps]; beta_n in [0, 1) = 0 (a normal
+                dashpot while settling only)
     [output]    history_every = 200, snapshot_every = 20000, checkpoint_every = 100000 (0: none)
                 [steps]
     [<study>]   the study's own table, named as run.protocol: its keys are documented in its
@@ -227,6 +228,9 @@ class Settle:
     ratio: float = _key("quiescent when mean unbalanced / mean contact force < ratio", 1e-3, gt=0.0)
     max_steps: int = _key("most steps spent settling", 5_000_000, ge=1)
     check_every: int = _key("steps between quiescence checks", 1000, ge=1)
+    beta_n: float = _key("normal contact dashpot while settling only, fraction of critical "
+                         "damping (0: none; [viscous] sets the whole run's)", 0.0, ge=0.0,
+                         lt=1.0)
 
 
 @dataclass(frozen=True)

@@ -4,6 +4,10 @@ Quiescence criterion (PFC's "mean ratio"): the mean unbalanced force on the disk
 forces plus weight) divided by the mean contact force stays below ``[settle] ratio`` at
 ``QUIET_CHECKS`` successive checks, ``[settle] check_every`` steps apart (a single check can
 catch a creeping pile in a quiet moment). With no contact at all the ratio is infinite.
+
+``[settle] beta_n`` adds a normal contact dashpot for the stage's duration only (the loading
+keeps the scenario's damping): the preparation's inertia is not a result, and the dashpot cuts
+the steps to quiescence (docs/performance.md).
 """
 
 from crushsim.engine import Simulation
@@ -27,12 +31,19 @@ def settle(sc) -> Stage:
         streak.value = streak.value + 1 if s.unbalanced_ratio() < cfg.ratio else 0
         return streak.value >= QUIET_CHECKS
 
+    def begin(s: Simulation) -> int:
+        if cfg.beta_n > 0.0:
+            s.set_dashpot(cfg.beta_n)
+        return cfg.max_steps
+
     def end(s: Simulation, quiet: bool) -> None:
+        if cfg.beta_n > 0.0:
+            s.set_dashpot(None)
         if not quiet:
             raise NotSettled(
                 f"the sample did not settle in [settle] max_steps = {cfg.max_steps} steps "
                 f"(unbalanced force ratio {s.unbalanced_ratio():.3g} > [settle] ratio = "
                 f"{cfg.ratio:g}); raise max_steps or ratio, or add a [damping] table")
 
-    return Stage("settle", lambda s: cfg.max_steps, until=quiet_now,
+    return Stage("settle", begin, until=quiet_now,
                  check_every=cfg.check_every, end=end, state=(streak,))

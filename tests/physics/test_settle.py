@@ -1,0 +1,43 @@
+"""Settling (protocols.settle) with and without its own dashpot: ``[settle] beta_n`` damps the
+contacts while the sample settles, its loss booked so that the budget closes, and the run goes
+on with the scenario's damping afterwards."""
+
+import pytest
+from systems import disks_in_box
+
+from crushsim.kernels import layout as L
+from crushsim.protocols.settle import settle
+
+SETTLE = "[gravity]\n\n[damping]\n\n[settle]\nratio = 1e-3\ncheck_every = 500\n"
+
+
+def settled(beta_n: float):
+    sim = disks_in_box(40, 0.04, 0.1, seed=3, extra=SETTLE + f"beta_n = {beta_n}")
+    seen = []
+
+    def watch(s):
+        seen.append((int(s.iparams[L.DAMPING_MODEL]), float(s.params[L.BETA_N])))
+
+    sim.progress = watch
+    sim.run_stages([settle(sim.sc)])
+    return sim, seen
+
+
+def test_the_settling_dashpot_acts_while_settling_only_and_its_loss_is_booked():
+    plain, seen_plain = settled(0.0)
+    damped, seen = settled(0.3)
+    assert set(seen_plain) == {(L.DAMPING_NONE, 0.0)}
+    assert set(seen) == {(L.DAMPING_VISCOUS, 0.3)}  # every chunk of the stage
+    assert damped.iparams[L.DAMPING_MODEL] == L.DAMPING_NONE and damped.params[L.BETA_N] == 0.0
+    b = damped.budget()
+    assert b["d_viscous"] > 0.01 * (b["d_damping"] + b["d_viscous"])
+    # the same settling as under a [viscous] table for the whole run, bit for bit (its closure
+    # error, 3.2e-3 here against 1.6e-4 without a dashpot, is the dashpot's own at this dt)
+    whole = disks_in_box(40, 0.04, 0.1, seed=3, extra=SETTLE + "\n[viscous]\nbeta_n = 0.3")
+    whole.run_stages([settle(whole.sc)])
+    assert whole.step == damped.step and whole.budget() == b
+    assert abs(b["energy_error"]) < 5e-3
+    assert plain.budget()["d_viscous"] == 0.0
+    assert damped.step < plain.step  # fewer steps to the same quiescence
+    assert damped.unbalanced_ratio() < 1e-3
+    assert damped.coordination() == pytest.approx(plain.coordination(), abs=0.5)
