@@ -115,6 +115,9 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
                 cp.last_step = sim.step
             sim.run_stages(stages, first=point.stage, target=sim.stage_target)
         status, ended = "completed", True
+    except ResumeError:
+        sim = None  # refused before it went on: the file is left as it was
+        raise
     except StepLimit:
         status, ended = "step limit reached", True
     except UnstableRun as exc:

@@ -103,3 +103,27 @@ def test_a_run_killed_by_an_unexpected_error_is_recorded_as_failed_not_completed
     assert run["status"] == "failed" and run["steps"] == 500
     assert run["message"] == "ValueError: a bug in a protocol"
     assert finished_run(path) is None  # a sweep, an ensemble or --resume does not skip it
+
+
+def test_a_checkpoint_of_other_stages_is_refused_and_the_file_left_as_it_was(tiny, tmp_path,
+                                                                             monkeypatch):
+    import dataclasses
+
+    from crushsim.study import registry
+
+    sc = with_settings(load(tiny.scenario), ["output.checkpoint_every=1000"])
+    path = tmp_path / "part.h5"
+    with pytest.raises(RunInterrupted):
+        run_scenario(sc, path, plots=False, sample=tiny.sample, progress=stop_at(3000))
+
+    def rows():
+        with h5py.File(path, "r") as f:
+            return f["history/step"].shape[0], f["run"].attrs["status"]
+
+    before = rows()
+    study = registry()["oedometer"]
+    monkeypatch.setitem(registry(), "oedometer",
+                        dataclasses.replace(study, load=lambda s: study.load(s) * 2))
+    with pytest.raises(ResumeError, match="other stages"):
+        run_scenario(sc, path, plots=False, sample=tiny.sample, resume=True)
+    assert rows() == before and before[1] == "interrupted"
