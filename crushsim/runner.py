@@ -144,7 +144,9 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
                 n_broken=sim.n_broken, mass_removed=sim.mass_removed, mass_added=sim.mass_added,
                 mass_conserved=bool(sc.breakage and sc.breakage.conserve_mass),
                 wall_seconds=time.perf_counter() - start, kernel_seconds=sim.kernel_seconds,
-                particle_steps=sim.particle_steps, dt0=sim.dt0, dt=sim.dt, dt_crit=sim.dt_crit, energy_error=energy_error,
+                particle_steps=sim.particle_steps, threads=sim.threads.wanted,
+                thread_switches=sim.threads.switches, dt0=sim.dt0, dt=sim.dt,
+                dt_crit=sim.dt_crit, energy_error=energy_error,
                 message=(str(failure) if failure else
                          f"{type(unexpected).__name__}: {unexpected}" if unexpected else ""),
                 resumed_at_step=point.step if point is not None else -1,
