@@ -31,6 +31,8 @@ from typing import Callable
 
 @dataclass
 class Stage:
+    """One stage of a protocol: its name (progress line, log) and its functions (above)."""
+
     name: str
     begin: Callable[..., int]
     until: Callable[..., bool] | None = None
