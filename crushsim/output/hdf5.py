@@ -24,6 +24,7 @@ most ``flush_seconds`` before the kill; a closed file holds every row.
 
 from __future__ import annotations
 
+import fcntl
 import time
 from pathlib import Path
 from typing import Any
@@ -32,6 +33,7 @@ import h5py
 import numpy as np
 
 from crushsim import __version__
+from crushsim.errors import InputError
 
 SNAPSHOTS = "snapshots"
 HISTORY = "history"
@@ -67,6 +69,31 @@ def _python_value(value: Any) -> Any:
     return value
 
 
+class RunFileBusy(InputError):
+    """Another process is writing the run file."""
+
+
+def _take_lock(path: Path):
+    """An exclusive lock on ``<file>.lock`` beside the run file, held while the returned file
+    object stays open. It is taken before the run file is opened: HDF5 truncates a file opened
+    for writing before it takes its own lock (and takes none where file locking is off), so a
+    second run refused by HDF5 alone would already have emptied the first run's file."""
+    lock_path = path.with_name(path.name + ".lock")
+    lock = open(lock_path, "a")
+    try:
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        lock.close()
+        raise RunFileBusy(f"{path} is being written by another crushsim run (it holds "
+                          f"{lock_path}); wait for that run to end, or pick another --output")
+    return lock
+
+
+def _release_lock(lock) -> None:
+    Path(lock.name).unlink(missing_ok=True)
+    lock.close()
+
+
 class RunWriter:
     """Write one run's HDF5 file (see the module docstring for the layout).
 
@@ -80,7 +107,12 @@ class RunWriter:
         if self.path.exists() and not overwrite:
             raise FileExistsError(f"{self.path} already exists; pass --overwrite to replace it")
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._file = h5py.File(self.path, "w")
+        self._lock = _take_lock(self.path)
+        try:
+            self._file = h5py.File(self.path, "w")
+        except BaseException:
+            _release_lock(self._lock)
+            raise
         self._history_keys: tuple[str, ...] | None = None
         self._n_history = 0
         self._pending: list[list[float]] = []
@@ -180,7 +212,12 @@ class RunWriter:
         """Open an existing run file to go on writing it; ``truncate`` then sets where."""
         self = cls.__new__(cls)
         self.path = Path(path)
-        self._file = h5py.File(self.path, "r+")
+        self._lock = _take_lock(self.path)
+        try:
+            self._file = h5py.File(self.path, "r+")
+        except BaseException:
+            _release_lock(self._lock)
+            raise
         self._history_keys, self._n_history, self._pending = None, 0, []
         self._flush_seconds, self._last_flush = flush_seconds, time.monotonic()
         self._n_snapshots, self._tables = 0, {}
@@ -229,10 +266,12 @@ class RunWriter:
         self.flush()
 
     def close(self) -> None:
-        """Flush and close the file (idempotent)."""
+        """Flush and close the file, and release its lock (idempotent)."""
         if self._file.id.valid:
             self.flush()
             self._file.close()
+        if not self._lock.closed:
+            _release_lock(self._lock)
 
     def __enter__(self) -> RunWriter:
         return self

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from crushsim import __version__
-from crushsim.output.hdf5 import RunWriter, read_attrs, read_history, read_snapshot, snapshot_count
+from crushsim.output.hdf5 import (RunFileBusy, RunWriter, read_attrs, read_history, read_snapshot,
+                                  snapshot_count)
 from crushsim.output.plots import plot_run, save_figure, snapshot_figure, study_figures
 from crushsim.study import registry
 from crushsim.output.xdmf import write_xdmf
@@ -107,6 +108,25 @@ def test_overwrite_refused(run_file):
         w.append_history({"t": 0.0})
     assert read_attrs(run_file, "scenario")["seed"] == 9
     assert snapshot_count(run_file) == 0
+
+
+def test_a_run_file_being_written_is_not_touched_by_a_second_writer(tmp_path):
+    """HDF5 empties a file opened for writing before it takes its own lock (and takes none where
+    file locking is off): the writer's own lock refuses the second run before that."""
+    path = tmp_path / "busy.h5"
+    with RunWriter(path, TOML, {"seed": 1}) as first:
+        first.append_history({"t": 1.0})
+        first.flush()
+        for again in (lambda: RunWriter(path, TOML, {}, overwrite=True),
+                      lambda: RunWriter.reopen(path)):
+            with pytest.raises(RunFileBusy, match="another crushsim run"):
+                again()
+        first.append_history({"t": 2.0})
+    assert list(read_history(path)["t"]) == [1.0, 2.0]
+    assert read_attrs(path, "scenario")["seed"] == 1
+    assert not (tmp_path / "busy.h5.lock").exists()  # released and removed with the file
+    RunWriter(path, TOML, {"seed": 2}, overwrite=True).close()  # free again
+    assert read_attrs(path, "scenario")["seed"] == 2
 
 
 def test_history_keys_fixed_by_first_row(tmp_path):
