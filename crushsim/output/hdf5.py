@@ -86,6 +86,8 @@ def _take_lock(path: Path):
         lock.close()
         raise RunFileBusy(f"{path} is being written by another crushsim run (it holds "
                           f"{lock_path}); wait for that run to end, or pick another --output")
+    except OSError:  # a file system without locks: the run goes on unguarded, as before
+        pass
     return lock
 
 
