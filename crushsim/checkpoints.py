@@ -16,7 +16,6 @@ equals an uninterrupted run's dataset for dataset.
 
 from __future__ import annotations
 
-import shutil
 from dataclasses import dataclass, fields
 from pathlib import Path
 
@@ -37,6 +36,20 @@ class ResumeError(InputError):
 
 def folder_of(run_file: Path) -> Path:
     return run_file.with_name(f"{run_file.stem}.checkpoints")
+
+
+def remove_folder(folder: Path) -> None:
+    """Delete the checkpoint files in ``folder``, and the folder once empty; anything else in
+    it (a user's folder of that name) is left as it is."""
+    if not folder.is_dir():
+        return
+    for path in folder.iterdir():
+        if path.name in (LATEST, LATEST + ".partial") and path.is_file():
+            path.unlink()
+    try:
+        folder.rmdir()
+    except OSError:  # it holds files crushsim did not write
+        pass
 
 
 # --- where to resume --------------------------------------------------------------------------------
@@ -112,7 +125,7 @@ class Checkpoints:
 
     def remove(self) -> None:
         """The run is over: its checkpoints are no longer needed."""
-        shutil.rmtree(self.folder, ignore_errors=True)
+        remove_folder(self.folder)
 
 
 # --- what a checkpoint holds -------------------------------------------------------------------

@@ -31,6 +31,21 @@ def fail(message: str, code: int) -> None:
     raise typer.Exit(code)
 
 
+#: what a run file's name may end in: its log, XDMF sidecar, checkpoint folder and figures
+#: take its stem, so any other ending could name one of them (or the file itself)
+RUN_FILE_SUFFIXES = (".h5", ".hdf5")
+
+
+def output_file(path: Path) -> Path:
+    """``--output`` as given, refused (exit 2) unless it names an HDF5 file."""
+    if path.suffix.lower() not in RUN_FILE_SUFFIXES:
+        fail(f"--output {path}: the file crushsim writes must end in .h5 (or .hdf5): its log, "
+             f"XDMF sidecar, checkpoint folder and figures go beside it under its stem "
+             f"({path.with_suffix('.log').name}, ...); give a name like "
+             f"{path.with_suffix('.h5')}", 2)
+    return path
+
+
 #: what a command reports as "error: ..." with its exit status (crushsim.errors), never as a
 #: traceback
 FAILURES = (InputError, RunFailure, RunInterrupted)
@@ -116,7 +131,7 @@ def run(
         sc = dataclasses.replace(sc, breakage=None)
     if sample is not None and not sample.is_file():
         fail(f"--sample {sample}: no such file; record one with `crushsim sample {scenario}`", 2)
-    path = output or Path("results") / f"{sc.run.name}.h5"
+    path = output_file(output or Path("results") / f"{sc.run.name}.h5")
     path.parent.mkdir(parents=True, exist_ok=True)
     with Reporter(path.with_suffix(".log"), quiet=quiet) as report:
         report.write(f"crushsim {__version__}: {scenario} -> {path} (seed {sc.run.seed}"
@@ -177,7 +192,7 @@ def sample(
     from crushsim.runner import record_sample
 
     sc = read(scenario, settings)
-    path = output or Path("results") / f"{sc.run.name}_sample.h5"
+    path = output_file(output or Path("results") / f"{sc.run.name}_sample.h5")
     if path.exists() and not overwrite:
         fail(f"{path} already exists; pass --overwrite to replace it", 2)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -14,14 +14,14 @@ to ``<name>_sample.h5``; each twin's ``/run`` attrs name the sample file and its
 """
 
 import dataclasses
-import shutil
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 from crushsim.engine import Simulation, UnstableRun
 from crushsim.stops import Interrupted, StepLimit, clear_stop_requests
-from crushsim.checkpoints import Checkpoints, ResumeError, folder_of, resume_from, resume_point
+from crushsim.checkpoints import (Checkpoints, ResumeError, folder_of, remove_folder, resume_from,
+                                  resume_point)
 from crushsim.output.hdf5 import RunWriter, read_attrs
 from crushsim.output.plots import plot_run
 from crushsim.output.states import file_digest, load_state, save_state
@@ -91,7 +91,7 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
     else:
         writer = RunWriter(path, dump(sc), {"name": sc.run.name, "protocol": sc.run.protocol,
                                             "seed": sc.run.seed}, overwrite=overwrite or resume)
-        shutil.rmtree(folder, ignore_errors=True)  # those of a run this one replaces
+        remove_folder(folder)  # the checkpoints of a run this one replaces
     # "failed" until the run ends one of the known ways: a run killed by an unexpected error
     # must not read as completed (a sweep or an ensemble would skip it, analyze would use it)
     status, failure, unexpected, sim, cp = "failed", None, None, None, None

@@ -127,3 +127,25 @@ def test_a_checkpoint_of_other_stages_is_refused_and_the_file_left_as_it_was(tin
     with pytest.raises(ResumeError, match="other stages"):
         run_scenario(sc, path, plots=False, sample=tiny.sample, resume=True)
     assert rows() == before and before[1] == "interrupted"
+
+
+@pytest.mark.parametrize("name", ["run.xdmf", "run.log", "run.checkpoints", "run"])
+def test_an_output_that_is_not_an_hdf5_name_is_refused_before_anything_is_written(tiny, tmp_path,
+                                                                                  name):
+    out = tmp_path / name
+    refused = runner.invoke(app, ["run", str(tiny.scenario), "-o", str(out), "--quiet",
+                                  "--max-steps", "10"])
+    assert refused.exit_code == 2 and "must end in .h5" in refused.output
+    assert "Traceback" not in refused.output
+    assert list(tmp_path.iterdir()) == []  # no file, no log
+
+
+def test_a_users_folder_named_like_the_checkpoints_keeps_what_it_holds(tiny, tmp_path):
+    path = tmp_path / "run.h5"
+    mine = tmp_path / "run.checkpoints"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("mine")
+    sc = with_settings(load(tiny.scenario), ["output.checkpoint_every=1000"])
+    run_scenario(sc, path, plots=False, sample=tiny.sample, max_steps=5000)
+    assert (mine / "notes.txt").read_text() == "mine"
+    assert sorted(p.name for p in mine.iterdir()) == ["notes.txt"]  # its checkpoints removed
