@@ -220,11 +220,11 @@ def run_twins(sc: Scenario, path: Path, overwrite: bool = False, plots: bool = T
         raise ScenarioError("--twins needs a [breakage] table: the scenario is unbreakable "
                             "already; add [breakage] or run without --twins")
     twin = path.with_name(f"{path.stem}_unbreakable{path.suffix}")
-    for p in (path, twin):
+    sample = path.with_name(f"{path.stem}_sample{path.suffix}")
+    for p in (path, twin, sample):
         if p.exists() and not (overwrite or resume):
             raise FileExistsError(f"{p} already exists; pass --overwrite to replace it or "
-                                  "--resume to go on with it")
-    sample = path.with_name(f"{path.stem}_sample{path.suffix}")
+                                  "--resume to go on with it (a recorded sample is kept)")
     if not (resume and sample.is_file()):
         record_sample(sc, sample, progress)
     return [run_scenario(scenario, target, overwrite=overwrite, plots=plots, max_steps=max_steps,

@@ -149,3 +149,12 @@ def test_a_users_folder_named_like_the_checkpoints_keeps_what_it_holds(tiny, tmp
     run_scenario(sc, path, plots=False, sample=tiny.sample, max_steps=5000)
     assert (mine / "notes.txt").read_text() == "mine"
     assert sorted(p.name for p in mine.iterdir()) == ["notes.txt"]  # its checkpoints removed
+
+
+def test_twins_do_not_record_over_an_existing_sample_unless_asked(tiny, tmp_path):
+    sample = tmp_path / "run_sample.h5"
+    sample.write_bytes(b"a sample recorded by hand")
+    refused = runner.invoke(app, ["run", str(tiny.scenario), "-o", str(tmp_path / "run.h5"),
+                                  "--twins", "--quiet", "--max-steps", "10"])
+    assert refused.exit_code == 2 and "run_sample.h5 already exists" in refused.output
+    assert sample.read_bytes() == b"a sample recorded by hand"
