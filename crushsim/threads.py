@@ -16,6 +16,9 @@ AGE = 0.5  # weight of the newest measurement in the running mean of a count
 
 
 class ThreadChoice:
+    """The thread count of the next kernel call (``current``): ``wanted`` always, or with
+    ``adaptive`` the faster measured of ``wanted`` and one; ``auto`` says it was asked for."""
+
     def __init__(self, wanted: int, adaptive: bool):
         self.wanted = max(int(wanted), 1)
         self.auto = adaptive
