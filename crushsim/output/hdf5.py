@@ -91,6 +91,16 @@ def _take_lock(path: Path):
     return lock
 
 
+def _open_locked(path: Path, mode: str):
+    """(lock, h5py file): the run file opened in ``mode`` under its lock (``_take_lock``)."""
+    lock = _take_lock(path)
+    try:
+        return lock, h5py.File(path, mode)
+    except BaseException:
+        _release_lock(lock)
+        raise
+
+
 def _release_lock(lock) -> None:
     Path(lock.name).unlink(missing_ok=True)
     lock.close()
@@ -109,12 +119,7 @@ class RunWriter:
         if self.path.exists() and not overwrite:
             raise FileExistsError(f"{self.path} already exists; pass --overwrite to replace it")
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._lock = _take_lock(self.path)
-        try:
-            self._file = h5py.File(self.path, "w")
-        except BaseException:
-            _release_lock(self._lock)
-            raise
+        self._lock, self._file = _open_locked(self.path, "w")
         self._history_keys: tuple[str, ...] | None = None
         self._n_history = 0
         self._pending: list[list[float]] = []
@@ -214,12 +219,7 @@ class RunWriter:
         """Open an existing run file to go on writing it; ``truncate`` then sets where."""
         self = cls.__new__(cls)
         self.path = Path(path)
-        self._lock = _take_lock(self.path)
-        try:
-            self._file = h5py.File(self.path, "r+")
-        except BaseException:
-            _release_lock(self._lock)
-            raise
+        self._lock, self._file = _open_locked(self.path, "r+")
         self._history_keys, self._n_history, self._pending = None, 0, []
         self._flush_seconds, self._last_flush = flush_seconds, time.monotonic()
         self._n_snapshots, self._tables = 0, {}
