@@ -281,7 +281,7 @@ class Simulation(Editing):
         """Write a history row; stop the run if the energy budget no longer closes."""
         row = books.history_row(self)
         if self.writer is not None:
-            self.writer.append_history(row)
+            self.writer.append_history(row, stage_name=self.stage)
         limit = self.sc.numerics.max_energy_error
         if check and abs(row["energy_error"]) > limit:
             raise UnstableRun(

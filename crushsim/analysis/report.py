@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -26,49 +26,14 @@ import numpy as np
 from crushsim.measures import strength
 from crushsim.measures import geometry, grading
 from crushsim.study import registry
-from crushsim.output.hdf5 import (read_attrs, read_history, read_snapshot, read_table,
-                                  snapshot_count)
+from crushsim.output.hdf5 import read_snapshot, read_table
 from crushsim.output.plots import plot_run, save_figure
 from crushsim.output.report_figures import (fractal_evolution_figure, grading_figure, twin_figure,
                                             write_animation)
-from crushsim.scenario import Scenario, loads
+from crushsim.runfile import RunFile, open_run  # noqa: F401 (the reader; callers import it here)
 
 ANIMATION_FRAMES = 40  # at most, spread evenly over the snapshots
 RATTLER_CONTACTS = 2  # disks with fewer force-carrying contacts are rattlers (Thornton 2000)
-
-
-@dataclass
-class RunFile:
-    path: Path
-    scenario: Scenario
-    run: dict
-    history: dict
-    snapshots: int
-
-    @property
-    def protocol(self) -> str:
-        return self.scenario.run.protocol
-
-    def table(self, name: str) -> dict:
-        """The events table ``name`` (e.g. "events/breakage"), {} where the run has none."""
-        return read_table(self.path, name) or {}
-
-    @property
-    def last_stage(self) -> dict:
-        """History rows of the last stage (the loading)."""
-        h = self.history
-        if "stage" not in h or not len(h["stage"]):
-            return h
-        keep = h["stage"] == np.nanmax(h["stage"])
-        return {k: v[keep] for k, v in h.items()}
-
-
-def open_run(path: Path) -> RunFile:
-    path = Path(path)
-    toml = read_attrs(path, "scenario")["toml"]
-    return RunFile(path=path, scenario=loads(toml, source=str(path)),
-                   run=read_attrs(path, "run"), history=read_history(path),
-                   snapshots=snapshot_count(path))
 
 
 def json_safe(value):

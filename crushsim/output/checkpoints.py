@@ -1,6 +1,13 @@
 """Checkpoint files: a ``checkpoints.state_dict`` and where it was taken, in HDF5 (see
 crushsim.checkpoints for what they are for). Written under a temporary name and renamed when
-complete, so a kill never leaves half a file."""
+complete, so a kill never leaves half a file.
+
+Layout: root attrs ``format`` = "crushsim-checkpoint", ``format_version``, and ``meta``,
+``scalars``, ``notes`` (JSON); groups ``disks``, ``walls`` and ``contacts`` (every array of
+``crushsim.state``'s dataclasses by field name, at full capacity: the first ``n`` disk rows
+are live), ``arrays`` (the step loop's energy, sample, params, iparams) and ``stages/<k.i>``
+(the fields of stage k's i-th state dataclass; scalars as JSON attrs). Every dataset has attrs
+``units`` and ``description`` (``crushsim.output.schema``)."""
 
 import json
 import os
@@ -9,7 +16,11 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from crushsim.output import schema
 from crushsim.output.hdf5 import check_room
+
+_TABLES = {"disks": schema.DISKS, "walls": schema.WALLS, "contacts": schema.CONTACTS,
+           "arrays": schema.CHECKPOINT_ARRAYS}
 
 
 def _plain(value):
@@ -32,13 +43,17 @@ def write_state(path: Path, state: dict, meta: dict) -> None:
 
 def _write(partial: Path, state: dict, meta: dict) -> None:
     with h5py.File(partial, "w") as f:
+        f.attrs["format"] = schema.CHECKPOINT_FORMAT
+        f.attrs["format_version"] = schema.FORMAT_VERSION
         f.attrs["meta"] = json.dumps(meta)
         for part in ("disks", "walls", "contacts", "arrays"):
             g = f.create_group(part)
             for name, value in state[part].items():
                 if isinstance(value, np.ndarray):
-                    g.create_dataset(name, data=value, compression="gzip" if value.size > 1000
-                                     else None, compression_opts=1 if value.size > 1000 else None)
+                    ds = g.create_dataset(name, data=value, compression="gzip" if value.size >
+                                          1000 else None,
+                                          compression_opts=1 if value.size > 1000 else None)
+                    schema.label(ds, _TABLES[part], name)
                 else:  # n, body_names
                     g.attrs[name] = json.dumps(value)
         f.attrs["scalars"] = json.dumps({k: _plain(v) for k, v in state["scalars"].items()})
@@ -48,7 +63,11 @@ def _write(partial: Path, state: dict, meta: dict) -> None:
             g = stages.create_group(name)
             for key, value in obj.items():
                 if isinstance(value, np.ndarray):
-                    g.create_dataset(key, data=value)
+                    ds = g.create_dataset(key, data=value)
+                    ds.attrs["units"] = schema.STAGE_FIELD_UNITS.get(key, "1")
+                    ds.attrs["description"] = (f"field {key!r} of the state of stage "
+                                               f"{name.split('.')[0]} (its dataclass "
+                                               f"{name.split('.')[1]}: crushsim.stages.saved)")
                 else:
                     g.attrs[key] = json.dumps(_plain(value))
 

@@ -1,19 +1,25 @@
 """One HDF5 file per run: writer and readers.
 
-Layout:
+Layout (docs/layout.md has the whole schema; ``crushsim.open_run`` reads it):
 
+``/`` attrs ``format`` = "crushsim-run", ``format_version`` (``schema.FORMAT_VERSION``).
 ``/scenario``
     attrs ``toml`` (the resolved scenario text), ``crushsim_version`` and every item passed as
     ``attrs`` (seed, name, protocol, ...).
 ``/history/<key>``
-    1-D float64 datasets, resizable (``maxshape=(None,)``), all of the same length: one entry per
-    history sample. The first row fixes the key set.
+    1-D datasets, resizable (``maxshape=(None,)``), all of the same length: one entry per
+    history sample; int64 for counts and codes (``schema.INTEGER_HISTORY``), float64 else. The
+    first row fixes the key set. ``/history/stage`` attrs ``stage_codes`` and ``stage_names``:
+    the protocol stage each code covered, in the order they ran.
 ``/snapshots/NNNNNN``
     one group per snapshot, ``N`` the running snapshot index zero-padded to 6 digits; attrs
-    ``step`` and ``t`` [s]; one dataset per particle or contact array (gzip level 4 above 1000
-    elements).
+    ``step`` and ``t`` [s]; groups ``disks``, ``contacts`` (the loaded ones) and ``walls``, one
+    dataset per array (``schema.SNAPSHOT``; gzip level 4 above 1000 elements).
 ``/<table>`` (e.g. ``/events/breakage``)
     columns of equal length, resizable along axis 0; each ``write_table`` call appends rows.
+
+Every dataset has attrs ``units`` and ``description`` (and ``columns`` where its columns are
+quantities of their own): ``crushsim.output.schema``.
 
 History rows are buffered and written in blocks, at most ``flush_seconds`` (1 s by default)
 apart: writing and flushing one row costs about 5 ms of h5py calls, several times the compiled
@@ -36,6 +42,7 @@ import numpy as np
 
 from crushsim import __version__
 from crushsim.errors import DiskFull, InputError
+from crushsim.output import schema
 
 SNAPSHOTS = "snapshots"
 HISTORY = "history"
@@ -168,23 +175,35 @@ class RunWriter:
         self._last_flush = time.monotonic()
         self._n_snapshots = 0
         self._tables: dict[str, tuple[str, ...]] = {}
+        self._stages: list[tuple[int, str]] = []  # (stage code, protocol stage name) seen
+        self._stages_written = 0
+        self._file.attrs["format"] = schema.RUN_FORMAT
+        self._file.attrs["format_version"] = schema.FORMAT_VERSION
         self.set_attrs(SCENARIO, toml=scenario_toml, crushsim_version=__version__, **(attrs or {}))
 
     # -- history ---------------------------------------------------------------------------
 
-    def append_history(self, row: dict[str, float]) -> None:
-        """Append one sample to every ``/history/<key>`` dataset; the first row fixes the keys."""
+    def append_history(self, row: dict[str, float], stage_name: str = "") -> None:
+        """Append one sample to every ``/history/<key>`` dataset; the first row fixes the keys.
+        ``stage_name``: the protocol stage under way, kept against the row's ``stage`` code."""
         keys = tuple(row)
         if self._history_keys is None:
             group = self._file.require_group(HISTORY)
             for key in keys:
-                group.create_dataset(key, shape=(0,), maxshape=(None,), dtype="f8", chunks=(CHUNK_ROWS,))
+                ds = group.create_dataset(key, shape=(0,), maxshape=(None,),
+                                          dtype="i8" if key in schema.INTEGER_HISTORY else "f8",
+                                          chunks=(CHUNK_ROWS,))
+                schema.label(ds, schema.HISTORY, key)
             self._history_keys = keys
         elif set(keys) != set(self._history_keys):
             missing = sorted(set(self._history_keys) - set(keys))
             extra = sorted(set(keys) - set(self._history_keys))
             raise ValueError(f"history row keys differ from the first row's: missing {missing}, extra {extra}")
         self._pending.append([float(row[key]) for key in self._history_keys])
+        if stage_name and "stage" in row and np.isfinite(row["stage"]):
+            seen = (int(row["stage"]), str(stage_name))
+            if seen not in self._stages:
+                self._stages.append(seen)
         if time.monotonic() - self._last_flush >= self._flush_seconds:
             self.flush()
 
@@ -210,26 +229,36 @@ class RunWriter:
             for k, key in enumerate(self._history_keys):
                 ds = group[key]
                 ds.resize((n + len(block),))
-                ds[n:] = block[:, k]
+                ds[n:] = _column(block[:, k], ds.dtype, key)
             self._n_history = n + len(block)
             self._pending.clear()
+        if len(self._stages) > self._stages_written and "stage" in self._file.get(HISTORY, {}):
+            ds = self._file[HISTORY]["stage"]
+            ds.attrs["stage_codes"] = np.array([c for c, _ in self._stages], np.int64)
+            ds.attrs["stage_names"] = [name for _, name in self._stages]
+            self._stages_written = len(self._stages)
         self._file.flush()
         self._last_flush = time.monotonic()
 
     # -- snapshots -------------------------------------------------------------------------
 
     def write_snapshot(self, step: int, t: float, arrays: dict[str, np.ndarray]) -> None:
-        """Write ``/snapshots/NNNNNN`` with attrs ``step``, ``t`` and one dataset per array."""
-        self._room(sum(np.asarray(v).nbytes for v in arrays.values()) + 8192, "a snapshot")
+        """Write ``/snapshots/NNNNNN`` with attrs ``step``, ``t`` and one dataset per array:
+        ``arrays`` named by their schema paths (``disks/pos``) or by their in-memory names
+        (``crushsim.books.snapshot_arrays``: x, y, r, pair_i, ...; ``schema.snapshot_datasets``).
+        """
+        datasets = schema.snapshot_datasets(arrays)
+        self._room(sum(v.nbytes for v in datasets.values()) + 8192, "a snapshot")
         group = self._file.require_group(SNAPSHOTS).create_group(f"{self._n_snapshots:06d}")
         group.attrs["step"] = int(step)
         group.attrs["t"] = float(t)
-        for name, values in arrays.items():
-            arr = np.asarray(values)
+        for name, arr in datasets.items():
             if arr.size > GZIP_MIN_SIZE:
-                group.create_dataset(name, data=arr, compression="gzip", compression_opts=GZIP_LEVEL)
+                ds = group.create_dataset(name, data=arr, compression="gzip",
+                                          compression_opts=GZIP_LEVEL)
             else:
-                group.create_dataset(name, data=arr)
+                ds = group.create_dataset(name, data=arr)
+            schema.label(ds, schema.SNAPSHOT, name)
         self._n_snapshots += 1
         self.flush()
 
@@ -252,9 +281,10 @@ class RunWriter:
             group = self._file.require_group(name)
             for key, arr in columns.items():
                 chunks = (CHUNK_ROWS,) + arr.shape[1:]
-                group.create_dataset(
+                ds = group.create_dataset(
                     key, shape=(0,) + arr.shape[1:], maxshape=(None,) + arr.shape[1:], dtype=arr.dtype, chunks=chunks
                 )
+                schema.label(ds, schema.TABLES.get(name, {}), key)
             self._tables[name] = tuple(columns)
         elif set(columns) != set(self._tables[name]):
             raise ValueError(f"table {name!r}: columns {sorted(columns)} differ from {sorted(self._tables[name])}")
@@ -279,6 +309,11 @@ class RunWriter:
         self._history_keys, self._n_history, self._pending = None, 0, []
         self._flush_seconds, self._last_flush = flush_seconds, time.monotonic()
         self._n_snapshots, self._tables = 0, {}
+        stage = self._file.get(f"{HISTORY}/stage")
+        codes = stage.attrs.get("stage_codes", []) if stage is not None else []
+        names = stage.attrs.get("stage_names", []) if stage is not None else []
+        self._stages = [(int(c), _python_value(n)) for c, n in zip(codes, names)]
+        self._stages_written = len(self._stages)
         return self
 
     def counts(self) -> dict:
@@ -338,11 +373,42 @@ class RunWriter:
         self.close()
 
 
+def _column(values: np.ndarray, dtype: np.dtype, key: str) -> np.ndarray:
+    """A block of history ``values`` (float64) as the column's ``dtype``: a count column
+    (int64) takes only whole numbers."""
+    if dtype.kind != "i":
+        return values
+    whole = np.isfinite(values) & (values == np.round(values))
+    if not whole.all():
+        raise ValueError(f"history column {key!r} is a count (int64) but got "
+                         f"{values[~whole][0]!r}")
+    return values.astype(np.int64)
+
+
 # -- readers -------------------------------------------------------------------------------
 
 
+def file_format(f: h5py.File) -> tuple[str, int]:
+    """(format, format_version) of an open crushsim file; files written before the format was
+    kept read as version 1, their format told by their groups."""
+    version = int(f.attrs.get("format_version", 1))
+    name = _python_value(f.attrs.get("format", ""))
+    if not name:
+        name = (schema.SAMPLE_FORMAT if "state" in f else
+                schema.CHECKPOINT_FORMAT if "meta" in f.attrs else
+                schema.RUN_FORMAT if SCENARIO in f else "")
+    return name, version
+
+
+def read_format(path: Path) -> tuple[str, int]:
+    """(format, format_version) of the file ``path`` (see ``file_format``)."""
+    with h5py.File(path, "r") as f:
+        return file_format(f)
+
+
 def read_history(path: Path) -> dict[str, np.ndarray]:
-    """All ``/history`` datasets as float64 arrays (empty dict when the run wrote none)."""
+    """All ``/history`` datasets as stored: int64 for counts and codes, float64 else (empty
+    dict when the run wrote none)."""
     with h5py.File(path, "r") as f:
         if HISTORY not in f:
             return {}
@@ -374,14 +440,29 @@ def snapshot_count(path: Path) -> int:
         return len(_snapshot_names(f))
 
 
+def snapshot_datasets(group: h5py.Group) -> dict[str, np.ndarray]:
+    """The datasets of one snapshot group by schema path (``disks/pos``, ...); a snapshot of
+    format version 1 (flat ``x``, ``y``, ``r``, ...) is converted to them."""
+    found: dict[str, np.ndarray] = {}
+    group.visititems(lambda name, obj: found.__setitem__(name, obj[()])
+                     if isinstance(obj, h5py.Dataset) else None)
+    if any("/" in name for name in found):
+        return found
+    return schema.snapshot_datasets(
+        {k: v for k, v in found.items() if k in schema.LEGACY_SNAPSHOT})
+
+
 def read_snapshot(path: Path, index: int = -1) -> dict[str, np.ndarray]:
-    """Arrays of snapshot ``index`` (Python indexing, -1 = last), plus ``step`` and ``t`` as floats."""
+    """Arrays of snapshot ``index`` (Python indexing, -1 = last) by name (``pos``, ``vel``,
+    ``radius``, ``ids``, ``pairs``, ``fn``, ``wp_disk``, ``seg``, ...; ``schema.flat_snapshot``,
+    which also gives the flat names of format 1: ``x``, ``y``, ``r``, ``pair_i``, ``walls``,
+    ...), plus ``step`` and ``t`` as floats."""
     with h5py.File(path, "r") as f:
         names = _snapshot_names(f)
         if not -len(names) <= index < len(names):
             raise IndexError(f"{path}: snapshot index {index} out of range ({len(names)} snapshots)")
         group = f[SNAPSHOTS][names[index]]
-        snap: dict[str, Any] = {key: ds[()] for key, ds in group.items()}
+        snap: dict[str, Any] = schema.flat_snapshot(snapshot_datasets(group))
         snap["step"] = float(group.attrs["step"])
         snap["t"] = float(group.attrs["t"])
         return snap
@@ -393,6 +474,18 @@ def read_attrs(path: Path, group: str) -> dict:
         if group not in f:
             raise KeyError(f"{path}: no group {group!r}")
         return {key: _python_value(value) for key, value in f[group].attrs.items()}
+
+
+def read_stages(path: Path) -> list[tuple[int, str]]:
+    """(stage code, protocol stage name) of the history's ``stage`` column, in the order the
+    stages ran ([] where the run has none, or was written before they were kept)."""
+    with h5py.File(path, "r") as f:
+        stage = f.get(f"{HISTORY}/stage")
+        if stage is None:
+            return []
+        codes = stage.attrs.get("stage_codes", [])
+        names = _python_value(stage.attrs.get("stage_names", np.array([], dtype="S1")))
+        return [(int(c), str(n)) for c, n in zip(codes, names)]
 
 
 def read_table(path: Path, name: str) -> dict[str, np.ndarray] | None:

@@ -1,9 +1,13 @@
 """Saved states (recorded samples) as HDF5, never pickle: opening one runs no code.
 
-``/state`` holds the disk arrays (first n rows), the walls and their bodies, the contact lists
-with their shear history and bonds, the energy integrals, and attrs n, step, t, dt0 (the
-timestep of the initial unbroken assembly, which converts m/step speeds), e0, d_edits, scenario,
-crushsim_version; ``/state/notes`` attrs the construction figures.
+The root has attrs ``format`` = "crushsim-sample" and ``format_version``. ``/state`` holds the
+disk arrays (``disks/<field>``, the first n rows, named as ``crushsim.state.Disks`` names them:
+pos, vel, radius, ids, ...; the names of a snapshot's ``disks/``), the walls and their bodies
+(``walls/<field>``), the contact lists with their shear history and bonds (``contacts/``), the
+energy integrals, and attrs n, step, t, dt0 (the timestep of the initial unbroken assembly,
+which converts m/step speeds), e0, d_edits, scenario, crushsim_version; ``/state/notes`` attrs
+the construction figures. Every dataset has attrs ``units`` and ``description``
+(``crushsim.output.schema``).
 """
 
 import hashlib
@@ -15,6 +19,7 @@ import h5py
 import numpy as np
 
 from crushsim import __version__
+from crushsim.output import schema
 from crushsim.state import (Contacts, Disks, Walls, contacts_from_arrays, disks_from_arrays,
                             walls_from_arrays)
 
@@ -31,20 +36,25 @@ def save_state(path: Path, disks: Disks, walls: Walls, contacts: Contacts, *, st
     n = disks.n
     partial = path.with_name(path.name + ".partial")  # renamed when complete: never half a file
     with h5py.File(partial, "w") as f:
+        f.attrs["format"] = schema.SAMPLE_FORMAT
+        f.attrs["format_version"] = schema.FORMAT_VERSION
         g = f.create_group("state")
         g.attrs.update(n=n, step=step, t=t, dt0=dt0, crushsim_version=__version__,
                        scenario=scenario_toml, e0=e0, d_edits=d_edits,
                        dt_crit0=dt_crit0 if dt_crit0 is not None else np.nan)
         g.create_group("notes").attrs.update(notes or {})
-        g.create_dataset("energy", data=energy)
+        schema.label(g.create_dataset("energy", data=energy), schema.STATE, "energy")
         for name, a in disks.arrays().items():
-            g.create_dataset(f"disks/{name}", data=a[:n])
+            schema.label(g.create_dataset(f"disks/{name}", data=a[:n]), schema.DISKS, name)
         for fld in fields(Walls):
             if fld.name != "body_names":
-                g.create_dataset(f"walls/{fld.name}", data=getattr(walls, fld.name))
+                schema.label(g.create_dataset(f"walls/{fld.name}", data=getattr(walls, fld.name)),
+                             schema.WALLS, fld.name)
         g.attrs["body_names"] = walls.body_names
         for name, a in contacts.named_arrays().items():
-            g.create_dataset(f"contacts/{name}", data=a[: n + 1] if name == "rowptr" else a)
+            schema.label(g.create_dataset(f"contacts/{name}",
+                                          data=a[: n + 1] if name == "rowptr" else a),
+                         schema.CONTACTS, name)
     os.replace(partial, path)
 
 
@@ -81,6 +91,11 @@ def sample_scenario_text(path: Path) -> tuple[str | None, str]:
             if "state" not in f:
                 return ("is a run file of `crushsim run`" if "run" in f and "scenario" in f else
                         "is an HDF5 file but not a recorded sample (it has no /state)"), ""
+            version = int(f.attrs.get("format_version", 1))
+            if version > schema.FORMAT_VERSION:
+                return (f"is a recorded sample of format version {version}, written by a newer "
+                        f"crushsim (this one reads up to {schema.FORMAT_VERSION}); record it "
+                        "again with `crushsim sample`"), ""
             g = f["state"]
             missing = [k for k in ("disks", "walls", "contacts", "energy") if k not in g]
             missing += [k for k in ("n", "step", "t", "dt0", "scenario") if k not in g.attrs]

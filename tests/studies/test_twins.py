@@ -26,7 +26,8 @@ def test_twins_start_from_the_identical_sample(twins):
     _, crush, plain, sample = twins
     a, b = read_attrs(crush, "run"), read_attrs(plain, "run")
     assert (a["twin"], b["twin"]) == ("crushable", "unbreakable")
-    assert a["sample"] == b["sample"] == str(sample) and a["sample_sha256"] == b["sample_sha256"]
+    assert a["sample"] == b["sample"] == sample.name  # beside them: relative to their folder
+    assert a["sample_sha256"] == b["sample_sha256"]
     first_a, first_b = read_snapshot(crush, 0), read_snapshot(plain, 0)
     for key in ("x", "y", "r", "vx", "vy", "spin", "fs"):
         np.testing.assert_array_equal(first_a[key], first_b[key])

@@ -76,11 +76,17 @@ def test_round_trip(run_file):
 def test_snapshot_names_and_compression(tmp_path):
     path = tmp_path / "big.h5"
     with RunWriter(path, TOML, {}) as w:
-        w.write_snapshot(7, 1e-3, {"x": np.arange(5000.0), "y": np.arange(10.0)})
+        w.write_snapshot(7, 1e-3, {"x": np.arange(5000.0), "y": np.arange(5000.0),
+                                   "r": np.arange(10.0)})
+        with pytest.raises(ValueError, match="x and y of one length"):
+            w.write_snapshot(8, 2e-3, {"x": np.arange(5.0), "y": np.arange(4.0)})
+        with pytest.raises(ValueError, match="not in the file schema"):
+            w.write_snapshot(8, 2e-3, {"colour": np.arange(5.0)})
     with h5py.File(path, "r") as f:
         assert list(f["snapshots"]) == ["000000"]
-        assert f["snapshots/000000/x"].compression == "gzip"
-        assert f["snapshots/000000/y"].compression is None
+        assert f["snapshots/000000/disks/pos"].shape == (5000, 2)
+        assert f["snapshots/000000/disks/pos"].compression == "gzip"
+        assert f["snapshots/000000/disks/radius"].compression is None
         assert f["snapshots/000000"].attrs["step"] == 7
 
 
@@ -163,19 +169,28 @@ def test_xdmf_references_existing_datasets(run_file):
     xdmf = write_xdmf(run_file)
     assert xdmf == run_file.with_suffix(".xdmf") and xdmf.exists()
     root = ET.parse(xdmf).getroot()
-    grids = root.findall("./Domain/Grid/Grid")
+    grids = root.findall("./Domain/Grid/Grid")  # one spatial collection per snapshot
     assert len(grids) == snapshot_count(run_file) == 2
     assert [float(g.find("Time").get("Value")) for g in grids] == [0.0, 0.4]
     items = root.iter("DataItem")
     with h5py.File(run_file, "r") as f:
         for grid in grids:
-            assert grid.find("Topology").get("NumberOfElements") == "3"
-            assert {a.get("Name") for a in grid.findall("Attribute")} >= {"r", "generation", "vx", "vy"}
+            disks, contacts, walls = grid.findall("Grid")
+            assert [g.get("Name") for g in (disks, contacts, walls)] == ["disks", "contacts",
+                                                                         "walls"]
+            assert disks.find("Topology").get("NumberOfElements") == "3"
+            assert contacts.find("Topology").get("NumberOfElements") == "2"
+            assert walls.find("Topology").get("NumberOfElements") == "2"
+            assert {a.get("Name") for a in disks.findall("Attribute")} >= {
+                "radius", "generation", "id", "velocity"}
         for item in items:
             file_name, dataset = item.text.split(":")
             assert file_name == run_file.name
             assert dataset in f
-            assert item.get("Dimensions") == " ".join(map(str, f[dataset].shape))
+            shape = [int(n) for n in item.get("Dimensions").split()]
+            assert np.prod(shape) == f[dataset].size  # walls/seg (W, 4) is read as (2W, 2)
+            if not dataset.endswith("walls/seg"):
+                assert tuple(shape) == f[dataset].shape
 
 
 def test_figures_written(tmp_path):

@@ -201,7 +201,8 @@ def test_twins_from_a_given_sample_use_it(tiny, tmp_path):
     done = runner.invoke(app, run_args(tiny, out, "--twins", "--no-plots"))
     assert done.exit_code == 0, done.output
     for path in (out, tmp_path / "run_unbreakable.h5"):
-        assert read_attrs(path, "run")["sample"] == str(tiny.sample)
+        sample = read_attrs(path, "run")["sample"]  # relative to the run file's folder
+        assert (path.parent / sample).resolve() == tiny.sample.resolve()
     assert not (tmp_path / "run_sample.h5").exists()  # none recorded
 
 
