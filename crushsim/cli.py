@@ -55,6 +55,14 @@ def main(version: Annotated[bool, typer.Option(
 ScenarioFile = Annotated[Path, typer.Argument(help="scenario TOML file", show_default=False)]
 Settings = Annotated[list[str] | None, typer.Option(
     "--set", help="override a scenario key, table.key=value (TOML value), repeatable")]
+Quiet = Annotated[bool, typer.Option("--quiet", "-q", help="print only errors, notes and the "
+                                     "result (no progress, no 'wrote' lines; a run's log file is "
+                                     "still written)")]
+
+
+def _echo(quiet: bool):
+    """What a command prints as it goes (progress, "wrote" lines): nothing with --quiet."""
+    return (lambda message: None) if quiet else (lambda message: typer.echo(message, err=True))
 
 
 def _say_if_compiling(report, quiet: bool) -> None:
@@ -138,9 +146,12 @@ def read(path: Path, settings: list[str] | None = None):
 
 
 @app.command()
-def check(scenario: ScenarioFile, settings: Settings = None) -> None:
-    """Validate a scenario and print it fully resolved (every default filled in)."""
-    typer.echo(dump(read(scenario, settings)), nl=False)
+def check(scenario: ScenarioFile, settings: Settings = None, quiet: Quiet = False) -> None:
+    """Validate a scenario and print it fully resolved (every default filled in); with
+    --quiet only the exit status (0: sound) and any error."""
+    sc = read(scenario, settings)
+    if not quiet:
+        typer.echo(dump(sc), nl=False)
 
 
 @app.command()
@@ -161,8 +172,7 @@ def run(
              "left as it is, one not begun is begun)")] = False,
     unbreakable: Annotated[bool, typer.Option(
         help="run the scenario with its breakage table left out (the unbreakable twin)")] = False,
-    quiet: Annotated[bool, typer.Option(help="no progress line (the log file is still written)")
-                     ] = False,
+    quiet: Quiet = False,
     settings: Settings = None,
 ) -> None:
     """Run a scenario: HDF5 history and snapshots, then PNG figures; a progress line on the
@@ -202,7 +212,7 @@ def run(
                    f"breaks, {s.wall_seconds:.1f} s ({s.particle_steps_per_second:.3g} "
                    f"particle-steps/s in the kernel), energy closure error {s.energy_error:.2e}")
         for fig in s.figures:
-            typer.echo(f"wrote {fig}")
+            _echo(quiet)(f"wrote {fig}")
 
 
 def _refuse_up_front(sc, scenario: Path, path: Path, *, overwrite, plots, twins, sample, resume):
@@ -270,8 +280,7 @@ def sample(
     output: Annotated[Path | None, typer.Option("--output", "-o", help="state file to write "
                       "[default: results/<run.name>_sample.h5]")] = None,
     overwrite: Annotated[bool, typer.Option(help="replace an existing sample file")] = False,
-    quiet: Annotated[bool, typer.Option(help="no progress line (the log file is still written)")
-                     ] = False,
+    quiet: Quiet = False,
     settings: Settings = None,
 ) -> None:
     """Record the sample both twins start from (the protocol's preparation, breakage off), so
@@ -307,7 +316,7 @@ def sample(
                  "free the space or pick another --output", 2)
         report.begin()
         report.write(f"wrote {path}")
-    typer.echo(f"wrote {path}")
+    _echo(quiet)(f"wrote {path}")
 
 
 @app.command()
@@ -319,6 +328,7 @@ def analyze(
     cutoff: Annotated[float, typer.Option(help="Hardin's cut-off diameter, m (sizes below it "
                                                "have no breakage potential; Hardin: 0.074 mm)",
                                           min=1e-9)] = 7.4e-5,
+    quiet: Quiet = False,
 ) -> None:
     """Post-process run files: summary.json, summary.md and figures for each run, and for twins
     side by side."""
@@ -334,7 +344,7 @@ def analyze(
         fail(f"cannot analyse: {exc}; give run files written by crushsim run (not a "
              "*_sample.h5 state)", 2)
     for path in written:
-        typer.echo(f"wrote {path}")
+        _echo(quiet)(f"wrote {path}")
 
 
 def _refuse_a_failed_run(path: Path) -> None:
@@ -357,6 +367,7 @@ def report(
                                             show_default=False)],
     scenarios: Annotated[Path, typer.Option(help="folder of the scenario files the sections "
                                                  "link to")] = Path("scenarios"),
+    quiet: Quiet = False,
 ) -> None:
     """Every study in one document: analyze every finished run in RESULTS, then write
     RESULTS/report.md and RESULTS/report.html (crushable against unbreakable, key figures,
@@ -374,7 +385,7 @@ def report(
     except (OSError, KeyError, ValueError) as exc:
         fail(f"cannot build the report from {results}: {exc}", 2)
     for path in written:
-        typer.echo(f"wrote {path}")
+        _echo(quiet)(f"wrote {path}")
 
 
 @app.command()
@@ -391,6 +402,7 @@ def study(
     workers: Annotated[int, typer.Option(min=1, help="with --samples: local processes at a "
                                                       "time")] = 2,
     settings: Settings = None,
+    quiet: Quiet = False,
 ) -> None:
     """Error against run time: the timestep, loading speed, mass scaling and comminution limit
     ladders from recorded samples against the finest run; study.md, study.json, study.png."""
@@ -401,8 +413,7 @@ def study(
     if samples > 1:
         try:
             result = run_study_ensemble(sc, folder, samples, scheduler=scheduler,
-                                        workers=workers,
-                                        progress=lambda m: typer.echo(m, err=True))
+                                        workers=workers, progress=_echo(quiet))
         except FAILURES as exc:
             fail(f"{scenario}: {exc}", exit_status(exc))
         except OSError as exc:
@@ -417,7 +428,7 @@ def study(
         return
     try:
         with stop_on_signals():
-            result = run_study(sc, folder, progress=lambda m: typer.echo(m, err=True))
+            result = run_study(sc, folder, progress=_echo(quiet))
     except FAILURES as exc:
         fail(f"{scenario}: {exc}", exit_status(exc))
     except OSError as exc:
@@ -442,6 +453,7 @@ def sweep(
         min=1, help="local processes at a time [default: the file's [sweep] workers]")] = None,
     overwrite: Annotated[bool, typer.Option(
         help="run every variant again (by default finished ones are skipped)")] = False,
+    quiet: Quiet = False,
 ) -> None:
     """Run every variant of a base scenario (lists, ranges, seeds), skip the finished ones, and
     gather their headline figures into sweep.csv and sweep.png."""
@@ -450,7 +462,7 @@ def sweep(
     folder = out or Path("results") / f"sweep_{sweep_file.stem}"
     try:
         result = run_sweep(sweep_file, folder, scheduler=scheduler, workers=workers,
-                           overwrite=overwrite, progress=lambda m: typer.echo(m, err=True))
+                           overwrite=overwrite, progress=_echo(quiet))
     except FAILURES as exc:
         fail(str(exc), exit_status(exc))
     except OSError as exc:  # e.g. no scheduler at that address
@@ -472,6 +484,7 @@ def ensemble(
              "tcp://head:8786) instead of local processes")] = None,
     workers: Annotated[int, typer.Option(min=1, help="local processes at a time")] = 2,
     settings: Settings = None,
+    quiet: Quiet = False,
 ) -> None:
     """N samples of a scenario, both twins from each: every headline figure with its 95 %
     confidence interval, and the crushing effect as paired differences; ensemble.json,
@@ -482,7 +495,7 @@ def ensemble(
     folder = out or Path("results") / f"ensemble_{sc.run.name}"
     try:
         result = run_ensemble(sc, samples, folder, scheduler=scheduler, workers=workers,
-                              progress=lambda m: typer.echo(m, err=True))
+                              progress=_echo(quiet))
     except FAILURES as exc:
         fail(f"{scenario}: {exc}", exit_status(exc))
     except OSError as exc:  # e.g. no scheduler at that address
@@ -506,6 +519,7 @@ def bench(
     steps: Annotated[int, typer.Option(min=100, help="timed steps of B1 and B2")] = 2000,
     cache: Annotated[Path, typer.Option(help="where the settled bed and LAMMPS files live")] = Path(
         "results/bench"),
+    quiet: Quiet = False,
 ) -> None:
     """Time the core on the standard cases (B1 dense bed, B2 crushed bed, B3 small systems, B4
     one and two threads), optionally side by side with LAMMPS."""
@@ -516,7 +530,7 @@ def bench(
         fail("LAMMPS is not installed (lmp and mpirun): run `make bench-lammps`, which installs "
              "it from Debian", 2)
     results, extra = cases.run_all(cache, with_lammps=lammps, repeats=repeats, steps=steps,
-                                   progress=lambda m: typer.echo(m, err=True))
+                                   progress=_echo(quiet))
     typer.echo(cases.table(results))
     for line in cases.ratios(results):
         typer.echo(line)
@@ -526,4 +540,4 @@ def bench(
     if json_out is not None:
         json_out.parent.mkdir(parents=True, exist_ok=True)
         json_out.write_text(cases.to_json(results, extra))
-        typer.echo(f"wrote {json_out}")
+        _echo(quiet)(f"wrote {json_out}")

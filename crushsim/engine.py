@@ -76,8 +76,11 @@ class Simulation(Editing):
         self.step = step
         self.step_limit: int | None = None  # total steps after which run() raises StepLimit
         self.t = t
-        self.kernel_seconds = 0.0
+        self.kernel_seconds = 0.0  # the steps' own time: compiling is kept out of it
+        self.compile_seconds = 0.0  # compiling (or loading from numba's cache) the kernels
+        self._warm = False  # the kernel has been called once with this system's types
         self.particle_steps = 0  # sum over kernel calls of disks x steps
+        self.last_row: dict[str, float] = {}  # the last history row (the progress line's state)
         self.energy = np.zeros(L.N_ENERGY)
         if energy is not None:  # a state saved with fewer integrals has none of the later ones
             self.energy[: len(energy)] = energy
@@ -186,8 +189,14 @@ class Simulation(Editing):
                 self.iparams[L.DRIVEN] = int(np.flatnonzero(d.ids[: d.n] == self.driven_id)[0])
             numba.set_num_threads(self.threads.current)
             self.iparams[L.THREADED] = int(self.threads.current > 1)
-            t0 = time.perf_counter()
             self.iparams[L.STEP0] = self.step
+            if not self._warm:  # a call of no steps compiles (or loads) it, timed apart
+                t0 = time.perf_counter()
+                advance(0, d.n, *self._bundles(), self.params, self.iparams, self.energy,
+                        self.sample)
+                self.compile_seconds += time.perf_counter() - t0
+                self._warm = True
+            t0 = time.perf_counter()
             done, code, info = advance(remaining, d.n, *self._bundles(), self.params,
                                        self.iparams, self.energy, self.sample)
             seconds = time.perf_counter() - t0
@@ -280,8 +289,9 @@ class Simulation(Editing):
     def record(self, check: bool = True) -> None:
         """Write a history row; stop the run if the energy budget no longer closes."""
         row = books.history_row(self)
+        self.last_row = row
         if self.writer is not None:
-            self.writer.append_history(row, stage_name=self.stage)
+            self.writer.append_history(row)
         limit = self.sc.numerics.max_energy_error
         if check and abs(row["energy_error"]) > limit:
             raise UnstableRun(

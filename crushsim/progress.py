@@ -3,12 +3,15 @@
 ``Reporter(sim)`` is a ``Simulation.progress`` callback: on a terminal (not with ``--quiet``,
 nor when stderr is a pipe or file) it redraws, at most ``REFRESH`` times a second, one line: the stage, a bar with percent and ETA where the stage knows how far along it
 is (``Simulation.fraction``), the step, steps per second (the running average of the stage),
-dt and dt / dt_crit, and the breaks so far; the percent never falls within a stage. Each stage
-change is a line in the log.
+dt and dt / dt_crit, the breaks so far and the physical state (``state_text``: the study's
+deformation and response, as its plug-in names them, from the last history row); the percent
+never falls within a stage. Each stage change is a line in the log.
 """
 
 from __future__ import annotations
 
+import math
+import re
 import time
 from pathlib import Path
 
@@ -16,6 +19,32 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeRemainingColumn
 
 REFRESH = 4.0  # redraws a second at most
+
+
+def _axis_text(axis, row: dict) -> str | None:
+    """``axis`` (a study's ``Axis``: column, "label [unit]", scale) read off ``row``:
+    "label value unit", or None where the row has no finite value."""
+    value = row.get(axis.column)
+    if value is None or not math.isfinite(value):
+        return None
+    m = re.fullmatch(r"(.*?)\s*\[(.*)\]", axis.label)
+    name, unit = (m.group(1), m.group(2)) if m else (axis.label, "")
+    unit = "" if unit in ("-", "") else f" {unit}"
+    return f"{name} {value * axis.scale:.4g}{unit}"
+
+
+def state_text(sim) -> str:
+    """The physical state of the run for the progress line: the study's deformation and main
+    response (``Study.deformation``, ``Study.main_curve``) in the last history row, where it
+    has them (a preparation stage often has neither)."""
+    from crushsim.study import registry
+
+    study = registry().get(sim.sc.run.protocol)
+    row = getattr(sim, "last_row", None) or {}
+    if study is None or not row:
+        return ""
+    parts = [_axis_text(axis, row) for axis in (study.deformation, study.main_curve)]
+    return ", ".join(p for p in parts if p)
 
 
 class Reporter:
@@ -85,6 +114,9 @@ class Reporter:
         rate = (sim.step - step0) / (now - wall) if now > wall else 0.0
         info = (f"step {sim.step}  {rate:.3g} steps/s  dt {sim.dt:.3g} s = "
                 f"{sim.dt / sim.dt_crit:.2g} dt_crit  {sim.n_broken} breaks")
+        state = state_text(sim)
+        if state:
+            info += f"  {state}"
         done = self.shown_fraction(sim)
         self.bar.update(self.task, total=100.0 if done is not None else None,
                         completed=done or 0.0, info=info)

@@ -15,7 +15,6 @@ to ``<name>_sample.h5``; each twin's ``/run`` attrs name the sample file and its
 
 import dataclasses
 import math
-import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -86,7 +85,7 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
         disks, walls = protocol.build(sc)
         start_state = {}
     else:
-        attrs = {**twin_attrs(sc, sample, path), **(attrs or {})}
+        attrs = {**twin_attrs(sc, sample), **(attrs or {})}
         disks, walls, contacts, saved = read_sample(sample)
         start_state = dict(contacts=contacts, step=int(saved["step"]), t=float(saved["t"]),
                       dt0=float(saved["dt0"]), energy=saved["energy"], e0=float(saved["e0"]),
@@ -162,7 +161,7 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
                 n_broken=sim.n_broken, mass_removed=sim.mass_removed, mass_added=sim.mass_added,
                 mass_conserved=bool(sc.breakage and sc.breakage.conserve_mass),
                 wall_seconds=time.perf_counter() - start, kernel_seconds=sim.kernel_seconds,
-                particle_steps=sim.particle_steps, threads=sim.threads.wanted,
+                compile_seconds=sim.compile_seconds, particle_steps=sim.particle_steps, threads=sim.threads.wanted,
                 thread_switches=sim.threads.switches, dt0=sim.dt0, dt=sim.dt,
                 dt_crit=sim.dt_crit, energy_error=energy_error,
                 message=(str(failure) if failure else
@@ -291,14 +290,10 @@ def record_sample(sc: Scenario, path: Path, progress=None) -> Path:
     return path
 
 
-def twin_attrs(sc: Scenario, sample: Path, run_file: Path | None = None) -> dict:
-    """What a run from a recorded sample says of it in ``/run`` attrs: the sample file
-    (relative to the folder of ``run_file``, so that a folder moved whole still finds it:
-    ``crushsim.open_run(...).sample_path``), its SHA-256 (by which ``analyze`` pairs twins)
-    and which twin it is."""
-    where = (str(sample) if run_file is None else
-             os.path.relpath(Path(sample).resolve(), Path(run_file).resolve().parent))
-    return {"sample": where, "sample_sha256": file_digest(sample),
+def twin_attrs(sc: Scenario, sample: Path) -> dict:
+    """What a run from a recorded sample says of it in ``/run`` attrs: the sample file, its
+    SHA-256 (by which ``analyze`` pairs twins) and which twin it is."""
+    return {"sample": str(sample), "sample_sha256": file_digest(sample),
             "twin": "crushable" if sc.breakage is not None else "unbreakable"}
 
 
