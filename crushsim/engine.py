@@ -291,7 +291,7 @@ class Simulation(Editing):
         row = books.history_row(self)
         self.last_row = row
         if self.writer is not None:
-            self.writer.append_history(row)
+            self.writer.append_history(row, stage_name=self.stage)
         limit = self.sc.numerics.max_energy_error
         if check and abs(row["energy_error"]) > limit:
             raise UnstableRun(

@@ -15,6 +15,7 @@ to ``<name>_sample.h5``; each twin's ``/run`` attrs name the sample file and its
 
 import dataclasses
 import math
+import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -85,7 +86,7 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
         disks, walls = protocol.build(sc)
         start_state = {}
     else:
-        attrs = {**twin_attrs(sc, sample), **(attrs or {})}
+        attrs = {**twin_attrs(sc, sample, path), **(attrs or {})}
         disks, walls, contacts, saved = read_sample(sample)
         start_state = dict(contacts=contacts, step=int(saved["step"]), t=float(saved["t"]),
                       dt0=float(saved["dt0"]), energy=saved["energy"], e0=float(saved["e0"]),
@@ -290,10 +291,14 @@ def record_sample(sc: Scenario, path: Path, progress=None) -> Path:
     return path
 
 
-def twin_attrs(sc: Scenario, sample: Path) -> dict:
-    """What a run from a recorded sample says of it in ``/run`` attrs: the sample file, its
-    SHA-256 (by which ``analyze`` pairs twins) and which twin it is."""
-    return {"sample": str(sample), "sample_sha256": file_digest(sample),
+def twin_attrs(sc: Scenario, sample: Path, run_file: Path | None = None) -> dict:
+    """What a run from a recorded sample says of it in ``/run`` attrs: the sample file
+    (relative to the folder of ``run_file``, so that a folder moved whole still finds it:
+    ``crushsim.open_run(...).sample_path``), its SHA-256 (by which ``analyze`` pairs twins)
+    and which twin it is."""
+    where = (str(sample) if run_file is None else
+             os.path.relpath(Path(sample).resolve(), Path(run_file).resolve().parent))
+    return {"sample": where, "sample_sha256": file_digest(sample),
             "twin": "crushable" if sc.breakage is not None else "unbreakable"}
 
 
