@@ -17,6 +17,9 @@ unbreakable on the same sample (the pairing removes the sample-to-sample spread 
   mean in 89.8 % of 1000 ensembles of 8, 93.2 % of 16 and 94.0 % of 30; with the exact test,
   3.8 %, 5.3 % and 5.0 % of zero effects were called resolved
   (``docs/scripts/statistics_calibration.py``).
+- Two groups of different samples (two ways of preparing them) are compared by
+  ``unpaired_difference``: each group resampled on its own, and the permutation test of the
+  group labels.
 - The samples that would shrink the CI's half-width to ``TARGET`` (5 %) of the mean follow from
   the observed spread, n = (1.96 s / (0.05 |mean|))^2, rounded up.
 """
@@ -108,6 +111,42 @@ def paired_effect(crushable, unbreakable, seed: int = 0) -> dict:
     excludes_zero = out["ci_low"] > 0.0 or out["ci_high"] < 0.0
     out["resolved"] = bool(excludes_zero and out["p_sign_flip"] < ALPHA)
     out["samples_for_5pct"] = samples_for_target(d)
+    return out
+
+
+def unpaired_difference(first, second, seed: int = 0) -> dict:
+    """``second`` minus ``first`` where the two are different samples (two preparations, two
+    ensembles): the difference of the means, its relative size (to the first mean, where every
+    first value has one sign), a bootstrap 95 % CI resampling each group on its own (BCa, the
+    percentile interval where BCa cannot be formed), the two-sided permutation test of equal
+    means (group labels shuffled) and the verdict, resolved as ``paired_effect`` says it."""
+    a, b = _finite(first), _finite(second)
+    out = {"n_first": int(len(a)), "n_second": int(len(b)), "resamples": RESAMPLES,
+           "mean": float(b.mean() - a.mean()) if len(a) and len(b) else math.nan,
+           "ci_low": math.nan, "ci_high": math.nan, "p_permutation": math.nan}
+    if len(a) >= 2 and len(b) >= 2:
+        def difference(x, y, axis=-1):
+            return np.mean(y, axis=axis) - np.mean(x, axis=axis)
+        for method in ("BCa", "percentile"):
+            with np.errstate(all="ignore"), warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                res = stats.bootstrap((a, b), difference, n_resamples=RESAMPLES,
+                                      confidence_level=LEVEL, method=method,
+                                      random_state=np.random.default_rng(seed))
+            low, high = res.confidence_interval
+            if math.isfinite(low) and math.isfinite(high):
+                out["ci_low"], out["ci_high"] = float(low), float(high)
+                break
+        out["p_permutation"] = float(stats.permutation_test(
+            (a, b), difference, permutation_type="independent", alternative="two-sided",
+            n_resamples=RESAMPLES, random_state=np.random.default_rng(seed)).pvalue)
+    one_sign = len(a) > 0 and (np.all(a > 0) or np.all(a < 0))
+    base = abs(float(a.mean())) if one_sign else math.nan
+    out["relative"] = out["mean"] / base if one_sign else math.nan
+    out["relative_ci"] = ([out["ci_low"] / base, out["ci_high"] / base] if one_sign
+                          else [math.nan, math.nan])
+    excludes_zero = out["ci_low"] > 0.0 or out["ci_high"] < 0.0
+    out["resolved"] = bool(excludes_zero and out["p_permutation"] < ALPHA)
     return out
 
 

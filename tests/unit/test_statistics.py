@@ -79,3 +79,25 @@ def test_an_effect_is_relative_only_to_an_unbreakable_figure_of_one_sign():
     assert all(math.isnan(x) for x in e["relative_ci"])
     e = paired_effect([-3.0, -4.0], [-1.0, -3.0])  # negative throughout: a magnitude of 2
     assert e["relative"] == pytest.approx(-1.5 / 2.0)
+
+
+def test_two_groups_of_different_samples_are_compared_unpaired():
+    from crushsim.analysis.statistics import unpaired_difference
+
+    rng = np.random.default_rng(3)
+    calls = 0
+    for k in range(40):  # the same distribution: the difference is rarely resolved
+        a, b = rng.normal(10.0, 1.0, 8), rng.normal(10.0, 1.0, 8)
+        calls += unpaired_difference(a, b, seed=k)["resolved"]
+    assert calls <= 5
+    a, b = rng.normal(10.0, 1.0, 8), rng.normal(13.0, 1.0, 8)
+    out = unpaired_difference(a, b)
+    assert out["resolved"] and 1.0 < out["ci_low"] < out["mean"] < out["ci_high"] < 5.0
+    assert out["mean"] == pytest.approx(b.mean() - a.mean())
+    assert out["relative"] == pytest.approx(out["mean"] / a.mean())
+    assert out["p_permutation"] < 0.01
+    # the groups need not be the same size, and NaN members are left out
+    c = unpaired_difference([1.0, 2.0, math.nan, 3.0], [2.0, 3.0, 4.0, 5.0, 6.0])
+    assert (c["n_first"], c["n_second"]) == (3, 5) and c["mean"] == pytest.approx(2.0)
+    # a figure of both signs has no relative size
+    assert math.isnan(unpaired_difference([-1.0, 1.0, 0.5], [0.0, 2.0, 1.0])["relative"])
