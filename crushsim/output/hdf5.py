@@ -332,6 +332,7 @@ class RunWriter:
         keys = tuple(counts["history_keys"])
         if HISTORY in f and not keys:
             del f[HISTORY]
+            self._stages, self._stages_written = [], 0  # named again as the rows come
         for key in keys:
             f[HISTORY][key].resize((counts["history"],))
         self._history_keys, self._n_history, self._pending = (keys or None), counts["history"], []

@@ -235,3 +235,16 @@ def test_a_history_count_that_is_not_whole_is_refused(tmp_path):
         with pytest.raises(ValueError, match="'n_disks' is a count"):
             w.flush()
         w._pending.clear()  # so that closing does not try again
+
+
+def test_a_resumed_run_keeps_its_stage_names_and_counts(tiny, checkpoint, tmp_path):
+    folder = tmp_path / "resumed"
+    shutil.copytree(checkpoint.parents[1], folder)  # the stopped run and its checkpoint
+    sc = with_settings(load(tiny.scenario), ["output.checkpoint_every=500"])
+    run_scenario(sc, folder / "stopped.h5", plots=False, sample=tiny.sample, resume=True)
+    resumed, whole = open_run(folder / "stopped.h5"), open_run(tiny.crushable)
+    assert resumed.run["resumed_at_step"] > 0
+    assert resumed.stage_names == whole.stage_names == {1: "compression"}
+    for column in ("step", "n_disks", "n_broken", "top_force"):
+        assert resumed.history[column].dtype == whole.history[column].dtype
+        np.testing.assert_array_equal(resumed.history[column], whole.history[column])
