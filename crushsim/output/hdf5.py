@@ -306,6 +306,13 @@ class RunWriter:
         self.path = Path(path)
         self.full = False
         self._lock, self._file = _open_locked(self.path, "r+")
+        version = int(self._file.attrs.get("format_version", 1))
+        if version != schema.FORMAT_VERSION:  # going on would mix two layouts in one file
+            self._file.close()
+            _release_lock(self._lock)
+            raise InputError(f"{self.path} is a run file of format version {version}, this "
+                             f"crushsim writes version {schema.FORMAT_VERSION}: it cannot go "
+                             "on writing it; run it again with --overwrite")
         self._history_keys, self._n_history, self._pending = None, 0, []
         self._flush_seconds, self._last_flush = flush_seconds, time.monotonic()
         self._n_snapshots, self._tables = 0, {}

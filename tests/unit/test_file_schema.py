@@ -16,6 +16,7 @@ import crushsim
 from crushsim.books import ENGINE_COLUMNS
 from crushsim.breakage import EVENT_COLUMNS, INT_COLUMNS
 from crushsim.cli import app
+from crushsim.errors import InputError
 from crushsim.output import schema
 from crushsim.output.hdf5 import RunWriter, read_history
 from crushsim.runfile import RunFileRefused, open_run
@@ -248,3 +249,12 @@ def test_a_resumed_run_keeps_its_stage_names_and_counts(tiny, checkpoint, tmp_pa
     for column in ("step", "n_disks", "n_broken", "top_force"):
         assert resumed.history[column].dtype == whole.history[column].dtype
         np.testing.assert_array_equal(resumed.history[column], whole.history[column])
+
+
+def test_a_run_file_of_another_format_is_not_written_on(tiny, tmp_path):
+    path = tmp_path / "old.h5"
+    write_format_1(path, tiny.scenario.read_text())
+    with pytest.raises(InputError, match="format version 1.*--overwrite"):
+        RunWriter.reopen(path)
+    RunWriter.reopen(shutil.copy(tiny.crushable, tmp_path / "now.h5")).close()  # this one's
+    assert not (tmp_path / "old.h5.lock").exists()
