@@ -11,6 +11,14 @@ requests (``crushsim.cli.stop_on_signals``). A request is used up by the run it 
 Twins: the crushable run and its unbreakable twin start from one recorded
 sample, the state after the protocol's ``prepare`` stages, settled with breakage off and saved
 to ``<name>_sample.h5``; each twin's ``/run`` attrs name the sample file and its SHA-256.
+
+A plain run (no ``sample``) prepares its sample the same way, in memory: the ``prepare``
+stages with breakage off (the construction stages comparing forces with the scenario's
+strength law), recorded into the run file as stage rows; then, from that state handed over as a
+recorded sample would hand it (``prepared_start``), a new simulation with the scenario's
+breakage runs the ``load`` stages. Its loading is the crushable twin's bit for bit: the rows,
+snapshots and events from the sample's step on, and the ``/run`` attrs but the timings, the
+step counts (a plain run counts its preparation too) and the twin's sample attrs.
 """
 
 import dataclasses
@@ -19,6 +27,8 @@ import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
+
+import numpy as np
 
 from crushsim.engine import Simulation, UnstableRun
 from crushsim.stops import Interrupted, StepLimit, clear_stop_requests
@@ -32,6 +42,8 @@ from crushsim.study import registry
 from crushsim.errors import DiskFull, InputError, RunInterrupted  # noqa: F401 (callers use it)
 from crushsim.guards import SampleRefused, check_memory, check_output, check_sample
 from crushsim.scenario import Scenario, ScenarioError, dump
+from crushsim.stages import Stage
+from crushsim.state import Walls, contacts_from_arrays, disks_from_arrays, walls_from_arrays
 
 
 @dataclass(frozen=True)
@@ -82,8 +94,14 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
         point = resume_point(folder, dump(sc), origin)
         if point is None:
             raise ResumeError(_no_checkpoint(path, sc))
-    if sample is None:
-        disks, walls = protocol.build(sc)
+    # built before the file is opened: a scene that cannot run leaves no file
+    if sample is None:  # prepared as the twins' sample is, then loaded as they are
+        prep = preparation(sc)
+        stages, n_prep = prep + protocol.load(sc), len(prep)
+        if point is None or point.stage < n_prep:
+            sim = preparing(sc)
+        else:  # resumed in the loading: every array is set back from the checkpoint
+            sim = Simulation(sc, *protocol.build(sc))
         start_state = {}
     else:
         attrs = {**twin_attrs(sc, sample, path), **(attrs or {})}
@@ -92,8 +110,8 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
                       dt0=float(saved["dt0"]), energy=saved["energy"], e0=float(saved["e0"]),
                       d_edits=float(saved["d_edits"]), notes=saved["notes"],
                       dt_crit0=saved["dt_crit0"])
-    # built before the file is opened: a scene that cannot run leaves no file
-    sim = Simulation(sc, disks, walls, **start_state)
+        stages, n_prep = protocol.load(sc), 0
+        sim = Simulation(sc, disks, walls, **start_state)
     check_timestep(sim)
     if point is not None:
         writer = RunWriter.reopen(path)
@@ -114,17 +132,20 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
             cp = Checkpoints(folder, sc.output.checkpoint_every, writer, dump(sc), origin,
                              sim.step)
             sim.checkpoints = cp
-        stages = protocol.stages(sc, from_sample=sample is not None)
-        if point is None:
-            sim.run_stages(stages)
-        else:
-            sim.stages = stages
+        first, target = 0, None
+        if point is not None:
+            sim.stages = stages[:n_prep] if point.stage < n_prep else stages
             resume_from(sim, point, writer)
             if max_steps is not None:  # this call's steps, not the checkpoint's limit
                 sim.step_limit = sim.step + max_steps
             if cp is not None:
                 cp.last_step = sim.step
-            sim.run_stages(stages, first=point.stage, target=sim.stage_target)
+            first, target = point.stage, sim.stage_target
+        if first < n_prep:  # a plain run's preparation, breakage off
+            sim.run_stages(stages[:n_prep], first=first, target=target)
+            sim = loading(sc, sim)
+            first, target = n_prep, None
+        sim.run_stages(stages, first=first, target=target)
         status, ended = "completed", True
     except ResumeError:
         sim = None  # refused before it went on: the file is left as it was
@@ -269,15 +290,77 @@ def finished_run(path: Path) -> RunSummary | None:
                       energy_error=float(run["energy_error"]), figures=())
 
 
+def preparing(sc: Scenario) -> Simulation:
+    """The scene of ``sc`` built with breakage off, as a recorded sample is made: its
+    construction stages compare forces with the scenario's strength law all the same."""
+    unbroken = dataclasses.replace(sc, breakage=None)
+    sim = Simulation(unbroken, *registry()[sc.run.protocol].build(unbroken))
+    sim.strength_model = sc.breakage
+    return sim
+
+
+def preparation(sc: Scenario) -> list[Stage]:
+    """The protocol's ``prepare`` stages of ``sc`` with breakage off, as a sample is recorded.
+    In a crushable plain run their history rows carry the breakage columns too (no disk
+    breaks yet), so that one ``/history`` holds the preparation and the loading."""
+    stages = registry()[sc.run.protocol].prepare(dataclasses.replace(sc, breakage=None))
+    if sc.breakage is None:
+        return stages
+    return [dataclasses.replace(s, observe=_with_breakage_columns(s.observe)) for s in stages]
+
+
+def _with_breakage_columns(observe):
+    """``observe`` and the columns ``books.history_row`` adds when breakage is on."""
+    def columns(sim) -> dict[str, float]:
+        row = dict(observe(sim)) if observe is not None else {}
+        gen = sim.disks.generation[: sim.disks.n]
+        row.update({f"n_gen{g}": float((gen == g).sum()) for g in range(3)})
+        row.update({"n_gen3plus": float((gen >= 3).sum()), "n_broken": float(sim.n_broken),
+                    "mass_removed": sim.mass_removed, "mass_added": sim.mass_added})
+        return row
+    return columns
+
+
+def prepared_start(sim: Simulation) -> tuple:
+    """(disks, walls, start) of the prepared ``sim`` as ``save_state`` then ``read_sample``
+    hand them to the twins, without the file: the disk arrays cut to the disks there are (the
+    capacity made again), the walls, the contact lists (their row pointers cut to the disks)
+    and the books; ``Simulation(sc, disks, walls, **start)`` is the twins' start."""
+    d, n = sim.disks, sim.disks.n
+    disks = disks_from_arrays(n, {k: a[:n].copy() for k, a in d.arrays().items()})
+    walls = walls_from_arrays({f.name: np.array(getattr(sim.walls, f.name))
+                               for f in dataclasses.fields(Walls) if f.name != "body_names"},
+                              [str(b) for b in sim.walls.body_names])
+    named = sim.contacts.named_arrays()
+    contacts = contacts_from_arrays(
+        {k: np.array(a[: n + 1] if k == "rowptr" else a) for k, a in named.items()},
+        disks.capacity)
+    start = dict(contacts=contacts, step=int(sim.step), t=float(sim.t), dt0=float(sim.dt0),
+                 energy=sim.energy.copy(), e0=float(sim.e0), d_edits=float(sim.d_edits),
+                 notes=dict(sim.notes), dt_crit0=sim.dt_crit0)
+    return disks, walls, start
+
+
+def loading(sc: Scenario, prepared: Simulation) -> Simulation:
+    """The simulation that loads ``sc`` from the ``prepared`` one (a plain run), started as
+    a twin starts from its recorded sample; it takes over the run file, the progress, the
+    step limit, the checkpoints and the step and kernel-time counts."""
+    disks, walls, start = prepared_start(prepared)
+    sim = Simulation(sc, disks, walls, **start)
+    check_timestep(sim)
+    for name in ("writer", "progress", "step_limit", "checkpoints", "kernel_seconds",
+                 "compile_seconds", "particle_steps"):
+        setattr(sim, name, getattr(prepared, name))
+    return sim
+
+
 def record_sample(sc: Scenario, path: Path, progress=None) -> Path:
     """Build and ``prepare`` the scenario with breakage off; save the state to ``path``."""
     protocol = registry()[sc.run.protocol]
     check_memory(sc)
     unbroken = dataclasses.replace(sc, breakage=None)
-    disks, walls = protocol.build(unbroken)
-    sim = Simulation(unbroken, disks, walls)
+    sim = preparing(sc)
     check_timestep(sim)
-    sim.strength_model = sc.breakage  # construction stages compare forces with this strength
     sim.progress = progress
     try:
         sim.run_stages(protocol.prepare(unbroken))

@@ -54,10 +54,10 @@ def uninterrupted(tmp_path_factory):
 
 
 @pytest.mark.parametrize("name, step", [
-    ("ballast", 30_000),  # in the first settling
-    ("ballast", 150_000),  # in the load cycles (steps 108,100-191,600), after embedding, seating
-    ("pile", 150_000),  # driving, after two compaction layers
-    ("pavement", 450_000),  # between and inside the wheel passes, over bonded asphalt
+    ("ballast", 25_000),  # in the first settling (to step 29,000)
+    ("ballast", 130_000),  # in the load cycles (steps 125,100-133,000), after embedding, seating
+    ("pile", 200_000),  # driving (steps 187,000-210,000), after two compaction layers
+    ("pavement", 388_000),  # in the second wheel pass (passes: 379,200-392,650), bonded asphalt
 ])
 def test_a_resumed_run_equals_an_uninterrupted_one(uninterrupted, tmp_path, name, step):
     sc, whole = uninterrupted(name)
