@@ -7,6 +7,7 @@ Errors are one line on stderr, never a traceback.
 import dataclasses
 import signal
 import threading
+from enum import Enum
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated
@@ -58,6 +59,29 @@ Settings = Annotated[list[str] | None, typer.Option(
 Quiet = Annotated[bool, typer.Option("--quiet", "-q", help="print only errors, notes and the "
                                      "result (no progress, no 'wrote' lines; a run's log file is "
                                      "still written)")]
+
+
+class FigureFormat(str, Enum):
+    png = "png"
+    pdf = "pdf"
+    svg = "svg"
+
+    def __str__(self) -> str:
+        return self.value
+
+
+Format = Annotated[FigureFormat, typer.Option(
+    "--format", help="file format of the figures (the animation is a GIF whatever it is)")]
+Dpi = Annotated[int, typer.Option(help="resolution of PNG figures, dots per inch", min=10)]
+
+
+@contextmanager
+def _figures(figure_format: FigureFormat, dpi: int):
+    """Figures written within the block take this format and resolution (output.style)."""
+    from crushsim.output import style
+
+    with style.output(figure_format.value, dpi):
+        yield
 
 
 def _echo(quiet: bool):
@@ -160,7 +184,9 @@ def run(
     output: Annotated[Path | None, typer.Option("--output", "-o",
                       help="HDF5 file to write [default: results/<run.name>.h5]")] = None,
     overwrite: Annotated[bool, typer.Option(help="replace an existing output file")] = False,
-    plots: Annotated[bool, typer.Option(help="write PNG figures beside the output")] = True,
+    plots: Annotated[bool, typer.Option(help="write figures beside the output")] = True,
+    figure_format: Format = FigureFormat.png,
+    dpi: Dpi = 200,
     max_steps: Annotated[int | None, typer.Option(help="stop after this many steps (smoke runs)",
                                                   min=1)] = None,
     twins: Annotated[bool, typer.Option(
@@ -175,8 +201,8 @@ def run(
     quiet: Quiet = False,
     settings: Settings = None,
 ) -> None:
-    """Run a scenario: HDF5 history and snapshots, then PNG figures; a progress line on the
-    terminal and a log <output>.log beside the output."""
+    """Run a scenario: HDF5 history and snapshots, then figures (PNG unless --format); a
+    progress line on the terminal and a log <output>.log beside the output."""
     from crushsim.progress import Reporter
 
     sc = read(scenario, settings)
@@ -191,16 +217,18 @@ def run(
     if sample is not None and not sample.is_file():
         fail(f"--sample {sample}: no such file; record one with `crushsim sample {scenario}`", 2)
     path = output_file(output or Path("results") / f"{sc.run.name}.h5")
-    _refuse_up_front(sc, scenario, path, overwrite=overwrite, plots=plots, twins=twins,
-                     sample=sample, resume=resume)
+    with _figures(figure_format, dpi):
+        _refuse_up_front(sc, scenario, path, overwrite=overwrite, plots=plots, twins=twins,
+                         sample=sample, resume=resume)
     path.parent.mkdir(parents=True, exist_ok=True)
     with Reporter(path.with_suffix(".log"), quiet=quiet) as report:
         report.write(f"crushsim {__version__}: {scenario} -> {path} (seed {sc.run.seed}"
                      f"{', twins' if twins else ''}{', resume' if resume else ''}"
                      f"{f', sample {sample}' if sample is not None else ''})")
         _say_if_compiling(report, quiet)
-        summaries = _run(sc, scenario, path, report, overwrite=overwrite, plots=plots,
-                         max_steps=max_steps, twins=twins, sample=sample, resume=resume)
+        with _figures(figure_format, dpi):
+            summaries = _run(sc, scenario, path, report, overwrite=overwrite, plots=plots,
+                             max_steps=max_steps, twins=twins, sample=sample, resume=resume)
         report.begin()
         for s in summaries:
             for note in s.notes:
@@ -328,6 +356,8 @@ def analyze(
     cutoff: Annotated[float, typer.Option(help="Hardin's cut-off diameter, m (sizes below it "
                                                "have no breakage potential; Hardin: 0.074 mm)",
                                           min=1e-9)] = 7.4e-5,
+    figure_format: Format = FigureFormat.png,
+    dpi: Dpi = 200,
     quiet: Quiet = False,
 ) -> None:
     """Post-process run files: summary.json, summary.md and figures for each run, and for twins
@@ -339,7 +369,7 @@ def analyze(
             fail(f"{path}: no such run file; give the .h5 files written by crushsim run", 2)
         _refuse_a_failed_run(path)
     try:
-        written = report(runs, out, cutoff)
+        written = report(runs, out, cutoff, format=figure_format.value, dpi=dpi)
     except (OSError, KeyError, ValueError) as exc:
         fail(f"cannot analyse: {exc}; give run files written by crushsim run (not a "
              "*_sample.h5 state)", 2)

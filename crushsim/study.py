@@ -60,6 +60,12 @@ class Panel:
     each value of the ``by`` column, x = that value); "increase_of" (bars: how much the curve
     grew over each value of ``by``). ``mark_peak``: a dot at the peak of the first curve, with
     this legend entry (formatted with the peak's ``x`` and ``y``, e.g. "peak {y:.4g} kPa").
+    ``mark``: what else is marked on the first curve: "peak_residual" (its peak, and its
+    residual, the mean over the last 20 % of the x range: ``measures.strength.
+    peak_and_residual``), "yield" (the yield point of a compression curve on a log stress axis,
+    ``measures.strength.yield_point``, and the first break; where no disk broke in the rows
+    drawn the axes say so, a fit having no meaning there). ``xscale``: "linear" or "log" (rows
+    with x <= 0 left out).
     """
     x: Axis
     curves: tuple[Curve, ...]
@@ -70,6 +76,7 @@ class Panel:
     by: str = ""
     mark_peak: str = ""
     xscale: str = "linear"
+    mark: str = ""
 
 
 @dataclass(frozen=True)
@@ -103,7 +110,8 @@ class Study:
     #: columns of a run file are fixed by its first row)
     makes_bonds: bool = False
     figures: tuple[FigureSpec, ...] = ()  #: its own figures (output.plots.draw)
-    #: columns the figures use that the history does not hold: name -> f(history) -> array
+    #: columns the figures use that the history does not hold: name -> f(history, scenario)
+    #: -> array (scenario None where the run file's scenario cannot be read)
     derived: dict = field(default_factory=dict)
     curve_table: str | None = None  #: main curve read from this events table, not the history
     findings_figures: Callable = field(default=lambda run: {})  #: for the source comparison

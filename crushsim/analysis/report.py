@@ -28,7 +28,7 @@ from crushsim.measures import geometry, grading
 from crushsim.study import registry
 from crushsim.output.hdf5 import read_snapshot, read_table
 from crushsim.output.plots import plot_run, save_figure
-from crushsim.output.report_figures import (fractal_evolution_figure, grading_figure, twin_figure,
+from crushsim.output.report_figures import (twin_compression_figure, twin_figure,
                                             write_animation)
 from crushsim.runfile import RunFile, open_run  # noqa: F401 (the reader; callers import it here)
 
@@ -221,37 +221,134 @@ def compression_curve(rf: RunFile) -> tuple[np.ndarray, np.ndarray]:
     return stress[ok] * 1e-3, e[ok]
 
 
+GRADING_STATES = 5  # at most, spread evenly over the snapshots
+
+
+def _loading_at(rf: RunFile, steps) -> tuple[np.ndarray, str]:
+    """The study's loading measure (its deformation axis, in the axis's units) at ``steps``,
+    and its label; the step itself where the history lacks the column."""
+    axis = registry()[rf.protocol].deformation
+    h = rf.history
+    steps = np.asarray(steps, dtype=float)
+    if axis.column in h and "step" in h and len(h["step"]):
+        values = np.asarray(h[axis.column], dtype=float)
+        ok = np.isfinite(values)
+        if ok.any():
+            return np.interp(steps, h["step"][ok], values[ok]) * axis.scale, axis.label
+    return steps, "step"
+
+
+def _state_labels(rf: RunFile, steps) -> list[str]:
+    """A label for the state at each of ``steps``: the stress of a compression test
+    (``Study.compression``), else the study's loading measure."""
+    from crushsim.output.style import value_text
+
+    study = registry()[rf.protocol]
+    if study.compression is not None:
+        stress, _ = study.compression(rf)
+        h = rf.last_stage
+        stress = np.asarray(stress, dtype=float)
+        if len(stress) and len(stress) == len(h.get("step", ())):
+            at = np.interp(steps, h["step"], np.nan_to_num(stress)) * 1e-3
+            return [value_text(study.compression_label, max(s, 0.0)) for s in at]
+    x, label = _loading_at(rf, steps)
+    return [value_text(label, v) if label != "step" else f"step {int(v)}" for v in x]
+
+
+def _stage_starts(rf: RunFile) -> dict:
+    """{time: "stage k"} where each stage after the first begins (a history with ``stage``)."""
+    h = rf.history
+    if "stage" not in h or "t" not in h or len(h["stage"]) < 2:
+        return {}
+    stage = np.nan_to_num(np.asarray(h["stage"], dtype=float), nan=-1.0)
+    change = np.flatnonzero(np.diff(stage) != 0) + 1
+    return {float(h["t"][k]): f"stage {int(stage[k])}" for k in change}
+
+
+def _yield_kpa(rf: RunFile, summary: dict) -> float | None:
+    """The yield stress (kPa) of a compression test that broke disks, from the e - log stress
+    curve (measures.strength.yield_point); None where no disk broke (the fit means nothing)."""
+    if not int(rf.run.get("n_broken", 0) or 0):
+        return None
+    found = (summary.get("study") or {}).get("yield")
+    if isinstance(found, dict) and "stress" in found:  # the study's own (None: it has none)
+        value = found["stress"]
+        return value * 1e-3 if value is not None and math.isfinite(value) else None
+    stress, e = compression_curve(rf)
+    if len(stress) < 6:
+        return None
+    value = strength.yield_point(stress, e)["stress"]
+    return value if math.isfinite(value) else None
+
+
 def run_figures(rf: RunFile, summary: dict, out: Path) -> list[Path]:
+    """The figures of one run into ``out``: ``plot_run``'s, then the gradings at up to
+    ``GRADING_STATES`` states with their fractal fits (``_grading``), D and Hardin's Br against
+    the loading (``_fractal_dimension``), the energy budget against time (``_energy``), the
+    break map (``_break_map``) and the animation (GIF). A figure with nothing to show (no disk
+    broke) is not made; ``summary["figures_not_made"]`` says which and why."""
+    from crushsim.output import figures_run
+
     written = list(plot_run(rf.path, out))
     stem = rf.path.stem
+    not_made = summary.setdefault("figures_not_made", {})
+    events = rf.table("events/breakage")
+    n_events = len(events.get("step", ()))
+    broke = n_events > 0 or int(rf.run.get("n_broken", 0) or 0) > 0
+    why = ("an unbreakable run: no disk broke" if rf.scenario.breakage is None
+           else "no disk broke in this run")
     if rf.snapshots:
-        first, last = read_snapshot(rf.path, 0), read_snapshot(rf.path, -1)
-        curves = []
-        for snap in (first, last):
+        picks = np.unique(np.linspace(0, rf.snapshots - 1,
+                                      min(rf.snapshots, GRADING_STATES)).astype(int))
+        if not broke:
+            picks = picks[:1]
+        snaps = [read_snapshot(rf.path, int(k)) for k in picks]
+        labels = _state_labels(rf, [s["step"] for s in snaps])
+        states = []
+        for snap, label in zip(snaps, labels):
             r = material_radii(snap)
-            curves.append({"label": f"step {int(snap['step'])}", "r": r,
+            states.append({"label": label if broke else f"{label} (throughout)", "r": r,
                            "fit": grading.fractal_fit(r),
-                           "by_mass": grading.size_distribution(r, by="mass"),
-                           "by_count": grading.size_distribution(r, by="count")})
-        written.append(save_figure(grading_figure(curves), out / f"{stem}_grading.png"))
-        fits = summary["grading"]["snapshots"]
-        axis = registry()[rf.protocol].deformation
-        column, label, scale = axis.column, axis.label, axis.scale
-        steps = np.array([f["step"] for f in fits])
-        h = rf.history
-        if column in h:
-            x = np.interp(steps, h["step"], np.nan_to_num(h[column])) * scale
+                           "by_mass": grading.size_distribution(r, by="mass")})
+        written.append(save_figure(figures_run.grading_figure(states, broke=broke),
+                                   out / f"{stem}_grading.png"))
+        if broke and rf.snapshots >= 2:
+            fits = summary["grading"]["snapshots"]
+            steps = np.array([f["step"] for f in fits], dtype=float)
+            x, xlabel = _loading_at(rf, steps)
+            D = np.array([np.nan if f["D"] is None else f["D"] for f in fits])
+            cutoff = summary["grading"].get("hardin_cutoff") or grading.HARDIN_CUTOFF
+            r0 = material_radii(read_snapshot(rf.path, 0))
+            Br = np.array([grading.hardin_breakage(r0, material_radii(read_snapshot(rf.path, k)),
+                                                   cutoff) for k in range(rf.snapshots)])
+            h = rf.history
+            breaks = (np.interp(steps, h["step"], np.nan_to_num(h["n_broken"]))
+                      if "n_broken" in h else None)
+            written.append(save_figure(
+                figures_run.breakage_evolution_figure(x, D, Br, xlabel, breaks),
+                out / f"{stem}_fractal_dimension.png"))
+        elif not broke:
+            not_made[f"{stem}_fractal_dimension"] = f"{why}: D and Br keep their initial values"
         else:
-            x, label = steps, "step"
-        D = np.array([np.nan if f["D"] is None else f["D"] for f in fits])
-        written.append(save_figure(fractal_evolution_figure(x, D, label),
-                                   out / f"{stem}_fractal_dimension.png"))
-        if rf.snapshots >= 2:
-            picks = np.unique(np.linspace(0, rf.snapshots - 1,
-                                          min(rf.snapshots, ANIMATION_FRAMES)).astype(int))
-            frames = (read_snapshot(rf.path, int(k)) for k in picks)
-            written.append(write_animation(frames, rf.scenario.run.name,
-                                           out / f"{stem}_animation.gif"))
+            not_made[f"{stem}_fractal_dimension"] = "one snapshot: nothing to follow"
+    if {"t", "e_kin", "e_strain"} <= set(rf.history) and len(rf.history["t"]) >= 2:
+        written.append(save_figure(figures_run.energy_figure(rf.history, _stage_starts(rf)),
+                                   out / f"{stem}_energy.png"))
+    else:
+        not_made[f"{stem}_energy"] = "the history holds no energy budget"
+    if n_events and rf.snapshots:
+        loading, xlabel = _loading_at(rf, events["step"])
+        written.append(save_figure(
+            figures_run.break_map_figure(events, read_snapshot(rf.path, -1), loading, xlabel),
+            out / f"{stem}_break_map.png"))
+    else:
+        not_made[f"{stem}_break_map"] = why if not broke else "no snapshot to draw it on"
+    if rf.snapshots >= 2:
+        picks = np.unique(np.linspace(0, rf.snapshots - 1,
+                                      min(rf.snapshots, ANIMATION_FRAMES)).astype(int))
+        frames = (read_snapshot(rf.path, int(k)) for k in picks)
+        written.append(write_animation(frames, rf.scenario.run.name,
+                                       out / f"{stem}_animation.gif"))
     return written
 
 
@@ -299,6 +396,8 @@ def markdown(summary: dict, figures: list[Path]) -> str:
                 lines.append(f"- {k}: {_fmt(g[k])}")
         lines.append("")
     lines += ["## figures", ""] + [f"- {p.name}" for p in figures]
+    lines += [f"- {name}: not made, {why}" for name, why in
+              summary.get("figures_not_made", {}).items()]
     return "\n".join(lines) + "\n"
 
 
@@ -315,8 +414,18 @@ def side_by_side(a: dict, b: dict) -> str:
 
 
 # --- the command ------------------------------------------------------------------------------
-def analyze(paths: list[Path], out: Path, cutoff: float = grading.HARDIN_CUTOFF) -> list[Path]:
-    """Analyse ``paths`` into ``out``; returns every file written."""
+def analyze(paths: list[Path], out: Path, cutoff: float = grading.HARDIN_CUTOFF,
+            format: str | None = None, dpi: int | None = None) -> list[Path]:
+    """Analyse ``paths`` into ``out``; returns every file written. The figures are written as
+    ``format`` ("png", "pdf" or "svg"; the animation is a GIF whatever it is) at ``dpi``
+    (None: as ``output.style.output`` stands, PNG at 200 dpi unless told)."""
+    from crushsim.output import style
+
+    with style.output(format, dpi):
+        return _analyze(paths, out, cutoff)
+
+
+def _analyze(paths: list[Path], out: Path, cutoff: float) -> list[Path]:
     out = Path(out)
     runs = [open_run(p) for p in paths]
     written: list[Path] = []
@@ -343,6 +452,13 @@ def analyze(paths: list[Path], out: Path, cutoff: float = grading.HARDIN_CUTOFF)
                           registry()[a.protocol].main_curve.label)
         written += [folder / "summary.json", folder / "summary.md",
                     save_figure(fig, folder / f"{a.path.stem}_twins.png")]
+        curves = [compression_curve(a), compression_curve(b)]
+        if all(len(s) for s, _ in curves):  # a compression test: e - log stress of both
+            study = registry()[a.protocol]
+            yields = [_yield_kpa(rf, summaries[rf.path]) for rf in (a, b)]
+            fig = twin_compression_figure(curves, [a.run["twin"], b.run["twin"]],
+                                          study.compression_label, yields)
+            written.append(save_figure(fig, folder / f"{a.path.stem}_twins_compression.png"))
     envelope = mohr_coulomb_envelopes(runs, summaries)
     if envelope:
         (out / "mohr_coulomb.json").write_text(json.dumps(json_safe(envelope), indent=1))

@@ -1,4 +1,7 @@
-"""Figures of ``crushsim analyze`` (analysis.report computes the numbers, these draw them)."""
+"""Figures of ``crushsim analyze`` across runs (twins side by side, the animation) and of the
+error studies, sweeps and ensembles (analysis.report and the commands compute the numbers,
+these draw them), in the house style (crushsim.output.style). One run's own figures are in
+output.plots and output.figures_run."""
 
 from __future__ import annotations
 
@@ -10,6 +13,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter, LogLocator
 
+from crushsim.output import style
 from crushsim.output.plots import snapshot_figure
 
 FRAME_INCHES = 5.0
@@ -17,63 +21,49 @@ FRAME_DPI = 80
 FRAME_MS = 250
 
 
-def count_law_points(r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Distinct radii and N(R >= r) at each, for the log-log plot of the count law."""
-    sizes = np.unique(r)
-    return sizes, np.array([np.count_nonzero(r >= s * (1 - 1e-9)) for s in sizes])
-
-
-def grading_figure(curves: list[dict]) -> Figure:
-    """Left: percent finer by mass (solid) and by count (dotted) against d (log). Right:
-    N(R >= r) against r on log-log axes with each snapshot's fitted count law. Each curve is
-    {label, r, fit (measures.grading.FractalFit), by_mass, by_count ((d, finer) pairs)}."""
-    fig = Figure(figsize=(11.0, 4.5), layout="constrained")
-    left, right = fig.subplots(1, 2)
-    for c in curves:
-        for by, style in (("by_mass", "-"), ("by_count", ":")):
-            d, finer = c[by]
-            left.step(d * 1e3, finer, style, where="post", label=f"{c['label']}, {by.replace('_', ' ')}")
-        sizes, count = count_law_points(c["r"])
-        line = right.loglog(sizes * 1e3, count, "o", markersize=3, label=c["label"])[0]
-        fit = c["fit"]
-        if math.isfinite(fit.D):
-            rr = np.geomspace(sizes.min(), sizes.max(), 20)
-            right.loglog(rr * 1e3, fit.K * rr ** -fit.D, "-", color=line.get_color(),
-                         label=f"D = {fit.D:.3f} (R² = {fit.r_squared:.3f}, {fit.n_disks} disks)")
-    left.set_xscale("log")
-    left.set_xlabel("diameter d [mm]")
-    left.set_ylabel("finer than d [%]")
-    left.grid(True, which="both", alpha=0.3)
-    left.legend(fontsize=7)
-    right.set_xlabel("radius r [mm]")
-    right.set_ylabel("N(R >= r)")
-    right.grid(True, which="both", alpha=0.3)
-    right.legend(fontsize=7)
-    return fig
-
-
-def fractal_evolution_figure(x: np.ndarray, D: np.ndarray, xlabel: str) -> Figure:
-    """The fractal dimension D of each snapshot against the study's deformation measure."""
-    fig = Figure(figsize=(6.0, 4.5), layout="constrained")
-    ax = fig.add_subplot()
-    ax.plot(x, D, "o-")
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel("fractal dimension D [-]")
-    ax.grid(True, alpha=0.3)
-    return fig
-
-
+@style.styled
 def twin_figure(curves: list[tuple[np.ndarray, np.ndarray]], labels: list[str], xlabel: str,
                 ylabel: str) -> Figure:
     """A study's main curve for a crushable run and its unbreakable twin, on one plot."""
-    fig = Figure(figsize=(6.0, 4.5), layout="constrained")
+    fig = style.figure(4.5, 3.3)
     ax = fig.add_subplot()
     for (x, y), label in zip(curves, labels):
-        ax.plot(x, y, label=label)
+        ax.plot(x, y, label=label, color=style.TWIN_COLOURS.get(label))
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
-    ax.grid(True, alpha=0.3)
-    ax.legend()
+    style.grid(ax)
+    ax.legend(title="twin")
+    return fig
+
+
+@style.styled
+def twin_compression_figure(curves: list[tuple[np.ndarray, np.ndarray]], labels: list[str],
+                            xlabel: str, yields: list[float | None]) -> Figure:
+    """Void ratio against the log of the stress (kPa) of both twins of a compression test, each
+    with its yield stress (kPa) marked where it has one (None: no disk broke, no yield)."""
+    fig = style.figure(4.5, 3.3)
+    ax = fig.add_subplot()
+    low, high = np.inf, 0.0
+    for (s, e), label, sy in zip(curves, labels, yields):
+        s, e = np.asarray(s, dtype=float), np.asarray(e, dtype=float)
+        shown = s >= 1e-3 * s.max() if s.size else np.zeros(0, dtype=bool)
+        colour = style.TWIN_COLOURS.get(label)
+        ax.plot(s[shown], e[shown], color=colour, label=label)
+        if shown.any():
+            low, high = min(low, s[shown].min()), max(high, s[shown].max())
+        if sy is not None and math.isfinite(sy):
+            ax.axvline(sy, color=colour, linestyle=":", linewidth=style.THIN)
+            ax.plot([sy], [np.interp(sy, np.sort(s), e[np.argsort(s)])], "D", color=colour,
+                    label=f"{label}: yield {sy:.3g} kPa")
+        else:
+            ax.plot([], [], " ", label=f"{label}: no breaks, no yield")
+    ax.set_xscale("log")
+    if np.isfinite(low) and high > low:
+        style.log_ticks(ax.xaxis, low, high)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("void ratio e [-]")
+    style.grid(ax, "both")
+    ax.legend(loc="lower left")
     return fig
 
 
@@ -95,6 +85,7 @@ def write_animation(snapshots, name: str, path: Path) -> Path:
     return path
 
 
+@style.styled
 def work_precision_figure(rows: list[dict], title: str) -> Figure:
     """Largest relative error of the headline figures against wall-clock time, one line per
     control through the reference point (error 0 drawn at the axis floor), log-log."""
@@ -126,6 +117,7 @@ def work_precision_figure(rows: list[dict], title: str) -> Figure:
     return fig
 
 
+@style.styled
 def sweep_figure(series: dict, x_key: str) -> Figure:
     """A sweep's headline figures: one panel per figure, ``series[figure][label][x]`` the
     values at x (several: the seeds), drawn as their mean with their range as error bars, one
@@ -152,9 +144,10 @@ def sweep_figure(series: dict, x_key: str) -> Figure:
     return fig
 
 
-TWIN_COLOURS = {"crushable": "tab:red", "unbreakable": "tab:blue"}
+TWIN_COLOURS = style.TWIN_COLOURS
 
 
+@style.styled
 def ensemble_curve_figure(bands: dict, xlabel: str, ylabel: str, title: str,
                           xscale: str = "linear") -> Figure:
     """Each twin's ensemble mean of the study's main curve with its pointwise 95 % band;
@@ -177,6 +170,7 @@ def ensemble_curve_figure(bands: dict, xlabel: str, ylabel: str, title: str,
     return fig
 
 
+@style.styled
 def effects_figure(effects: dict, title: str) -> Figure:
     """The crushing effect of each figure relative to the unbreakable mean, with its 95 % CI:
     filled markers where resolved (CI excludes zero, sign-flip p < 0.05), open where not."""
@@ -198,6 +192,7 @@ def effects_figure(effects: dict, title: str) -> Figure:
     return fig
 
 
+@style.styled
 def study_ensemble_figure(rows: list[dict], title: str) -> Figure:
     """Work against precision with error bars: one panel per headline figure, each rung's bias
     relative to the reference (%, 95 % CI) against its mean wall time (log), a colour per

@@ -283,12 +283,13 @@ STUDY = register(Study(
     figures=(FigureSpec("biaxial", (
         Panel(Axis("mean_stress", "isotropic stress [kPa]", 1e-3),
               (Curve("void_ratio", "whole"), Curve("void_ratio_upper", "upper half"),
-               Curve("void_ratio_lower", "lower half")), "void ratio [-]", rows=1),
+               Curve("void_ratio_lower", "lower half")), "void ratio e [-]", rows=1,
+              xscale="log", mark="yield"),
         Panel(AXIAL_STRAIN, (Curve("deviator", scale=1e-3),),
-              "deviator stress sigma1 - sigma3 [kPa]", rows=2),
+              "deviator stress sigma1 - sigma3 [kPa]", rows=2, mark="peak_residual"),
         Panel(AXIAL_STRAIN, (Curve("volumetric_strain", scale=100.0),),
               "volumetric strain [%] (compression > 0)", rows=2)),
         needs=("deviator", "mean_stress")),),
-    derived={"mean_stress": mean_stress},
+    derived={"mean_stress": lambda h, sc: mean_stress(h)},
     findings_figures=findings, compression=compression,
     compression_label="mean stress [kPa]", region=region))

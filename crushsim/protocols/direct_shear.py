@@ -150,8 +150,9 @@ STUDY = register(Study(
              "shear_displacement", "shear_force", "sigma", "tau", "tau_over_sigma", "top_y"),
     figures=(FigureSpec("shear", (
         Panel(Axis("shear_displacement", "shear displacement [mm]", 1e3),
-              (Curve("tau_over_sigma"),), "tau / sigma [-]", rows=1, relative=True),
+              (Curve("tau_over_sigma"),), "tau / sigma [-]", rows=1, relative=True,
+              mark="peak_residual"),
         Panel(Axis("shear_displacement", "shear displacement [mm]", 1e3),
-              (Curve("top_y", scale=1e3, relative=True),), "top platen rise [mm]", rows=1,
+              (Curve("top_y", scale=1e3, relative=True),), "dilation: platen rise [mm]", rows=1,
               relative=True)),
         needs=("tau_over_sigma", "top_y"), stacked=True),)))

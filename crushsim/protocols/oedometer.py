@@ -140,12 +140,17 @@ LOADED = 0.1
 
 
 def summary(run) -> dict:
+    """The largest top force, and the yield of e against log stress where crushing gives it
+    one (``measures.strength.crushing_yield``: a disk broke in the loading and the curve
+    steepens at the two-segment fit's break), else a yield of none saying why."""
     h = run.last_stage
     stress = h["top_force"] / run.scenario.box.width
     ok = stress > 0
     out = {"max_top_force": float(h["top_force"].max())}
     if ok.sum() >= 6:
-        out["yield"] = strength.yield_point(stress[ok], h["void_ratio"][ok])
+        steps = np.asarray(run.table("events/breakage").get("step", np.zeros(0)))
+        breaks = int(np.count_nonzero(steps >= h["step"][0])) if len(h["step"]) else 0
+        out["yield"] = strength.crushing_yield(stress[ok], h["void_ratio"][ok], breaks)
     return out
 
 
@@ -155,7 +160,7 @@ def headlines(run, summary: dict) -> dict:
     if len(steps):
         out["first_break_top_force"] = float(np.interp(steps.min(), run.history["step"],
                                                        run.history["top_force"]))
-    if "yield" in summary:
+    if summary.get("yield", {}).get("stress") is not None:  # none: no crushing yield
         out["yield_stress"] = summary["yield"]["stress"]
     return out
 
@@ -183,6 +188,11 @@ def compression(run) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(h["top_force"]) / run.scenario.box.width, h["void_ratio"]
 
 
+def vertical_stress(h: dict, sc) -> np.ndarray:
+    """The platen's stress, top_force over the box width (unit thickness), Pa."""
+    return np.asarray(h["top_force"]) / sc.box.width
+
+
 VOID_RATIOS = (Curve("void_ratio", "whole sample"), Curve("void_ratio_upper", "upper half"),
                Curve("void_ratio_lower", "lower half"))
 
@@ -197,8 +207,9 @@ STUDY = register(Study(
      ("first break: axial strain", ("breakage", "first_break", "strain"), 1.0)),
     columns=("stage", "bottom_force", "inertial_number", "strain", "top_force", "top_y",
              "void_ratio", "void_ratio_lower", "void_ratio_upper"),
-    figures=(FigureSpec("force_void_ratio", (Panel(
-        Axis("top_force", "top wall force [N]"), VOID_RATIOS, "void ratio e [-]", rows="all"),),
-        needs=("top_force", "void_ratio")),),
+    figures=(FigureSpec("compression", (Panel(
+        Axis("vertical_stress", "vertical stress [kPa]", 1e-3), VOID_RATIOS, "void ratio e [-]",
+        xscale="log", mark="yield"),), needs=("vertical_stress", "void_ratio")),),
+    derived={"vertical_stress": vertical_stress},
     findings_figures=findings, compression=compression,
     compression_label="vertical stress [kPa]"))

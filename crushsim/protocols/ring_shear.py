@@ -156,6 +156,8 @@ def load(sc: Scenario) -> list[Stage]:
 
 
 # --- how the study is read ----------------------------------------------------------------
+SHEAR = Axis("shear_displacement", "shear displacement [cm]", 1e2)
+
 STUDY = register(Study(
     "ring_shear", RingShearTable, "normal_force (N) and the shear", build, prepare, load,
     "Ring shear", Axis("shear_displacement", "shear displacement [cm]", 1e2),
@@ -164,8 +166,9 @@ STUDY = register(Study(
     columns=("stage", "fractal_dimension", "friction", "normal_force", "porosity",
              "shear_displacement", "shear_force", "top_y"),
     figures=(FigureSpec("shear", (
-        Panel(Axis("shear_displacement", "shear displacement [cm]", 1e2),
-              (Curve("friction"),), "mobilised friction [-]", relative=True),
-        Panel(Axis("shear_displacement", "shear displacement [cm]", 1e2),
-              (Curve("porosity"),), "porosity [-]", relative=True)),
-        needs=("friction", "porosity"), stacked=True),)))
+        Panel(SHEAR, (Curve("friction"),), "mobilised friction [-]", relative=True,
+              mark="peak_residual"),
+        Panel(SHEAR, (Curve("top_y", scale=1e3, relative=True),), "dilation: platen rise [mm]",
+              relative=True),
+        Panel(SHEAR, (Curve("porosity"),), "porosity [-]", relative=True)),
+        needs=("friction", "porosity", "top_y"), stacked=True),)))

@@ -159,7 +159,9 @@ STUDY = register(Study(
     columns=("stage", "normal_force", "porosity", "shear_displacement", "shear_force",
              "shear_strain", "tau_over_sigma", "top_y"),
     figures=(FigureSpec("shear", (
-        Panel(STRAIN, (Curve("tau_over_sigma"),), "tau / sigma [-]", rows=1),
-        Panel(STRAIN, (Curve("top_y", scale=1e3, relative=True),), "dilation [mm]", rows=1),
+        Panel(STRAIN, (Curve("tau_over_sigma"),), "tau / sigma [-]", rows=1,
+              mark="peak_residual"),
+        Panel(STRAIN, (Curve("top_y", scale=1e3, relative=True),), "dilation: platen rise [mm]",
+              rows=1),
         Panel(STRAIN, (Curve("porosity"),), "porosity [-]", rows=1)),
         needs=("tau_over_sigma", "shear_strain", "porosity"), stacked=True),)))

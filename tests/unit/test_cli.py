@@ -43,7 +43,7 @@ def test_run_writes_history_snapshots_and_figures(tiny):
     assert force[-1] >= 2.5e4 and force.max() > 10 * max(force[:5].max(), 1.0)
     assert e[-1] < e[0]  # the sample is compressed
     assert np.all(np.abs(h["energy_error"]) < 0.01)
-    for name in ("tiny_force_void_ratio.png", "tiny_snapshot.png"):
+    for name in ("tiny_compression.png", "tiny_snapshot.png"):
         assert (tiny.crushable.parent / name).stat().st_size > 1000
         assert f"wrote {tiny.crushable.parent / name}" in tiny.output
     # the platen moves at the file's 1e-7 m/step, converted with the initial timestep (a break

@@ -109,10 +109,20 @@ def test_velocity_figure_quiver():
     np.testing.assert_allclose(quiver.U, snap["vx"])
     np.testing.assert_allclose(quiver.V, snap["vy"])
     np.testing.assert_allclose(quiver.XY, np.column_stack([snap["x"], snap["y"]]))
-    # scale_units="xy": an arrow is |v| / scale long in data units; the longest is 5 % of the width.
-    width = np.diff(ax.get_xlim())[0]
+    # scale_units="xy": an arrow is |v| / scale long in data units; the 90th percentile speed
+    # (1.7 m/s of 0, 1, 2, 0.5) is 1.5 disk diameters long, whatever the fastest disk
     assert quiver.scale_units == "xy"
-    assert 2.0 / quiver.scale == pytest.approx(0.05 * width)
+    assert 1.7 / quiver.scale == pytest.approx(1.5 * 2.0)
+    # twenty disks at 1 m/s and a fragment at 50 m/s: the scale is the slow ones'; the fast
+    # arrow is cut to 3 x the key and drawn in colour
+    n = 21
+    row = {"x": 2.0 * np.arange(n), "y": np.ones(n), "r": np.ones(n), "vy": np.zeros(n),
+           "vx": np.r_[np.ones(n - 1), 50.0], "walls": snap["walls"]}
+    (fast,) = [c for c in velocity_figure(row).axes[0].collections if isinstance(c, Quiver)]
+    assert 1.0 / fast.scale == pytest.approx(1.5 * 2.0)
+    np.testing.assert_allclose(fast.U, np.r_[np.ones(n - 1), 3.0])
+    colours = fast.get_facecolors()
+    assert tuple(colours[-1]) != tuple(colours[0])
     (disks,) = collections(ax, EllipseCollection)
     assert disks.get_facecolors().shape[0] == 0 or disks.get_facecolors()[:, 3].max() == 0.0
     assert len(collections(ax, LineCollection)) == 1  # the walls

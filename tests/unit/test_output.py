@@ -194,10 +194,20 @@ def test_xdmf_references_existing_datasets(run_file):
 
 
 def test_figures_written(tmp_path):
-    ((suffix, fig),) = study_figures(registry()["oedometer"], synthetic_history())
-    assert suffix == "force_void_ratio"
-    assert fig.axes[0].get_xlabel() == "top wall force [N]"
-    assert len(fig.axes[0].get_lines()) == 3
+    from helpers import tiny_text
+
+    from crushsim.scenario import loads
+
+    sc = loads(tiny_text())
+    assert study_figures(registry()["oedometer"], synthetic_history()) == []  # no box width
+    ((suffix, fig),) = study_figures(registry()["oedometer"], synthetic_history(), sc)
+    assert suffix == "compression"
+    ax = fig.axes[0]
+    assert ax.get_xlabel() == "vertical stress [kPa]" and ax.get_xscale() == "log"
+    curves = ax.get_lines()[:3]  # the platen's first row carries no load: not on a log axis
+    np.testing.assert_allclose(curves[0].get_xdata(),
+                               synthetic_history()["top_force"][1:] / sc.box.width / 1e3)
+    assert [t.get_text() for t in ax.texts] == ["unbreakable: no crushing yield"]
     p1 = save_figure(fig, tmp_path / "figs" / "fv.png")
     p2 = save_figure(snapshot_figure(three_disk_snapshot(), title="three disks"), tmp_path / "figs" / "snap.png")
     for p in (p1, p2):
@@ -212,9 +222,17 @@ def test_snapshot_figure_without_contacts():
 
 
 def test_plot_run(run_file, tmp_path):
-    paths = plot_run(run_file, tmp_path / "plots")
-    assert [p.name for p in paths] == ["tiny_force_void_ratio.png", "tiny_snapshot.png",
-                                      "tiny_velocity.png"]
+    paths = plot_run(run_file, tmp_path / "plots")  # a scenario without its box: no stress
+    assert [p.name for p in paths] == ["tiny_snapshot.png", "tiny_velocity.png"]
+    assert all(p.stat().st_size > 0 for p in paths)
+    from helpers import tiny_text
+
+    path = tmp_path / "whole.h5"
+    with RunWriter(path, tiny_text(), {"name": "whole"}) as w:
+        for k in range(5):
+            w.append_history({"t": 0.1 * k, "top_force": 100.0 * k, "void_ratio": 0.3 - 0.01 * k})
+    paths = plot_run(path, tmp_path / "plots")
+    assert [p.name for p in paths] == ["whole_compression.png"]
     assert all(p.stat().st_size > 0 for p in paths)
 
 
