@@ -45,6 +45,12 @@ bench-lammps: $(STAMP)  ## the same cases side by side with LAMMPS (installed fr
 	  (apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y lammps openmpi-bin)
 	$(VENV)/bin/crushsim bench --lammps --json results/bench/bench-lammps.json
 
+# the report page's headless-browser test (tests/unit/test_report_page.py) is skipped without it
+.PHONY: browser
+browser:  ## Chromium from Debian, for the report page's browser test
+	command -v chromium >/dev/null || \
+	  (apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y chromium)
+
 # --- every study, crushable and unbreakable: `make -j2 all` runs two at a time -------------------
 # Each scenario's sample is recorded once; its two twins are separate targets that start from it.
 # A stamp in $(RESULTS)/.done marks a finished run. A run stopped midway (Ctrl-C, a kill) goes

@@ -6,7 +6,14 @@ From whatever finished runs the folder holds (``make all`` writes them to result
 one part per scenario file: what was run (the scenario file's own description and its key numbers),
 the crushable run against its unbreakable twin (the study's key figures, breakage, grading,
 packing, cost), and the figures of ``analyze`` (both twins' main curve, snapshot, study plot,
-grading). A study with no run in the folder says so.
+grading). The studies with no run in the folder are named in one line.
+
+A report to share: the folder holds all it shows. The scenario files the runs ran are copied
+into ``RESULTS_DIR/scenarios`` and linked there; every link and image is relative to the
+report, and no path of the machine it was written on appears in it (the folder is "this
+folder"). The HTML has one id per heading, each unique, and draws the texts' `code` spans as
+code. A figure that does not apply to a run (no crushing yield where no disk broke) reads
+"none", with the reason under the table.
 """
 
 from __future__ import annotations
@@ -22,6 +29,7 @@ from pathlib import Path
 from crushsim import __version__
 from crushsim.analysis import source_study
 from crushsim.analysis.report import analyze, open_run
+from crushsim.scenario import loads
 from crushsim.study import registry
 
 
@@ -84,7 +92,33 @@ def number(value, scale: float = 1.0) -> str:
     return f"{v:.4g}"
 
 
+def figure(summary: dict, path: tuple, scale: float = 1.0) -> str:
+    """The figure at ``path`` as a table cell: "none" where the summary says it does not
+    apply (its dict holds ``none``, the reason: e.g. no crushing yield), else ``number``."""
+    value = lookup(summary, path)
+    if value is None and none_reason(summary, path):
+        return "none"
+    return number(value, scale)
+
+
+def none_reason(summary: dict, path: tuple) -> str:
+    """Why the figure at ``path`` does not apply ("" where it does, or is only absent)."""
+    parent = lookup(summary, path[:-1]) if len(path) > 1 else None
+    return str(parent.get("none", "")) if isinstance(parent, dict) else ""
+
+
 # --- a small document model, drawn as Markdown and as HTML -----------------------------------------
+CODE = re.compile(r"`([^`]+)`")
+
+
+def inline(text: str) -> str:
+    """Text as HTML: escaped, its `code` spans drawn as code (the Markdown's only markup)."""
+    return CODE.sub(lambda m: f"<code>{m.group(1)}</code>", html.escape(text))
+
+
+def plain(text: str) -> str:
+    """Text without its code marks (for attributes: alt texts, titles)."""
+    return CODE.sub(lambda m: m.group(1), text)
 
 @dataclass
 class Document:
@@ -121,29 +155,41 @@ class Document:
         return "\n".join(out)
 
     def html(self, title: str) -> str:
+        """The document as one HTML page: a heading's anchor its id (made unique: a second
+        use gets "-2", and so on), the texts' `code` spans as code, links and images as
+        given (relative to the page)."""
         e = html.escape
-        out = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{e(title)}</title>",
+        out = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
+               f"<title>{e(plain(title))}</title>",
                "<style>body{font-family:sans-serif;max-width:72em;margin:2em auto;padding:0 1em}"
                "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;"
                "padding:.25em .6em;text-align:right}td:first-child,th:first-child{text-align:"
                "left}figure{display:inline-block;margin:.5em;vertical-align:top}img{max-width:"
-               "34em;border:1px solid #ddd}figcaption{font-size:.85em;color:#444}</style>"
+               "34em;border:1px solid #ddd}figcaption{font-size:.85em;color:#444}"
+               "code{font-size:.9em;background:#f3f3f3;padding:0 .2em}</style>"
                "</head><body>"]
+        used: dict[str, int] = {}
         for b in self.blocks:
             if b[0] == "h":
-                anchor = f" id='{e(b[3])}'" if b[3] else ""
-                out.append(f"<h{b[1]}{anchor}>{e(b[2])}</h{b[1]}>")
+                anchor = ""
+                if b[3]:
+                    used[b[3]] = used.get(b[3], 0) + 1
+                    unique = b[3] if used[b[3]] == 1 else f"{b[3]}-{used[b[3]]}"
+                    anchor = f" id='{e(unique)}'"
+                out.append(f"<h{b[1]}{anchor}>{inline(b[2])}</h{b[1]}>")
             elif b[0] == "p":
                 text, link = b[1], b[2]
-                extra = f" <a href='{e(link[1])}'>{e(link[0])}</a>" if link else ""
-                out.append(f"<p>{e(text)}{extra}</p>")
+                extra = f" <a href='{e(link[1])}'>{inline(link[0])}</a>" if link else ""
+                out.append(f"<p>{inline(text)}{extra}</p>")
             elif b[0] == "table":
-                out.append("<table><tr>" + "".join(f"<th>{e(h)}</th>" for h in b[1]) + "</tr>")
-                out += ["<tr>" + "".join(f"<td>{e(c)}</td>" for c in r) + "</tr>" for r in b[2]]
+                out.append("<table><tr>" + "".join(f"<th>{inline(h)}</th>" for h in b[1])
+                           + "</tr>")
+                out += ["<tr>" + "".join(f"<td>{inline(c)}</td>" for c in r) + "</tr>"
+                        for r in b[2]]
                 out.append("</table>")
             else:
-                out += [f"<figure><img src='{e(src)}' alt='{e(caption)}'><figcaption>"
-                        f"{e(caption)}</figcaption></figure>" for src, caption in b[1]]
+                out += [f"<figure><img src='{e(src)}' alt='{e(plain(caption))}'><figcaption>"
+                        f"{inline(caption)}</figcaption></figure>" for src, caption in b[1]]
         out.append("</body></html>")
         return "\n".join(out)
 
@@ -159,8 +205,8 @@ def finished_runs(folder: Path) -> tuple[list[Path], list[str]]:
             continue
         try:
             status = open_run(path).run.get("status")
-        except (OSError, KeyError) as exc:
-            left_out.append(f"{path.name}: not readable as a run ({exc})")
+        except (OSError, KeyError) as exc:  # the message names the file by its path: not shown
+            left_out.append(f"{path.name}: not readable as a run ({type(exc).__name__})")
             continue
         if status in ("completed", "step limit reached"):
             runs.append(path)
@@ -183,6 +229,36 @@ def _rel(path: Path, start: Path) -> str:
     return Path(os.path.relpath(path, start)).as_posix()
 
 
+#: where the report keeps the scenario files of its runs, inside the results folder
+SCENARIOS = "scenarios"
+
+
+def copy_scenario(name: str, scenarios: Path, folder: Path, ran: str | None = None) -> str | None:
+    """Copy the scenario file ``scenarios/<name>.toml`` beside the report (into
+    ``folder/scenarios``) and return its link, relative to the report; None where there is
+    nothing to copy. ``ran``: the scenario the run file holds (resolved TOML): where the file
+    is missing or says something else (edited since), that is copied instead, with a line
+    saying so."""
+    source = scenarios / f"{name}.toml"
+    target = folder / SCENARIOS / f"{name}.toml"
+    text = source.read_text(encoding="utf-8") if source.is_file() else None
+    if ran is not None:
+        try:
+            same = text is not None and loads(text) == loads(ran)
+        except ValueError:
+            same = False
+        if not same:
+            text = (f"# {name}: the scenario as its run file holds it (every default filled "
+                    f"in); the scenario file {name}.toml is not there or differs from it\n"
+                    + ran)
+    if text is None:
+        return None
+    target.parent.mkdir(parents=True, exist_ok=True)
+    if not (target.exists() and source.is_file() and target.samefile(source)):
+        target.write_text(text, encoding="utf-8")
+    return _rel(target, folder)
+
+
 def write_report(folder: Path, scenarios: Path = Path("scenarios"),
                  analysis: Path | None = None) -> tuple[Path, Path]:
     """Analyse the finished runs in ``folder`` and write report.md and report.html there."""
@@ -200,27 +276,31 @@ def write_report(folder: Path, scenarios: Path = Path("scenarios"),
 
     doc = Document()
     title = "crushsim: the studies, crushable against unbreakable"
-    doc.heading(1, title)
+    doc.heading(1, title, anchor="top")
     total = sum(s.get("wall_seconds") or 0.0 for s in summaries.values())
-    doc.para(f"Written by crushsim {__version__} (`crushsim report {folder}`) from the "
-             f"{len(runs)} finished run files in {folder}. The runs' own wall time adds up to "
-             f"{total / 60:.1f} min (recording the samples not counted). Each crushable run "
-             "and its unbreakable twin start from one recorded sample (the same SHA-256). "
-             "Figures and summaries per run are in analysis/.")
+    doc.para(f"Written by crushsim {__version__} (`crushsim report RESULTS`, RESULTS this "
+             f"folder) from the {len(runs)} finished run files in this folder. The runs' own "
+             f"wall time adds up to {total / 60:.1f} min (recording the samples not counted). "
+             "Each crushable run and its unbreakable twin start from one recorded sample (the "
+             "same SHA-256). Figures and summaries per run are in analysis/, the scenario "
+             f"files the runs ran in {SCENARIOS}/.")
     for line in left_out:
         doc.para(f"Left out: {line}.")
     ensembles = ensembles_in(folder)
-    doc.table(["study", "scenario files"],
-              [[title_of, ", ".join(_listed(n, by_study.get(p, {}), ensembles)
-                                    for n in _names(p, by_study, ensembles)) or "not run"]
-               for p, title_of in titles().items()])
+    studies = {p: t for p, t in titles().items() if _names(p, by_study, ensembles)}
+    if studies:
+        doc.table(["study", "scenario files"],
+                  [[title_of, ", ".join(_listed(n, by_study.get(p, {}), ensembles)
+                                        for n in _names(p, by_study, ensembles))]
+                   for p, title_of in studies.items()])
+    not_run = [t for p, t in titles().items() if p not in studies]
+    if not_run:
+        doc.para(f"Not run in this folder: {', '.join(not_run)} (`make all` runs every "
+                 "scenario file).")
     against = source_study.compare(folder)
-    for protocol, study_title in titles().items():
-        doc.heading(2, study_title, anchor=protocol)
+    for protocol, study_title in studies.items():
+        doc.heading(2, study_title, anchor=f"study-{protocol}")
         names = _names(protocol, by_study, ensembles)
-        if not names:
-            doc.para(f"Not run: {folder} holds no finished run of this study "
-                     f"(`make all` runs every scenario file).")
         for name in names:
             if name in by_study.get(protocol, {}):
                 _scenario_part(doc, protocol, name, by_study[protocol][name], folder, scenarios,
@@ -238,16 +318,20 @@ def write_report(folder: Path, scenarios: Path = Path("scenarios"),
 
 def _scenario_part(doc: Document, protocol: str, name: str, twins: dict, folder: Path,
                    scenarios: Path, analysis: Path) -> None:
-    doc.heading(3, name, anchor=name)
-    source = scenarios / f"{name}.toml"
-    if source.is_file():
-        doc.para(scenario_description(source), link=("scenario file", _rel(source, folder)))
+    doc.heading(3, name, anchor=f"scenario-{name}")
     variants = [v for v in ("crushable", "unbreakable") if v in twins]
     first = twins[variants[0]][1]
     runs = {v: open_run(twins[v][0]) for v in variants}
+    source = scenarios / f"{name}.toml"
+    link = copy_scenario(name, scenarios, folder, runs[variants[0]].attrs.get("toml"))
+    description = scenario_description(source) if source.is_file() else ""
+    if description or link:
+        doc.para(description or f"The scenario {name}.",
+                 link=("scenario file", link) if link else None)
     shared = {rf.run.get("sample_sha256") for rf in runs.values()}
     if len(variants) == 2 and len(shared) == 1 and None not in shared:
-        doc.para(f"Both twins start from the sample {runs['crushable'].run['sample']}"
+        sample = Path(str(runs["crushable"].run["sample"])).name  # no folder: none of this machine
+        doc.para(f"Both twins start from the recorded sample {sample}"
                  f" (SHA-256 {next(iter(shared))[:12]}…).")
     construction = first.get("construction") or {}
     if construction:
@@ -258,11 +342,16 @@ def _scenario_part(doc: Document, protocol: str, name: str, twins: dict, folder:
         rows = [[label, *(number(pick(runs[v].history), scale) for v in variants)]
                 for label, pick, scale in ISOTROPIC_FIGURES]  # no shear: no peak
     else:
-        rows = [[label, *(number(lookup(twins[v][1], path), scale) for v in variants)]
+        rows = [[label, *(figure(twins[v][1], path, scale) for v in variants)]
                 for label, path, scale in registry()[protocol].key_figures]
-    rows += [[label, *(number(lookup(twins[v][1], path), scale) for v in variants)]
+    rows += [[label, *(figure(twins[v][1], path, scale) for v in variants)]
              for label, path, scale in COMMON_FIGURES]
     doc.table(["", *(f"{v} (one sample)" for v in variants)], rows)
+    for label, path, _ in [*registry()[protocol].key_figures, *COMMON_FIGURES]:
+        for v in variants:
+            why = none_reason(twins[v][1], path)
+            if why and lookup(twins[v][1], path) is None:
+                doc.para(f"{label.split(' [')[0].capitalize()}, {v}: none, {why}.")
     _ensemble_part(doc, name, folder)
     figures = []
     stem = twins[variants[0]][0].stem
@@ -305,10 +394,11 @@ def _listed(name: str, runs: dict, ensembles: dict) -> str:
 
 
 def _ensemble_only_part(doc: Document, name: str, folder: Path, scenarios: Path) -> None:
-    doc.heading(3, name, anchor=name)
+    doc.heading(3, name, anchor=f"scenario-{name}")
     source = scenarios / f"{name}.toml"
+    link = copy_scenario(name, scenarios, folder)
     if source.is_file():
-        doc.para(scenario_description(source), link=("scenario file", _rel(source, folder)))
+        doc.para(scenario_description(source), link=("scenario file", link))
     doc.para("No single run of this scenario in this folder, only its ensemble.")
     _ensemble_part(doc, name, folder)
 
@@ -323,7 +413,7 @@ def _ensemble_part(doc: Document, name: str, folder: Path) -> None:
     if not found.is_file():
         doc.para("No ensemble of this scenario in this folder: the figures above are of one "
                  f"sample (`crushsim ensemble scenarios/{name}.toml --samples N --out "
-                 f"{folder / 'ensembles' / name}` gives their spread).")
+                 f"RESULTS/ensembles/{name}` gives their spread).")
         return
     result = json.loads(found.read_text())
     st = result["statistics"]
@@ -345,7 +435,7 @@ def _ensemble_part(doc: Document, name: str, folder: Path) -> None:
 
 def _source_part(doc: Document, protocol: str, rows: list[dict]) -> None:
     """The study's findings in the source study against this folder's runs, with verdicts."""
-    doc.heading(3, "Against the source study", anchor=f"{protocol}-source")
+    doc.heading(3, "Against the source study", anchor=f"source-{protocol}")
     if not any(f.protocol == protocol for f in source_study.FINDINGS):
         doc.para("The source study has no test of this kind: nothing to hold these runs "
                  "against.")
@@ -380,7 +470,7 @@ def _study_plot(summary: dict) -> str:
 
 
 def _mohr_coulomb(doc: Document, envelopes: dict) -> None:
-    doc.heading(3, "Mohr–Coulomb envelope of the biaxial peaks")
+    doc.heading(3, "Mohr–Coulomb envelope of the biaxial peaks", anchor="mohr-coulomb")
     variants = [v for v in ("crushable", "unbreakable", "single") if v in envelopes]
     rows = [[label, *(number(envelopes[v].get(key), scale) for v in variants)]
             for label, key, scale in (("friction angle phi [deg]", "phi_deg", 1.0),

@@ -7,6 +7,8 @@ Pure functions of history columns; no file access.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -117,8 +119,11 @@ def yield_point(stress, void_ratio) -> dict[str, float]:
     ``(x = log10 stress, e)`` (a discontinuous two-segment fit) and the split with the least
     total squared error wins. The yield point is where the two lines meet, clipped to the gap
     between the last point of the first segment and the first of the second; ``void_ratio``
-    is the mean of the two lines there (their common value when not clipped). NaN with fewer
-    than 6 usable points or parallel lines.
+    is the mean of the two lines there (their common value when not clipped);
+    ``index_before`` and ``index_after`` are the compression indices of the two lines,
+    ``-de/dlog10(stress)``. NaN with fewer than 6 usable points or parallel lines.
+
+    The fit always finds a break, curve or not: ``crushing_yield`` says when it is a yield.
     """
     sigma, e = _column(stress), _column(void_ratio)
     if sigma.size != e.size:
@@ -127,7 +132,8 @@ def yield_point(stress, void_ratio) -> dict[str, float]:
     order = np.argsort(sigma[ok], kind="stable")
     x, y = np.log10(sigma[ok][order]), e[ok][order]
     n = x.size
-    nan = {"stress": float("nan"), "void_ratio": float("nan")}
+    nan = {"stress": float("nan"), "void_ratio": float("nan"), "index_before": float("nan"),
+           "index_after": float("nan")}
     if n < 6:
         return nan
     x0, y0 = x.mean(), y.mean()  # centred sums keep the prefix sums well conditioned
@@ -154,4 +160,31 @@ def yield_point(stress, void_ratio) -> dict[str, float]:
     xb = (right[1] - left[1]) / (left[0] - right[0])
     xb = float(np.clip(xb, xc[split - 1], xc[split]))
     eb = 0.5 * (np.polyval(left, xb) + np.polyval(right, xb))
-    return {"stress": float(10.0 ** (xb + x0)), "void_ratio": float(eb + y0)}
+    return {"stress": float(10.0 ** (xb + x0)), "void_ratio": float(eb + y0),
+            "index_before": float(-left[0]), "index_after": float(-right[0])}
+
+
+def crushing_yield(stress, void_ratio, breaks: int) -> dict:
+    """The yield of a compression curve (``e`` against ``log10(stress)``) where crushing gives
+    it one, else none.
+
+    The yield stress of a crushable granular material is where its grains begin to crush and
+    the curve steepens. The two-segment fit of ``yield_point`` is taken as that yield when
+    (1) at least one disk broke during the loading (``breaks``: without crushing the fit's
+    break is the bend of an elastic packing, or of its first seating, and means nothing) and
+    (2) the curve steepens there: the compression index after it is positive and larger
+    than the one before. Otherwise, and with fewer than 6 usable points, the yield is none:
+    ``stress`` and ``void_ratio`` are None and ``none`` says why. The fit's compression
+    indices are kept either way (NaN where there was no fit).
+    """
+    fit = yield_point(stress, void_ratio)
+    before, after = fit["index_before"], fit["index_after"]
+    why = ("no disk broke in the loading: no crushing yield" if breaks <= 0 else
+           "no two-segment fit (fewer than 6 points of positive stress, or parallel "
+           "segments)" if not math.isfinite(fit["stress"]) else
+           f"the curve does not steepen at the fit's break (compression index {before:.3g} "
+           f"before it, {after:.3g} after)" if not 0 < after > before else "")
+    if why:
+        return {"stress": None, "void_ratio": None, "index_before": before,
+                "index_after": after, "none": why}
+    return fit

@@ -140,12 +140,17 @@ LOADED = 0.1
 
 
 def summary(run) -> dict:
+    """The largest top force, and the yield of e against log stress where crushing gives it
+    one (``measures.strength.crushing_yield``: a disk broke in the loading and the curve
+    steepens at the two-segment fit's break), else a yield of none saying why."""
     h = run.last_stage
     stress = h["top_force"] / run.scenario.box.width
     ok = stress > 0
     out = {"max_top_force": float(h["top_force"].max())}
     if ok.sum() >= 6:
-        out["yield"] = strength.yield_point(stress[ok], h["void_ratio"][ok])
+        steps = np.asarray(run.table("events/breakage").get("step", np.zeros(0)))
+        breaks = int(np.count_nonzero(steps >= h["step"][0])) if len(h["step"]) else 0
+        out["yield"] = strength.crushing_yield(stress[ok], h["void_ratio"][ok], breaks)
     return out
 
 
@@ -155,7 +160,7 @@ def headlines(run, summary: dict) -> dict:
     if len(steps):
         out["first_break_top_force"] = float(np.interp(steps.min(), run.history["step"],
                                                        run.history["top_force"]))
-    if "yield" in summary:
+    if summary.get("yield", {}).get("stress") is not None:  # none: no crushing yield
         out["yield_stress"] = summary["yield"]["stress"]
     return out
 

@@ -82,11 +82,15 @@ def test_the_report_has_every_study_and_says_which_were_not_run(results):
     folder, output = results
     assert f"wrote {folder / 'report.md'}" in output and f"wrote {folder / 'report.html'}" in output
     md = (folder / "report.md").read_text()
-    for title in titles().values():
-        assert f"## {title}" in md
-    assert md.count("Not run:") == len(titles()) - 2  # the fixture ran two studies
+    run = {"oedometer", "direct_shear"}  # the fixture ran two studies
+    not_run = [line for line in md.splitlines() if line.startswith("Not run in this folder: ")]
+    assert len(not_run) == 1  # the others in one line
+    for protocol, title in titles().items():
+        assert (f"## {title}" in md) == (protocol in run)
+        assert (title in not_run[0]) == (protocol not in run)
     assert "Left out: stopped.h5: interrupted." in md
-    assert "[scenario file](../scenarios/oedometer.toml)" in md
+    assert "[scenario file](scenarios/oedometer.toml)" in md  # copied beside the report
+    assert (folder / "scenarios" / "oedometer.toml").is_file()
 
 
 def test_the_twins_numbers_are_those_of_their_runs(results):
@@ -115,9 +119,9 @@ def test_every_figure_the_report_shows_exists_in_markdown_and_html(results):
     for src in images:
         assert (folder / src).stat().st_size > 1000, src
         assert f"src='{src}'" in page
-    # the run list, two parts' twins, the ensemble, and one source table per study the source
-    # study has findings of
-    held = {f.protocol for f in source_study.FINDINGS}
+    # the run list, two parts' twins, the ensemble, and one source table per study run that the
+    # source study has findings of
+    held = {f.protocol for f in source_study.FINDINGS} & {"oedometer", "direct_shear"}
     assert page.count("<table>") == len(re.findall(r"^\|---", md, re.M)) == 4 + len(held)
     assert any(i.endswith("ensembles/oedometer/ensemble_curve.png") for i in images)
 
@@ -136,11 +140,10 @@ def test_an_ensemble_is_shown_where_there_is_one_and_single_runs_say_so(results)
 def test_every_study_is_held_against_the_source_study(results):
     folder, _ = results
     md = (folder / "report.md").read_text()
-    assert md.count("### Against the source study") == len(titles())
+    assert md.count("### Against the source study") == 2  # the studies run
     oedometer = md[md.index("## Oedometer"):md.index("## Direct shear")]
     assert "| oedometer: final fractal dimension about 1.0 |" in oedometer
     assert "| ensemble of 2 |" in oedometer
-    shear = md[md.index("## Direct shear"):md.index("## Ring shear")]
+    shear = md[md.index("## Direct shear"):]
     assert "| one sample |" in shear and "| nothing in the folder | not run |" in shear
-    pile = md[md.index("## Driven pile"):md.index("## Strip footing")]
-    assert "| nothing in the folder | not run |" in pile and "| one sample |" not in pile
+    assert "## Driven pile" not in md  # not run: named in the one line
