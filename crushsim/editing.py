@@ -238,6 +238,13 @@ class Editing:
             self.params[L.BETA_N] = beta_n
             self.iparams[L.DAMPING_MODEL] = L.DAMPING_VISCOUS
 
+    def set_local_damping(self, alpha: float | None) -> None:
+        """Local (Cundall) damping of ``alpha`` from now on, its loss booked as D_damping; None:
+        back to the scenario's ([damping] alpha, or none)."""
+        sc = self.sc
+        self.params[L.ALPHA] = (alpha if alpha is not None else
+                                sc.damping.alpha if sc.damping is not None else 0.0)
+
     def set_friction(self, mu: float) -> None:
         """Set every disk's friction coefficient (a frictionless compaction stage and back);
         contacts above the new slip limit slip in the next step, the loss booked as friction."""

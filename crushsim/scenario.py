@@ -33,7 +33,8 @@ its fields are declared by the study (crushsim.study: the registry).
                 count measured faster; the results do not depend on it)
     [settle]    ratio = 1e-3 (mean unbalanced / mean contact force at quiescence);
                 max_steps = 5000000, check_every = 1000 [steps]; beta_n in [0, 1) = 0 (a normal
-                dashpot while settling only)
+                dashpot while settling only); alpha in [0, 1) (local damping while settling
+                only; left out: [damping] alpha)
     [output]    history_every = 200, snapshot_every = 20000, checkpoint_every = 100000 (0: none)
                 [steps]
     [<study>]   the study's own table, named as run.protocol: its keys are documented in its
@@ -259,6 +260,8 @@ class Settle:
     beta_n: float = _key("normal contact dashpot while settling only, fraction of critical "
                          "damping (0: none; [viscous] sets the whole run's)", 0.0, ge=0.0,
                          lt=1.0)
+    alpha: float | None = _key("local damping while settling only (left out: [damping] alpha; "
+                               "0: none)", None, ge=0.0, lt=1.0)
 
 
 @dataclass(frozen=True)

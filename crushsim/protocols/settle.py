@@ -5,9 +5,10 @@ forces plus weight) divided by the mean contact force stays below ``[settle] rat
 ``QUIET_CHECKS`` successive checks, ``[settle] check_every`` steps apart (a single check can
 catch a creeping pile in a quiet moment). With no contact at all the ratio is infinite.
 
-``[settle] beta_n`` adds a normal contact dashpot for the stage's duration only (the loading
-keeps the scenario's damping): the preparation's inertia is not a result, and the dashpot cuts
-the steps to quiescence (docs/performance.md).
+``[settle] beta_n`` adds a normal contact dashpot and ``[settle] alpha`` sets the local damping
+for the stage's duration only (the stages after it keep the scenario's damping): the
+preparation's inertia is not a result, and together they cut the steps to quiescence, a falling
+disk's acceleration being (1 - alpha) g under local damping (docs/performance.md).
 """
 
 from crushsim.engine import Simulation
@@ -34,11 +35,15 @@ def settle(sc) -> Stage:
     def begin(s: Simulation) -> int:
         if cfg.beta_n > 0.0:
             s.set_dashpot(cfg.beta_n)
+        if cfg.alpha is not None:
+            s.set_local_damping(cfg.alpha)
         return cfg.max_steps
 
     def end(s: Simulation, quiet: bool) -> None:
         if cfg.beta_n > 0.0:
             s.set_dashpot(None)
+        if cfg.alpha is not None:
+            s.set_local_damping(None)
         if not quiet:
             raise NotSettled(
                 f"the sample did not settle in [settle] max_steps = {cfg.max_steps} steps "

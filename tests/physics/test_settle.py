@@ -41,3 +41,23 @@ def test_the_settling_dashpot_acts_while_settling_only_and_its_loss_is_booked():
     assert damped.step < plain.step  # fewer steps to the same quiescence
     assert damped.unbalanced_ratio() < 1e-3
     assert damped.coordination() == pytest.approx(plain.coordination(), abs=0.5)
+
+
+def test_the_settling_local_damping_acts_while_settling_only():
+    extra = SETTLE + "beta_n = 0.3\nalpha = 0.3\n"
+    sim = disks_in_box(40, 0.04, 0.1, seed=3, extra=extra)
+    seen = []
+    sim.progress = lambda s: seen.append(float(s.params[L.ALPHA]))
+    sim.run_stages([settle(sim.sc)])
+    assert set(seen) == {0.3} and sim.params[L.ALPHA] == 0.7  # the scenario's [damping] after
+    # the same settling as under [damping] alpha = 0.3 for the whole run, bit for bit
+    whole = disks_in_box(40, 0.04, 0.1, seed=3,
+                         extra=extra.replace("[damping]\n", "[damping]\nalpha = 0.3\n"))
+    assert whole.sc.damping.alpha == 0.3 and whole.sc.settle.alpha == 0.3
+    whole.run_stages([settle(whole.sc)])
+    assert whole.step == sim.step and whole.budget() == sim.budget()
+    # the dashpot books more of the loss with less local damping, and its closure error is
+    # its own at this dt (9.3e-3 here; 3.2e-3 with alpha = 0.7)
+    assert abs(sim.budget()["energy_error"]) < 2e-2
+    # a falling disk accelerates at (1 - alpha) g: less damping, a quicker fall
+    assert sim.step < settled(0.3)[0].step

@@ -24,28 +24,33 @@ def boot(v, rng=np.random.default_rng(0), k=9999):
     v = np.asarray(v); means = rng.choice(v, (k, len(v))).mean(1)
     return v.mean(), np.percentile(means, 2.5), np.percentile(means, 97.5)
 
-sets = {}
-for folder in sys.argv[1:]:
-    rows = [packing(p) for p in sorted(Path(folder, "runs").glob("*_sample.h5"))]
-    ens = json.loads(Path(folder, "ensemble.json").read_text())
-    sets[folder] = rows
-    print(folder, len(rows), "samples")
+def main():
+    sets = {}
+    for folder in sys.argv[1:]:
+        rows = [packing(p) for p in sorted(Path(folder, "runs").glob("*_sample.h5"))]
+        ens = json.loads(Path(folder, "ensemble.json").read_text())
+        sets[folder] = rows
+        print(folder, len(rows), "samples")
+        for key in ("porosity", "coordination", "steps"):
+            m, lo, hi = boot([r[key] for r in rows])
+            print(f"  {key}: {m:.4g} [{lo:.4g}, {hi:.4g}]")
+    a, b = sets.values()
     for key in ("porosity", "coordination", "steps"):
-        m, lo, hi = boot([r[key] for r in rows])
-        print(f"  {key}: {m:.4g} [{lo:.4g}, {hi:.4g}]")
-a, b = sets.values()
-for key in ("porosity", "coordination", "steps"):
-    va, vb = np.array([r[key] for r in a]), np.array([r[key] for r in b])
-    rng = np.random.default_rng(1)
-    diffs = rng.choice(vb, (9999, len(vb))).mean(1) - rng.choice(va, (9999, len(va))).mean(1)
-    print(f"difference {key}: {vb.mean() - va.mean():.4g} [{np.percentile(diffs, 2.5):.4g}, {np.percentile(diffs, 97.5):.4g}]")
-for folder in sys.argv[1:]:
-    ens = json.loads(Path(folder, "ensemble.json").read_text())
-    secs = [m["sample_seconds"] for m in ens["members"] if m.get("sample_seconds")]
-    m, lo, hi = boot(secs)
-    print(folder, f"sample_seconds {m:.3g} [{lo:.3g}, {hi:.3g}] (n={len(secs)})")
-    for name, f in ens["statistics"]["figures"].items():
-        for twin in ("crushable", "unbreakable"):
-            s = f[twin]
-            if s["n"]:
-                print(f"  {name} {twin}: {s['mean']:.4g} [{s['ci_low']:.4g}, {s['ci_high']:.4g}]")
+        va, vb = np.array([r[key] for r in a]), np.array([r[key] for r in b])
+        rng = np.random.default_rng(1)
+        diffs = rng.choice(vb, (9999, len(vb))).mean(1) - rng.choice(va, (9999, len(va))).mean(1)
+        print(f"difference {key}: {vb.mean() - va.mean():.4g} [{np.percentile(diffs, 2.5):.4g}, {np.percentile(diffs, 97.5):.4g}]")
+    for folder in sys.argv[1:]:
+        ens = json.loads(Path(folder, "ensemble.json").read_text())
+        secs = [m["sample_seconds"] for m in ens["members"] if m.get("sample_seconds")]
+        m, lo, hi = boot(secs)
+        print(folder, f"sample_seconds {m:.3g} [{lo:.3g}, {hi:.3g}] (n={len(secs)})")
+        for name, f in ens["statistics"]["figures"].items():
+            for twin in ("crushable", "unbreakable"):
+                s = f[twin]
+                if s["n"]:
+                    print(f"  {name} {twin}: {s['mean']:.4g} [{s['ci_low']:.4g}, {s['ci_high']:.4g}]")
+
+
+if __name__ == "__main__":
+    main()
