@@ -27,8 +27,13 @@ def test_every_promised_file_is_written(analysed):
         assert (folder / stem / "summary.md").read_text().startswith("# oedometer")
         for name in summary["figures"]:
             assert (folder / stem / name).stat().st_size > 1000, name
-        assert {f"{stem}_grading.png", f"{stem}_fractal_dimension.png", f"{stem}_animation.gif",
-                f"{stem}_snapshot.png", f"{stem}_velocity.png"} <= set(summary["figures"])
+        assert {f"{stem}_grading.png", f"{stem}_animation.gif", f"{stem}_snapshot.png",
+                f"{stem}_velocity.png"} <= set(summary["figures"])
+        if stem == "tiny":
+            assert f"{stem}_fractal_dimension.png" in summary["figures"]
+        else:  # no disk broke: no empty figure, a reason instead
+            assert f"{stem}_fractal_dimension.png" not in summary["figures"]
+            assert "no disk broke" in summary["figures_not_made"][f"{stem}_fractal_dimension"]
     for name in ("summary.json", "summary.md", "tiny_twins.png"):
         assert (folder / "twins_tiny" / name).stat().st_size > 100
     assert output.count("wrote ") == len(list(folder.rglob("*.*")))
@@ -44,9 +49,11 @@ def test_summary_numbers_match_the_run(analysed):
     assert crushable["grading"]["hardin_breakage"] > 0
     assert 0 < crushable["grading"]["b10"] < 1
     assert crushable["study"]["max_top_force"] >= 2.5e4
+    assert crushable["study"]["yield"]["stress"] > 0  # crushing gives the curve a yield
     unbreakable = json.loads((folder / "tiny_unbreakable" / "summary.json").read_text())
     assert unbreakable["breakage"]["n_broken"] == 0
     assert unbreakable["grading"]["hardin_breakage"] == 0
+    assert unbreakable["study"]["yield"]["stress"] is None  # none: nothing crushed
     pair = json.loads((folder / "twins_tiny" / "summary.json").read_text())
     assert pair["crushable"]["file"] == str(out) and pair["unbreakable"]["file"] == str(twin)
     packing = crushable["packing"]
