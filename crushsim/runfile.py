@@ -2,7 +2,8 @@
 
 ``open_run`` checks that ``path`` is a run file of ``crushsim run`` that this version reads
 (a clear ``RunFileRefused`` otherwise: a missing file, a file HDF5 cannot open, a recorded
-sample, a checkpoint, a newer format) and returns a ``RunFile``::
+sample, a checkpoint, a newer format; ``RunFileDamaged`` for a history no run writes) and
+returns a ``RunFile``::
 
     import crushsim
 
@@ -46,6 +47,11 @@ BREAKAGE_EVENTS = "events/breakage"
 class RunFileRefused(InputError, OSError):
     """``open_run`` cannot read the file: the message says why and what to give instead (an
     input error, and an OSError for callers that skip the files they cannot read)."""
+
+
+class RunFileDamaged(InputError):
+    """A run file whose contents no run writes (its history's time not a number, steps going
+    back): a batch over a folder stops on it, as on a scenario text that does not parse."""
 
 
 @dataclass
@@ -169,7 +175,24 @@ def open_run(path) -> RunFile:
         run = hdf5.read_attrs(path, "run")
     except KeyError:  # a run still going, or killed: it has no /run attrs yet
         run = {}
+    history = hdf5.read_history(path)
+    damaged = _damage(history)
+    if damaged:
+        raise RunFileDamaged(f"{path} is damaged: {damaged}; run it again with --overwrite")
     return RunFile(path=path, scenario=loads(attrs["toml"], source=str(path)), run=run,
-                   history=hdf5.read_history(path), snapshots=hdf5.snapshot_count(path),
+                   history=history, snapshots=hdf5.snapshot_count(path),
                    attrs=attrs, format=name, format_version=version,
                    stages=hdf5.read_stages(path))
+
+
+def _damage(history: dict) -> str:
+    """What no run writes in its history ("" if none of it): a time that is not a number,
+    steps that go back."""
+    t, step = history.get("t", np.zeros(0)), history.get("step", np.zeros(0))
+    if not np.isfinite(t).all():
+        return "its history's time /history/t holds NaN or inf"
+    if (np.diff(step) < 0).any() or not np.isfinite(step).all():
+        return "its history's steps /history/step go back or are not numbers"
+    if len({len(v) for v in history.values()}) > 1:
+        return "its history's columns are of different lengths"
+    return ""

@@ -258,3 +258,13 @@ def test_a_run_file_of_another_format_is_not_written_on(tiny, tmp_path):
         RunWriter.reopen(path)
     RunWriter.reopen(shutil.copy(tiny.crushable, tmp_path / "now.h5")).close()  # this one's
     assert not (tmp_path / "old.h5.lock").exists()
+
+
+def test_a_damaged_history_is_refused(tiny, tmp_path):
+    from crushsim.runfile import RunFileDamaged
+
+    path = shutil.copy(tiny.crushable, tmp_path / "damaged.h5")
+    with h5py.File(path, "r+") as f:
+        f["history/step"][3] = 0
+    with pytest.raises(RunFileDamaged, match="steps /history/step go back"):
+        open_run(path)

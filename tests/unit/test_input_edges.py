@@ -113,8 +113,8 @@ def test_analyze_and_report_on_a_damaged_run_file_are_one_line(tiny, tmp_path, d
         if damage == "scenario not TOML":
             f["scenario"].attrs["toml"] = "this is [ not TOML"
         else:
-            for ds in f["history"].values():
-                ds[...] = np.nan
+            for ds in f["history"].values():  # the counts are int64: no NaN, but no sense
+                ds[...] = np.nan if ds.dtype.kind == "f" else np.iinfo(ds.dtype).min
     one_line_error(runner.invoke(app, ["analyze", str(path), "--out", str(tmp_path / "a")]))
     one_line_error(runner.invoke(app, ["report", str(folder), "--scenarios", str(SCENARIOS)]))
 

@@ -51,7 +51,7 @@ def test_the_observer_of_each_stage_writes_its_columns_and_keeps_its_test_with_t
     sim = disks_in_box(5, 0.05, 0.05, seed=1)
     test = Log()
     rows = []
-    sim.writer = type("W", (), {"append_history": lambda self, row: rows.append(row)})()
+    sim.writer = type("W", (), {"append_history": lambda self, row, **kw: rows.append(row)})()
 
     def observe(t: Log, s) -> dict:
         t.begun += 1
