@@ -7,11 +7,11 @@ snapshots, the breakage events, the attributes); it is imported on first use, so
 
 __version__ = "0.1.0"
 
-__all__ = ["RunFile", "RunFileRefused", "__version__", "open_run"]
+__all__ = ["RunFile", "RunFileDamaged", "RunFileRefused", "__version__", "open_run"]
 
 
 def __getattr__(name: str):
-    if name in ("open_run", "RunFile", "RunFileRefused"):
+    if name in ("open_run", "RunFile", "RunFileRefused", "RunFileDamaged"):
         from crushsim import runfile
 
         return getattr(runfile, name)
