@@ -242,13 +242,16 @@ def test_a_resumed_run_keeps_its_stage_names_and_counts(tiny, checkpoint, tmp_pa
     folder = tmp_path / "resumed"
     shutil.copytree(checkpoint.parents[1], folder)  # the stopped run and its checkpoint
     sc = with_settings(load(tiny.scenario), ["output.checkpoint_every=500"])
-    run_scenario(sc, folder / "stopped.h5", plots=False, sample=tiny.sample, resume=True)
+    run_scenario(sc, folder / "stopped.h5", plots=False, sample=tiny.sample, resume=True,
+                 max_steps=4000)  # a few rows on: the stage names and dtypes carried
     resumed, whole = open_run(folder / "stopped.h5"), open_run(tiny.crushable)
     assert resumed.run["resumed_at_step"] > 0
     assert resumed.stage_names == whole.stage_names == {1: "compression"}
+    n = len(resumed.history["step"]) - 1  # the last row is the step limit's, off the interval
+    assert n >= 20
     for column in ("step", "n_disks", "n_broken", "top_force"):
         assert resumed.history[column].dtype == whole.history[column].dtype
-        np.testing.assert_array_equal(resumed.history[column], whole.history[column])
+        np.testing.assert_array_equal(resumed.history[column][:n], whole.history[column][:n])
 
 
 def test_a_run_file_of_another_format_is_not_written_on(tiny, tmp_path):
