@@ -379,11 +379,12 @@ def _mark_peak_residual(ax, panel: Panel, x: np.ndarray, y: np.ndarray) -> None:
     pr = strength.peak_and_residual(x, y)
     unit = style.unit_of(panel.x.label)
     ax.plot([pr["at"]], [pr["peak"]], linestyle="none", marker="o", color=style.PEAK_COLOUR,
-            zorder=4, label=f"peak {pr['peak']:.3g} at {pr['at']:.3g}{' ' + unit if unit else ''}")
+            zorder=4, label=f"peak {style.number(pr['peak'])} at {style.number(pr['at'])}"
+                            f"{' ' + unit if unit else ''}")
     tail = x >= x.max() - 0.2 * (x.max() - x.min())
     ax.plot([x[tail].min(), x.max()], [pr["residual"]] * 2, linestyle="--", linewidth=2.0,
             color=style.RESIDUAL_COLOUR, zorder=4,
-            label=f"residual {pr['residual']:.3g} (last 20 %)")
+            label=f"residual {style.number(pr['residual'])} (last 20 %)")
 
 
 def _mark_yield(ax, panel: Panel, x: np.ndarray, y: np.ndarray, breaks: np.ndarray | None,
@@ -402,10 +403,10 @@ def _mark_yield(ax, panel: Panel, x: np.ndarray, y: np.ndarray, breaks: np.ndarr
             ax.axvline(yp["stress"], linestyle=":", linewidth=style.THIN, color=style.PEAK_COLOUR)
             ax.plot([yp["stress"]], [yp["void_ratio"]], linestyle="none", marker="D",
                     color=style.PEAK_COLOUR, zorder=4,
-                    label=f"yield {yp['stress']:.3g} {unit} (two-line fit)")
+                    label=f"yield {style.number(yp['stress'])} {unit} (two-line fit)")
     k = breaks[0]
     ax.plot([x[k]], [y[k]], linestyle="none", marker="v", color=style.BREAK_COLOUR, zorder=4,
-            label=f"first break {x[k]:.3g} {unit}")
+            label=f"first break {style.number(x[k])} {unit}")
 
 
 def _draw_panel(fig: Figure, ax, panel: Panel, history: dict) -> None:

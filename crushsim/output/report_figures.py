@@ -48,13 +48,15 @@ def twin_compression_figure(curves: list[tuple[np.ndarray, np.ndarray]], labels:
         s, e = np.asarray(s, dtype=float), np.asarray(e, dtype=float)
         shown = s >= 1e-3 * s.max() if s.size else np.zeros(0, dtype=bool)
         colour = style.TWIN_COLOURS.get(label)
-        ax.plot(s[shown], e[shown], color=colour, label=label)
+        # the crushable twin on top: both follow one curve until the first break
+        ax.plot(s[shown], e[shown], color=colour, label=label,
+                zorder=3 if label == "crushable" else 2)
         if shown.any():
             low, high = min(low, s[shown].min()), max(high, s[shown].max())
         if sy is not None and math.isfinite(sy):
             ax.axvline(sy, color=colour, linestyle=":", linewidth=style.THIN)
             ax.plot([sy], [np.interp(sy, np.sort(s), e[np.argsort(s)])], "D", color=colour,
-                    label=f"{label}: yield {sy:.3g} kPa")
+                    label=f"{label}: yield {style.number(sy)} kPa")
         else:
             ax.plot([], [], " ", label=f"{label}: no breaks, no yield")
     ax.set_xscale("log")

@@ -198,8 +198,12 @@ def quantity_of(label: str) -> str:
 def value_text(label: str, value: float) -> str:
     """"shear displacement 3.1 mm" from an axis label and a value in its unit."""
     unit = unit_of(label)
-    number = f"{value:.0f}" if abs(value) >= 1000 else f"{value:.3g}"
-    return f"{quantity_of(label)} {number}{' ' + unit if unit else ''}"
+    return f"{quantity_of(label)} {number(value)}{' ' + unit if unit else ''}"
+
+
+def number(value: float) -> str:
+    """Three significant digits, never in exponent form from 1000 up (1280, not 1.28e+03)."""
+    return f"{value:.0f}" if abs(value) >= 1000 else f"{value:.3g}"
 
 
 def caption(fig: Figure, text: str) -> None:
