@@ -16,6 +16,7 @@ from matplotlib import colormaps
 from matplotlib.collections import EllipseCollection, LineCollection
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
+from matplotlib.ticker import MaxNLocator
 
 from crushsim.output import style
 from crushsim.output.plots import _extent, _walls
@@ -254,6 +255,7 @@ def break_map_figure(events: dict, snap: dict, loading: np.ndarray, xlabel: str)
     when.set_xlabel(xlabel)
     when.set_ylabel("breaks so far")
     when.set_ylim(bottom=0.0)
+    when.yaxis.set_major_locator(MaxNLocator(integer=True))
     when.set_title("when")
     style.grid(when)
     when.legend(handles=handles, loc="upper left", title="generation of the broken disk")
