@@ -65,12 +65,14 @@ def run_file_name(path: Path, option: str = "--output") -> Path:
 
 def sidecars(path: Path, protocol: str | None = None, plots: bool = True) -> dict[str, Path]:
     """What a run into ``path`` writes beside it, by what it is: "log", "xdmf", "checkpoints",
-    "lock" and, with ``plots``, each figure of the study ``protocol`` by its file name."""
+    "lock", "partial" (the run file while it is written) and, with ``plots``, each figure of
+    the study ``protocol`` by its file name."""
     from crushsim.checkpoints import folder_of
     from crushsim.output.plots import figure_names
 
     out = {"log": path.with_suffix(".log"), "xdmf": path.with_suffix(".xdmf"),
-           "checkpoints": folder_of(path), "lock": path.with_name(path.name + ".lock")}
+           "checkpoints": folder_of(path), "lock": path.with_name(path.name + ".lock"),
+           "partial": path.with_name(path.name + ".partial")}
     if plots:
         out.update({name: path.with_name(name) for name in figure_names(protocol, path.stem)})
     return out
@@ -154,6 +156,12 @@ def check_output(path: Path, *, overwrite: bool = False, resume: bool = False,
                                 f"the log, XDMF, checkpoints and figures under the stem "
                                 f"{path.stem!r}; pick another --output name")
     _room_for_a_run(path, option)
+    from crushsim.output.hdf5 import in_progress
+
+    working = in_progress(path)
+    if working.exists() and not (overwrite or resume):
+        raise OutputRefused(f"{working} holds an interrupted run into {path}; pass --resume to "
+                            "go on with it or --overwrite to begin again")
     exists = path.exists()
     if exists and not (overwrite or resume):
         raise OutputRefused(f"{path} already exists; pass --overwrite to replace it"
@@ -174,9 +182,10 @@ def check_output(path: Path, *, overwrite: bool = False, resume: bool = False,
                                     "its checkpoints; move it away or pick another --output")
             continue
         if side.is_dir():
+            what = {"log": "log", "xdmf": "xdmf", "lock": "lock",
+                    "partial": "file while it runs"}.get(kind, "figure")
             raise OutputRefused(f"{option} {path}: {side} is a folder, where the run writes its "
-                                f"{kind if kind in ('log', 'xdmf', 'lock') else 'figure'}; "
-                                "move it away or pick another --output")
+                                f"{what}; move it away or pick another --output")
         ours = resume and exists  # a run gone on with: what is beside it is its own
         if side.is_file() and not (overwrite or ours) and _foreign(kind, side, path):
             raise OutputRefused(f"{option} {path}: {side} exists and crushsim did not write it "

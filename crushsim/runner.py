@@ -34,7 +34,7 @@ from crushsim.engine import Simulation, UnstableRun
 from crushsim.stops import Interrupted, StepLimit, clear_stop_requests
 from crushsim.checkpoints import (Checkpoints, ResumeError, folder_of, remove_folder, resume_from,
                                   resume_point)
-from crushsim.output.hdf5 import RunWriter, free_bytes, is_disk_full, read_attrs
+from crushsim.output.hdf5 import RunWriter, free_bytes, in_progress, is_disk_full, read_attrs
 from crushsim.output.plots import plot_run
 from crushsim.output.states import file_digest, load_state, save_state
 from crushsim.output.xdmf import write_xdmf
@@ -84,8 +84,9 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
     if sample is not None:
         check_sample(sc, sample)
     origin = file_digest(sample) if sample is not None else ""
-    if resume and path.exists():
-        done = finished_run(path)
+    if resume and (path.exists() or in_progress(path).exists()):
+        # an interrupted run is gone on with, even where an older whole one is in place
+        done = None if in_progress(path).exists() else finished_run(path)
         if done is not None:
             if read_attrs(path, "scenario")["toml"] != dump(sc):
                 raise ResumeError(f"{path} is a finished run of another scenario (the scenario "
@@ -159,8 +160,8 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
         status = "interrupted"
         where = f"at step {sim.step}, t = {sim.t:.6g} s"
         then = "; run it again with --resume to go on from there" if cp is not None else ""
-        failure = RunInterrupted(f"interrupted by {exc or 'SIGINT'} {where}; {path} holds the "
-                                 f"run up to there{then}")
+        failure = RunInterrupted(f"interrupted by {exc or 'SIGINT'} {where}; "
+                                 f"{writer.file_path} holds the run up to there{then}")
     except Exception as exc:  # recorded as failed in the file, then raised as it was
         if not (isinstance(exc, DiskFull) or is_disk_full(exc)):
             unexpected = exc
@@ -169,7 +170,7 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
         then = ("; once there is room, run it again with --resume to go on from its last "
                 "checkpoint" if cp is not None else "")
         failure = DiskFull(f"{exc if isinstance(exc, DiskFull) else _no_room(path, exc)}; "
-                           f"{path} holds the run up to there{then}")
+                           f"{writer.file_path} holds the run up to there{then}")
     finally:
         full = writer.full or isinstance(failure, DiskFull)
         if sim is not None:
@@ -183,7 +184,8 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
                 n_broken=sim.n_broken, mass_removed=sim.mass_removed, mass_added=sim.mass_added,
                 mass_conserved=bool(sc.breakage and sc.breakage.conserve_mass),
                 wall_seconds=time.perf_counter() - start, kernel_seconds=sim.kernel_seconds,
-                compile_seconds=sim.compile_seconds, particle_steps=sim.particle_steps, threads=sim.threads.wanted,
+                compile_seconds=sim.compile_seconds, particle_steps=sim.particle_steps,
+                threads=sim.threads.wanted,
                 thread_switches=sim.threads.switches, dt0=sim.dt0, dt=sim.dt,
                 dt_crit=sim.dt_crit, energy_error=energy_error,
                 message=(str(failure) if failure else
@@ -191,10 +193,14 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
                 resumed_at_step=point.step if point is not None else -1,
                 threads_at_checkpoint=point.threads if point is not None else -1,
                 **sim.notes, **(attrs or {})))
-        _closing(full, writer.close)
+        # over (completed, step limit, unstable, a crash): the file goes into place; one that
+        # can go on (interrupted, a full device) or was refused stays under its partial name
+        whole = sim is not None and status != "interrupted" and not full
+        _closing(full, lambda: writer.close(final=whole))
         if cp is not None and ended:
             cp.remove()
-        _closing(full, lambda: write_xdmf(path))  # lets ParaView open the snapshots
+        if whole:
+            _closing(full, lambda: write_xdmf(path))  # lets ParaView open the snapshots
     plotted = plots and status not in ("interrupted", "failed")
     figures = tuple(plot_run(path, path.parent)) if plotted else ()
     if failure is not None:

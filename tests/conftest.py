@@ -49,7 +49,7 @@ def tiny(tmp_path_factory) -> Tiny:
     scenario = folder / "tiny.toml"
     scenario.write_text(tiny_text())
     out = folder / "tiny.h5"
-    result = CliRunner().invoke(app, ["run", str(scenario), "-o", str(out), "--twins", "--quiet"])
+    result = CliRunner().invoke(app, ["run", str(scenario), "-o", str(out), "--twins"])
     assert result.exit_code == 0, result.output
     return Tiny(scenario, out, folder / "tiny_unbreakable.h5", folder / "tiny_sample.h5",
                 result.output)

@@ -26,12 +26,20 @@ apart: writing and flushing one row costs about 5 ms of h5py calls, several time
 work between two rows of a small system. Snapshots, tables and attributes write the pending rows
 first and flush at once. A run that is killed leaves a readable file holding everything up to at
 most ``flush_seconds`` before the kill; a closed file holds every row.
+
+The file is written under a temporary name, ``in_progress(path)`` (``<name>.h5.partial``), and
+renamed into place when the run is over (``close(final=True)``): completed, at its step limit,
+unstable or failed, with its ``/run`` status. A run interrupted (Ctrl-C, SIGTERM, a kill, a full
+disk) leaves the partial file, which ``--resume`` goes on with; so a file at ``path`` is always
+a whole run, and a run started with ``--overwrite`` leaves the file it replaces in place until it
+is over.
 """
 
 from __future__ import annotations
 
 import errno
 import fcntl
+import os
 import shutil
 import time
 from pathlib import Path
@@ -137,11 +145,18 @@ def check_not_busy(path: Path) -> None:
         _release_lock(_take_lock(Path(path)))
 
 
-def _open_locked(path: Path, mode: str):
-    """(lock, h5py file): the run file opened in ``mode`` under its lock (``_take_lock``)."""
+def in_progress(path: Path) -> Path:
+    """The name a run file has while it is written: ``<name>.h5.partial`` beside it."""
+    path = Path(path)
+    return path.with_name(path.name + ".partial")
+
+
+def _open_locked(path: Path, mode: str, file: Path | None = None):
+    """(lock, h5py file): ``file`` (default ``path``) opened in ``mode`` under the lock of the
+    run file ``path`` (``_take_lock``)."""
     lock = _take_lock(path)
     try:
-        return lock, h5py.File(path, mode)
+        return lock, h5py.File(file or path, mode)
     except BaseException:
         _release_lock(lock)
         raise
@@ -156,7 +171,8 @@ class RunWriter:
     """Write one run's HDF5 file (see the module docstring for the layout).
 
     ``RunWriter(path, scenario_toml, attrs, overwrite=False)`` creates the parent folders and
-    the file; an existing file is refused unless ``overwrite=True``. Use as a context manager.
+    the file, under its temporary name (``in_progress``); an existing file is refused unless
+    ``overwrite=True``. ``close(final=True)`` renames it into place. Use as a context manager.
     """
 
     def __init__(self, path: Path, scenario_toml: str, attrs: dict | None = None, *,
@@ -167,7 +183,8 @@ class RunWriter:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         check_room(self.path, 1 << 16, "a new run file")
         self.full = False  # the device filled up: a DiskFull was raised (see _room)
-        self._lock, self._file = _open_locked(self.path, "w")
+        self.file_path = in_progress(self.path)  # renamed to path when the run is over
+        self._lock, self._file = _open_locked(self.path, "w", self.file_path)
         self._history_keys: tuple[str, ...] | None = None
         self._n_history = 0
         self._pending: list[list[float]] = []
@@ -301,11 +318,15 @@ class RunWriter:
 
     @classmethod
     def reopen(cls, path: Path, *, flush_seconds: float = 1.0) -> RunWriter:
-        """Open an existing run file to go on writing it; ``truncate`` then sets where."""
+        """Open an existing run file to go on writing it: the interrupted one (``in_progress``),
+        or one at ``path`` itself (written before runs had a temporary name); ``truncate`` then
+        sets where."""
         self = cls.__new__(cls)
         self.path = Path(path)
         self.full = False
-        self._lock, self._file = _open_locked(self.path, "r+")
+        working = in_progress(self.path)
+        self.file_path = working if working.exists() or not self.path.exists() else self.path
+        self._lock, self._file = _open_locked(self.path, "r+", self.file_path)
         version = int(self._file.attrs.get("format_version", 1))
         if version != schema.FORMAT_VERSION:  # going on would mix two layouts in one file
             self._file.close()
@@ -366,11 +387,14 @@ class RunWriter:
             g.attrs[key] = _attr_value(key, value)
         self.flush()
 
-    def close(self) -> None:
-        """Flush and close the file, and release its lock (idempotent)."""
+    def close(self, final: bool = False) -> None:
+        """Flush and close the file; ``final`` (the run is over): rename it into place. Then
+        release its lock. Idempotent."""
         if self._file.id.valid:
             self.flush()
             self._file.close()
+        if final and self.file_path != self.path and self.file_path.exists():
+            os.replace(self.file_path, self.path)
         if not self._lock.closed:
             _release_lock(self._lock)
 
@@ -378,7 +402,7 @@ class RunWriter:
         return self
 
     def __exit__(self, *exc) -> None:
-        self.close()
+        self.close(final=exc[0] is None)
 
 
 def _column(values: np.ndarray, dtype: np.dtype, key: str) -> np.ndarray:

@@ -43,7 +43,7 @@ from crushsim.protocols.platen import place_above
 from crushsim.protocols.settle import settle
 from crushsim.scenario import Scenario, Speed, key
 from crushsim.measures import strength
-from crushsim.protocols.readings import first_break_steps
+from crushsim.protocols.readings import breaks_in_loading, first_break_steps
 from crushsim.stages import Stage, Tally, edit, observed
 from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, register
 from crushsim.state import make_disks, make_walls
@@ -244,8 +244,10 @@ def mean_stress(h: dict) -> np.ndarray:
 def findings(run) -> dict:
     out = {}
     stress, e = compression(run)
-    if len(stress) >= 6:  # the isotropic test: the yield of its e - log stress curve
-        out["isotropic_yield_stress"] = strength.yield_point(stress, e)["stress"]
+    if len(stress) >= 6:  # the isotropic test: the yield of its e - log stress curve, where
+        # crushing gives it one (NaN: none, as an unbreakable twin's)
+        found = strength.crushing_yield(stress, e, breaks_in_loading(run))["stress"]
+        out["isotropic_yield_stress"] = math.nan if found is None else found
     steps = first_break_steps(run)
     if len(steps):
         h = run.history

@@ -27,7 +27,7 @@ from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.platen import place_above
 from crushsim.protocols.settle import settle
 from crushsim.measures import strength
-from crushsim.protocols.readings import first_break_steps
+from crushsim.protocols.readings import breaks_in_loading, first_break_steps
 from crushsim.scenario import Scenario, Speed, key
 from crushsim.stages import Stage, edit, observed
 from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, register
@@ -148,9 +148,8 @@ def summary(run) -> dict:
     ok = stress > 0
     out = {"max_top_force": float(h["top_force"].max())}
     if ok.sum() >= 6:
-        steps = np.asarray(run.table("events/breakage").get("step", np.zeros(0)))
-        breaks = int(np.count_nonzero(steps >= h["step"][0])) if len(h["step"]) else 0
-        out["yield"] = strength.crushing_yield(stress[ok], h["void_ratio"][ok], breaks)
+        out["yield"] = strength.crushing_yield(stress[ok], h["void_ratio"][ok],
+                                               breaks_in_loading(run))
     return out
 
 

@@ -15,6 +15,12 @@ def first_break_steps(run) -> np.ndarray:
     return np.asarray(run.table("events/breakage").get("step", np.zeros(0)))
 
 
+def breaks_in_loading(run) -> int:
+    """How many disks broke during the loading (the last stage's rows on)."""
+    h = run.last_stage
+    return int(np.count_nonzero(first_break_steps(run) >= h["step"][0])) if len(h["step"]) else 0
+
+
 def friction_summary(column: str) -> Callable:
     """summary(run): the peak and residual of ``column`` against the shear displacement."""
     def summary(run) -> dict:

@@ -76,7 +76,7 @@ def test_footing_settlement_and_grid(studies):
         assert h["footing_pressure"].max() > 0
         np.testing.assert_allclose(h["footing_pressure"], h["footing_force"] / sc.footing.width)
         with h5py.File(path) as f:
-            marked = f["snapshots"][sorted(f["snapshots"])[-1]]["marked"][()]
+            marked = f["snapshots"][sorted(f["snapshots"])[-1]]["disks/marked"][()]
         assert set(np.unique(marked)) == {1, 2}  # the checkerboard
 
 

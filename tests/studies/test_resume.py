@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from crushsim.output.hdf5 import read_attrs
+from crushsim.output.hdf5 import in_progress, read_attrs
 from crushsim.runner import RunInterrupted, record_sample, run_scenario
 from crushsim.scenario import load, with_settings
 from helpers import ROOT, assert_same_datasets, shrunk, shrunk_text, stop_at
@@ -29,8 +29,11 @@ EVERY = 20_000  # steps between checkpoints in these tests
 def interrupted_then_resumed(sc, path: Path, step: int, sample: Path | None = None) -> Path:
     with pytest.raises(RunInterrupted, match="--resume"):
         run_scenario(sc, path, plots=False, sample=sample, progress=stop_at(step))
-    assert read_attrs(path, "run")["status"] == "interrupted"
+    # an interrupted run stays under its partial name; nothing is in place yet
+    assert read_attrs(in_progress(path), "run")["status"] == "interrupted"
+    assert not path.exists()
     summary = run_scenario(sc, path, plots=False, sample=sample, resume=True)
+    assert not in_progress(path).exists()
     assert summary.status == "completed"
     assert read_attrs(path, "run")["resumed_at_step"] >= step
     return path

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from crushsim.output.hdf5 import read_attrs, read_history
+from crushsim.output.hdf5 import in_progress, read_attrs, read_history
 
 ROOT = Path(__file__).parents[2]
 
@@ -24,7 +24,7 @@ def test_a_signal_ends_the_run_with_a_readable_file(sig, tmp_path):
     proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env={**os.environ, "NUMBA_NUM_THREADS": "1"})
     deadline = time.time() + 120
-    while not out.exists() and time.time() < deadline:  # the run has begun writing
+    while not in_progress(out).exists() and time.time() < deadline:  # the run has begun writing
         time.sleep(0.1)
     time.sleep(2.0)
     proc.send_signal(sig)
@@ -33,10 +33,10 @@ def test_a_signal_ends_the_run_with_a_readable_file(sig, tmp_path):
     lines = err.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in err, err
     assert f"interrupted by {sig.name}" in lines[0]
-    assert "at step" in lines[0] and str(out) in lines[0]
-    run = read_attrs(out, "run")
-    assert run["status"] == "interrupted"
-    steps = read_history(out)["step"]
+    assert "at step" in lines[0] and str(in_progress(out)) in lines[0]
+    run = read_attrs(in_progress(out), "run")
+    assert run["status"] == "interrupted" and not out.exists()
+    steps = read_history(in_progress(out))["step"]
     assert len(steps) > 1 and np.all(np.diff(steps) > 0)
 
 
@@ -66,7 +66,7 @@ def test_the_same_scenario_and_seed_give_identical_datasets(tmp_path):
     for name in da:
         assert np.array_equal(da[name], db[name], equal_nan=da[name].dtype.kind == "f"), name
     ra, rb = read_attrs(a, "run"), read_attrs(b, "run")
-    timing = {"wall_seconds", "kernel_seconds"}
+    timing = {"wall_seconds", "kernel_seconds", "compile_seconds"}
     assert {k: v for k, v in ra.items() if k not in timing} == {
         k: v for k, v in rb.items() if k not in timing}
     assert read_attrs(a, "scenario")["seed"] == sc.run.seed
@@ -83,12 +83,12 @@ def test_a_killed_run_leaves_a_readable_consistent_file(after, tmp_path):
     proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             env={**os.environ, "NUMBA_NUM_THREADS": "1"})
     deadline = time.time() + 120
-    while not out.exists() and time.time() < deadline:
+    while not in_progress(out).exists() and time.time() < deadline:
         time.sleep(0.05)
     time.sleep(after)
     proc.kill()
     proc.wait(timeout=60)
-    history = read_history(out)
+    history = read_history(in_progress(out))
     lengths = {len(v) for v in history.values()}
     assert len(lengths) == 1 and lengths.pop() > 0
     assert np.all(np.diff(history["step"]) > 0)
@@ -151,7 +151,7 @@ def test_a_second_sigterm_soon_after_the_first_still_ends_with_130(gap, tmp_path
                              "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, env={**os.environ, "NUMBA_NUM_THREADS": "1"})
     deadline = time.time() + 120
-    while not out.exists() and time.time() < deadline:
+    while not in_progress(out).exists() and time.time() < deadline:
         time.sleep(0.05)
     time.sleep(1.0)
     proc.send_signal(signal.SIGTERM)
@@ -161,4 +161,4 @@ def test_a_second_sigterm_soon_after_the_first_still_ends_with_130(gap, tmp_path
     assert proc.returncode == 130, err
     lines = err.strip().splitlines()
     assert len(lines) == 1 and "interrupted by SIGTERM" in lines[0], err
-    assert read_attrs(out, "run")["status"] == "interrupted"
+    assert read_attrs(in_progress(out), "run")["status"] == "interrupted"

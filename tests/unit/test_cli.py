@@ -84,11 +84,15 @@ def test_version():
     assert flag.exit_code == 0 and flag.output == result.output
 
 
-def test_an_output_file_held_open_elsewhere_gives_a_message_not_a_traceback(tmp_path):
+def test_an_output_file_held_open_elsewhere_is_replaced_whole_at_the_end(tmp_path):
+    # the run writes <output>.partial and renames it into place when it is over: a program
+    # holding the old file keeps the file it opened, and never sees half a run
     scenario = small_oedometer(tmp_path)
     out = tmp_path / "held.h5"
-    with h5py.File(out, "w"):  # another writer holds it (HDF5 locks the file)
+    with h5py.File(out, "w") as held:  # another program holds it (HDF5 locks the file)
+        held.attrs["mine"] = 1
         result = runner.invoke(app, ["run", str(scenario), "-o", str(out), "--overwrite",
-                                     "--max-steps", "10"])
-    assert result.exit_code == 2, result.output
-    assert "cannot write" in result.output and "Traceback" not in result.output
+                                     "--max-steps", "10", "--no-plots"])
+        assert held.attrs["mine"] == 1
+    assert result.exit_code == 0, result.output
+    assert read_attrs(out, "run")["status"] == "step limit reached"

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from crushsim import __version__
-from crushsim.output.hdf5 import (RunFileBusy, RunWriter, read_attrs, read_history, read_snapshot,
-                                  snapshot_count)
+from crushsim.output.hdf5 import (RunFileBusy, RunWriter, in_progress, read_attrs, read_history,
+                                  read_snapshot, snapshot_count)
 from crushsim.output.plots import plot_run, save_figure, snapshot_figure, study_figures
 from crushsim.study import registry
 from crushsim.output.xdmf import write_xdmf
@@ -131,8 +131,12 @@ def test_a_run_file_being_written_is_not_touched_by_a_second_writer(tmp_path):
     assert list(read_history(path)["t"]) == [1.0, 2.0]
     assert read_attrs(path, "scenario")["seed"] == 1
     assert not (tmp_path / "busy.h5.lock").exists()  # released and removed with the file
-    RunWriter(path, TOML, {"seed": 2}, overwrite=True).close()  # free again
-    assert read_attrs(path, "scenario")["seed"] == 2
+    second = RunWriter(path, TOML, {"seed": 2}, overwrite=True)  # free again
+    second.close()  # not over: the run it began stays under its partial name
+    assert read_attrs(path, "scenario")["seed"] == 1
+    assert read_attrs(in_progress(path), "scenario")["seed"] == 2
+    RunWriter.reopen(path).close(final=True)  # over: into place
+    assert read_attrs(path, "scenario")["seed"] == 2 and not in_progress(path).exists()
 
 
 def test_history_keys_fixed_by_first_row(tmp_path):
@@ -159,6 +163,8 @@ def test_killed_run_leaves_readable_file(tmp_path):
         os._exit(0)  # no close, no flush at exit
     """)
     subprocess.run([sys.executable, "-c", script], check=True, cwd=Path(__file__).parents[2])
+    assert not path.exists()  # a killed run is left under its partial name
+    path = in_progress(path)
     history = read_history(path)
     np.testing.assert_allclose(history["top_force"], np.arange(7.0))
     assert snapshot_count(path) == 1

@@ -8,6 +8,7 @@ import pytest
 from typer.testing import CliRunner
 
 from crushsim.checkpoints import ResumeError
+from crushsim.output.hdf5 import in_progress
 from crushsim.cli import app
 from crushsim.runner import RunInterrupted, run_scenario
 from crushsim.scenario import load, with_settings
@@ -117,7 +118,7 @@ def test_a_checkpoint_of_other_stages_is_refused_and_the_file_left_as_it_was(tin
         run_scenario(sc, path, plots=False, sample=tiny.sample, progress=stop_at(3000))
 
     def rows():
-        with h5py.File(path, "r") as f:
+        with h5py.File(in_progress(path), "r") as f:  # interrupted: under its partial name
             return f["history/step"].shape[0], f["run"].attrs["status"]
 
     before = rows()

@@ -215,7 +215,7 @@ w.flush()
 print("writing", flush=True)
 sys.stdin.readline()
 w.append_history({"t": 2.0})
-w.close()
+w.close(final=True)  # the run is over: its file goes into place
 """
 
 
@@ -269,23 +269,25 @@ def test_a_full_disk_stops_the_run_whole_and_resumable(tiny, small_device):
     room."""
     import subprocess
 
-    from crushsim.output.hdf5 import read_history
+    from crushsim.output.hdf5 import in_progress, read_history
 
     out = small_device / "run.h5"
     args = ["run", str(tiny.scenario), "--sample", str(tiny.sample), "-o", str(out), "--quiet",
             "--no-plots", "--set", "output.snapshot_every=20", "--set", "output.history_every=20",
             "--set", "output.checkpoint_every=500"]
     line = one_line_error(runner.invoke(app, args), 2)
-    assert f"the device of {out} is full" in line and "--resume" in line
-    run = read_attrs(out, "run")
+    assert "is full" in line and "--resume" in line
+    assert not out.exists()  # it can go on: it stays under its partial name
+    run = read_attrs(in_progress(out), "run")
     assert run["status"] == "failed" and "is full" in run["message"]
-    steps = read_history(out)["step"]
+    steps = read_history(in_progress(out))["step"]
     assert len(steps) > 10 and (steps[1:] > steps[:-1]).all()
     subprocess.run(["mount", "-o", "remount,size=16m", str(small_device)], check=True)
     again = runner.invoke(app, [*args, "--resume", "--max-steps", "200"])
     assert again.exit_code == 0, again.output
     run = read_attrs(out, "run")
     assert run["status"] == "step limit reached" and run["resumed_at_step"] > 0
+    assert not in_progress(out).exists()
 
 
 def test_a_device_too_full_to_begin_on_is_refused_up_front(tiny, small_device):
