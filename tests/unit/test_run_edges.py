@@ -325,3 +325,13 @@ def test_overwrite_replaces_files_of_its_own_kind_only(tiny, tmp_path):
     assert "is a run file" in line
     assert sample.read_bytes() == tiny.sample.read_bytes()
     assert run_file.read_bytes() == tiny.crushable.read_bytes()
+
+
+def test_a_new_run_beside_an_interrupted_one_is_refused_naming_it(tiny, tmp_path):
+    from crushsim.output.hdf5 import in_progress
+
+    out = tmp_path / "run.h5"
+    shutil.copy(tiny.crushable, in_progress(out))  # what an interrupted run leaves
+    line = one_line_error(runner.invoke(app, run_args(tiny, out)), 2)
+    assert str(in_progress(out)) in line and "--resume" in line and "--overwrite" in line
+    assert not out.exists() and in_progress(out).read_bytes() == tiny.crushable.read_bytes()
