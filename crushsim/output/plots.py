@@ -206,8 +206,8 @@ def snapshot_figure(snap: dict, title: str = "") -> Figure:
 
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    if title:
-        fig.suptitle(title, fontsize=style.FONT_SIZE)
+    if title:  # over the axes, clear of the legends beside them
+        ax.set_title(title, fontsize=style.FONT_SIZE)
     _legend(fig, _disk_legend(snap, x.size), "disks", wide, upper=True)
     _legend(fig, chains, "normal contact force", wide, upper=False)
     return fig

@@ -70,9 +70,11 @@ def main(argv: list[str]) -> None:
         for seed, figs in twin_figures(folder, cj).items():
             rows.setdefault(seed, {}).update(figs)
         groups.append(rows)
-    names = [k for k in groups[0][min(groups[0])] if all(k in r for g in groups for r in g.values())]
-    print(f"{len(groups[0])} samples as {base.name}, {len(groups[1])} as {new.name}; mean [95 % CI]; "
-          "difference unpaired (bootstrap of each group, permutation test); ** resolved\n")
+    names = list(dict.fromkeys(k for g in groups for r in g.values() for k in r))  # in order
+    names = [k for k in names if all(any(k in r for r in g.values()) for g in groups)]
+    print(f"{len(groups[0])} samples as {base.name}, {len(groups[1])} as {new.name}; means; the "
+          "difference unpaired with its 95 % CI (bootstrap of each group, permutation test; a "
+          "twin that did not complete is left out of its figures); ** resolved\n")
     print(f"| figure | {base.name} | {new.name} | {new.name} - {base.name} | relative | p |")
     print("|---|---|---|---|---|---|")
     for name in names:
