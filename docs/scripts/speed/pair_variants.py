@@ -94,7 +94,7 @@ NOTRACK = [("            coord[i] += 1\n            _keep_largest(i, fn_el, nx, 
            ("                hcoord[h] += 1\n                _keep_largest(h, fn_el, nx, ny, hpmax, hpdir)\n", "")]
 # the scene's sub-models as constants (no bonds, rolling, dashpot or period): what a kernel
 # specialised to the scene would compile to
-SPECIALISED = [("""    period = params[L.PERIOD]
+TAILORED = [("""    period = params[L.PERIOD]
     max_overlap = params[L.MAX_OVERLAP]
     beta_n = dashpot_beta(params, iparams)
     bonds = iparams[L.BONDS_MODEL] == L.BONDS_CONTACT
@@ -104,7 +104,7 @@ SPECIALISED = [("""    period = params[L.PERIOD]
     bonds = False
     rolling = False""")]
 VARIANTS = {"locals": LOCALS, "selects": SELECTS, "pretest": PRETEST, "notrack": NOTRACK,
-            "specialised": SPECIALISED, "specialised_notrack": SPECIALISED + NOTRACK}
+            "specialised": TAILORED, "specialised_notrack": TAILORED + NOTRACK}
 
 
 def variant_module(name: str, folder: Path):
