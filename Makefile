@@ -24,6 +24,8 @@ test: $(STAMP)  ## the fast tests: unit, physics, the smoke run of every scenari
 	$(PYTEST)
 
 validate: $(STAMP)  ## every test, the whole (shrunk) studies of tests/studies included
+	@$(MAKE) --no-print-directory browser >/dev/null 2>&1 || \
+	  echo "no Chromium (make browser failed): the report page's browser test is skipped"
 	$(PYTEST) -m "slow or not slow"
 
 # the kernels interpreted (numba's JIT off), so that coverage sees their lines

@@ -77,16 +77,22 @@ def coordination(sim) -> float:
     """Mean number of force-carrying contacts per disk, walls included."""
     return float(sim.disks.coord[: sim.disks.n].mean())
 
+def breakage_columns(sim) -> dict[str, float]:
+    """The history columns of a crushable run: disks by generation, breaks, the mass books."""
+    gen = sim.disks.generation[: sim.disks.n]
+    row = {f"n_gen{g}": float((gen == g).sum()) for g in range(3)}
+    row.update({"n_gen3plus": float((gen >= 3).sum()), "n_broken": float(sim.n_broken),
+                "mass_removed": sim.mass_removed, "mass_added": sim.mass_added})
+    return row
+
+
 def history_row(sim) -> dict[str, float]:
     row = {"step": float(sim.step), "t": sim.t, "dt": sim.dt, "dt_crit": sim.dt_crit,
            "n_disks": float(sim.disks.n), "coordination": coordination(sim),
            "unbalanced_ratio": unbalanced_ratio(sim)}
     row.update(budget(sim))
     if sim.sc.breakage is not None:
-        gen = sim.disks.generation[: sim.disks.n]
-        row.update({f"n_gen{g}": float((gen == g).sum()) for g in range(3)})
-        row.update({"n_gen3plus": float((gen >= 3).sum()), "n_broken": float(sim.n_broken),
-                    "mass_removed": sim.mass_removed, "mass_added": sim.mass_added})
+        row.update(breakage_columns(sim))
     study = registry().get(sim.sc.run.protocol)
     if sim.contacts.bonded or (study is not None and study.makes_bonds):
         row["n_bonds"] = float(sim.n_bonds)

@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from crushsim import books
 from crushsim.engine import Simulation, UnstableRun
 from crushsim.stops import Interrupted, StepLimit, clear_stop_requests
 from crushsim.checkpoints import (Checkpoints, ResumeError, folder_of, remove_folder, resume_from,
@@ -319,10 +320,7 @@ def _with_breakage_columns(observe):
     """``observe`` and the columns ``books.history_row`` adds when breakage is on."""
     def columns(sim) -> dict[str, float]:
         row = dict(observe(sim)) if observe is not None else {}
-        gen = sim.disks.generation[: sim.disks.n]
-        row.update({f"n_gen{g}": float((gen == g).sum()) for g in range(3)})
-        row.update({"n_gen3plus": float((gen >= 3).sum()), "n_broken": float(sim.n_broken),
-                    "mass_removed": sim.mass_removed, "mass_added": sim.mass_added})
+        row.update(books.breakage_columns(sim))
         return row
     return columns
 

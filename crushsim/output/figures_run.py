@@ -67,7 +67,7 @@ def grading_figure(states: list[dict], broke: bool = True) -> Figure:
     for c, colour in zip(states, colours):
         d, finer = c["by_mass"]
         d_mm = np.concatenate(([d[0]], d)) * 1e3
-        left.step(d_mm, np.concatenate(([0.0], 100.0 * np.asarray(finer))), where="post",
+        left.step(d_mm, np.concatenate(([0.0], np.asarray(finer))), where="post",  # in %
                   color=colour, label=c["label"])
         d_lo, d_hi = min(d_lo, d_mm.min()), max(d_hi, d_mm.max())
         sizes, count = count_law_points(c["r"])
@@ -82,7 +82,13 @@ def grading_figure(states: list[dict], broke: bool = True) -> Figure:
                          label=f"D = {fit.D:.2f} (R² = {fit.r_squared:.2f})")
     left.set_xscale("log")
     _log_limits(left, "x", d_lo, d_hi)
-    left.set_ylim(0.0, 102.0)
+    # fines of a few percent (a little crushing) vanish on a linear axis: a log one shows them
+    fines = [f for c in states for f in np.asarray(c["by_mass"][1])[:-1] if f > 0]
+    if fines and max(fines) < 20.0:
+        left.set_yscale("log")
+        left.set_ylim(min(fines) / 2.0, 150.0)
+    else:
+        left.set_ylim(0.0, 102.0)
     left.set_xlabel("diameter d [mm]")
     left.set_ylabel("mass finer than d [%]")
     style.grid(left, "both")

@@ -397,13 +397,15 @@ def _mark_yield(ax, panel: Panel, x: np.ndarray, y: np.ndarray, breaks: np.ndarr
                 else "unbreakable: no crushing yield")
         return
     ok = np.isfinite(x_fit) & np.isfinite(y_fit) & (x_fit > 0)
-    if ok.sum() >= 6:
-        yp = strength.yield_point(x_fit[ok], y_fit[ok])
-        if np.isfinite(yp["stress"]):
+    if ok.sum() >= 6:  # the yield as the summary takes it: where crushing gives it one
+        yp = strength.crushing_yield(x_fit[ok], y_fit[ok], int(breaks.size))
+        if yp["stress"] is not None:
             ax.axvline(yp["stress"], linestyle=":", linewidth=style.THIN, color=style.PEAK_COLOUR)
             ax.plot([yp["stress"]], [yp["void_ratio"]], linestyle="none", marker="D",
                     color=style.PEAK_COLOUR, zorder=4,
                     label=f"yield {style.number(yp['stress'])} {unit} (two-line fit)")
+        else:
+            _corner(ax, f"yield: none, {yp['none'].split(' (')[0]}")
     k = breaks[0]
     ax.plot([x[k]], [y[k]], linestyle="none", marker="v", color=style.BREAK_COLOUR, zorder=4,
             label=f"first break {style.number(x[k])} {unit}")

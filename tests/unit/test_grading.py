@@ -171,3 +171,17 @@ def test_einav_breakage_by_hand_and_unchanged():
     assert einav_breakage(UNIFORM, UNIFORM) == 0.0  # d_m = d_M: no potential, no change
     with pytest.raises(ValueError):
         einav_breakage(UNIFORM, HALVED, d_min=1.5 * MM)
+
+
+def test_the_grading_figure_draws_the_percent_finer_as_measured():
+    """90 disks of r = 3 mm and 10 of 1.5 mm: 2.70 % of the mass is finer than 3 mm."""
+    from crushsim.measures import grading
+    from crushsim.output.figures_run import grading_figure
+
+    r = np.array([3e-3] * 90 + [1.5e-3] * 10)
+    state = {"label": "end", "r": r, "fit": grading.fractal_fit(r),
+             "by_mass": grading.size_distribution(r, by="mass")}
+    fig = grading_figure([state])
+    finer = fig.axes[0].get_lines()[0].get_ydata()
+    assert finer[0] == 0.0 and finer[-1] == 100.0
+    assert finer[1] == pytest.approx(100.0 * 10 * 1.5**2 / (90 * 3**2 + 10 * 1.5**2))
