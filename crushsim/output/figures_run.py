@@ -188,6 +188,11 @@ def energy_figure(history: dict, stages: dict | None = None) -> Figure:
     error = 100.0 * np.asarray(history.get("energy_error", np.zeros_like(t)), dtype=float)
     bottom.plot(t, error, color="black", linewidth=style.THIN)
     bottom.axhline(0.0, color="0.5", linewidth=style.THIN)
+    finite = error[np.isfinite(error)]
+    if finite.size:  # zero and the error both inside, clear of the frame (a flat error too)
+        low, high = min(float(finite.min()), 0.0), max(float(finite.max()), 0.0)
+        pad = 0.15 * (high - low) or 1e-3
+        bottom.set_ylim(low - pad, high + pad)
     bottom.set_ylabel("closure error [%]")
     bottom.set_xlabel("time t [s]")
     style.grid(bottom)

@@ -463,11 +463,15 @@ def _draw_panel(fig: Figure, ax, panel: Panel, history: dict) -> None:
         if panel.kind == "last_of":
             values, last = _last_rows(np.where(np.isfinite(y), by, np.nan))
             ax.plot(values, curve.scale * y[last], marker="o", markersize=3)
+            if not values.size:  # e.g. no load cycle completed: say so, not empty axes
+                style.note(ax, f"no {panel.by} completed in this run")
         else:
             values, last = _last_rows(by)
             first = np.array([np.flatnonzero(by == v)[0] for v in values], dtype=np.int64)
-            ax.bar(values, curve.scale * (y[last] - y[np.maximum(first - 1, 0)]), width=0.8,
-                   color=style.PALETTE[0])
+            grown = curve.scale * (y[last] - y[np.maximum(first - 1, 0)])
+            ax.bar(values, grown, width=0.8, color=style.PALETTE[0])
+            if not np.any(np.nan_to_num(grown)):  # bars of height zero draw nothing
+                style.note(ax, f"none in any {panel.by} of this run")
     if not panel.curves:
         style.note(ax, "no breaks: an unbreakable run" if set(lacking) & set(BREAKAGE_COLUMNS)
                    else f"not in this run: {', '.join(lacking)}")

@@ -5,7 +5,7 @@ import json
 from pathlib import Path
 
 from crushsim.accuracy import REFERENCE_SAFETY, SAFETIES, SPEED_FACTORS, run_study, variants
-from crushsim.scenario import load, loads, table_names, table_of
+from crushsim.scenario import load, loads, table_names, table_of, with_settings
 
 ROOT = Path(__file__).parents[2]
 
@@ -45,7 +45,8 @@ def test_study_writes_its_table_and_figure(tmp_path):
     text = (ROOT / "scenarios" / "oedometer.toml").read_text()
     text = text.replace("count = 120", "count = 30").replace("width = 0.05", "width = 0.03")
     text = text.replace("stop_force = 5e4", "stop_force = 3e3")
-    sc = loads(text + "\n[settle]\nratio = 1e-2\n")
+    # weak enough to crush by 3 kN (23 breaks): the headlines (first break, yield) exist
+    sc = with_settings(loads(text + "\n[settle]\nratio = 1e-2\n"), ["breakage.sigma_ref=3e5"])
     result = run_study(sc, tmp_path)
     rows = result["rows"]
     assert rows[0]["control"] == "reference" and rows[0]["max_error"] == 0.0

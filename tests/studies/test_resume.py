@@ -129,8 +129,9 @@ def kill_and_resume(pile_cli, path: Path, sig: int, after: float) -> subprocess.
     time.sleep(after)
     proc.send_signal(sig)
     proc.communicate(timeout=120)
+    assert not path.exists()  # stopped midway: nothing is in place yet
     try:
-        status = read_attrs(path, "run").get("status")
+        status = read_attrs(in_progress(path), "run").get("status")
     except KeyError:  # killed: the file has no /run attrs yet
         status = None
     assert status in (None, "interrupted")  # the signal came while it ran

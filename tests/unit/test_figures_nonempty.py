@@ -96,11 +96,14 @@ def ink(image: np.ndarray, box: list[float]) -> int:
 
 
 def empty_axes(png: Path) -> list[int]:
-    """The indices of the axes of ``png`` with nothing drawn in them."""
+    """The indices of the axes of ``png`` with nothing drawn in them (a colour bar, narrower
+    than the margins ``ink`` leaves out, is its own ink and not looked at)."""
     boxes = style.axes_boxes(png)
     assert boxes, f"{png.name} records no axes"
     image = imread(png)
-    return [k for k, box in enumerate(boxes) if ink(image, box) <= INK_PIXELS]
+    width = image.shape[1]
+    return [k for k, box in enumerate(boxes)
+            if (box[2] - box[0]) * width > 60 and ink(image, box) <= INK_PIXELS]
 
 
 def check_folder(out: Path, runs: list[Path]) -> None:
