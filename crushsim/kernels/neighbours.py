@@ -73,6 +73,24 @@ min_image_of = numba.vectorize(["float64(float64, float64)"], cache=True)(
 
 
 @jit
+def _bulk(x, lo, hi, cell):
+    """The span of the bulk of coordinates ``x`` within [lo, hi]: the 1st to the 99th
+    percentile, widened by half that range and a cell on either side."""
+    q_lo = np.percentile(x, 1.0)
+    q_hi = np.percentile(x, 99.0)
+    pad = 0.5 * (q_hi - q_lo) + cell
+    return max(lo, q_lo - pad), min(hi, q_hi + pad)
+
+
+@jit
+def _grid_cell(offset, width, count):
+    """The grid cell, 0..count-1, of a disk ``offset`` from the grid's origin along one axis; a
+    disk beyond the grid joins its edge cell. Clamping brings no two cells further apart, so
+    two disks within one cell width of each other stay in the same or neighbouring cells."""
+    return int(min(max(offset / width, 0.0), count - 1.0))
+
+
+@jit
 def build_pairs(n, pos, radius, skin, rowptr, col, period=0.0):
     """Fill ``rowptr`` (n+1) and ``col`` with the half pair list; returns the pair count.
 
@@ -89,20 +107,27 @@ def build_pairs(n, pos, radius, skin, rowptr, col, period=0.0):
     xmax = pos[:n, 0].max()
     ymax = pos[:n, 1].max()
     cell = 2.0 * r_max + skin
-    # a runaway disk must not blow the grid up: coarsen until it has at most ~4 cells per disk
-    while ((xmax - xmin) / cell + 1.0) * ((ymax - ymin) / cell + 1.0) > 4.0 * n + 16.0:
-        cell *= 2.0
+    if period > 0.0:
+        xmin, xmax = 0.0, period
+    limit = 4.0 * n + 16.0  # cells: about four per disk at most
+    if ((xmax - xmin) / cell + 1.0) * ((ymax - ymin) / cell + 1.0) > limit:
+        # a runaway disk must not blow the grid up: the grid spans the bulk of the disks, and
+        # one beyond it joins the edge cells (see _grid_cell)
+        if period == 0.0:
+            xmin, xmax = _bulk(pos[:n, 0], xmin, xmax, cell)
+        ymin, ymax = _bulk(pos[:n, 1], ymin, ymax, cell)
+    while ((xmax - xmin) / cell + 1.0) * ((ymax - ymin) / cell + 1.0) > limit:
+        cell *= 2.0  # a bulk still too wide: coarser cells
     nx = int((xmax - xmin) / cell) + 1
     if period > 0.0:  # columns of width >= cell tiling the period exactly
-        xmin = 0.0
         nx = max(int(period / cell), 1)
     ny = int((ymax - ymin) / cell) + 1
     width = period / nx if period > 0.0 else cell
     cell_of = np.empty(n, np.int64)
     count = np.zeros(nx * ny + 1, np.int64)
     for i in range(n):
-        cx = min(max(int((pos[i, 0] - xmin) / width), 0), nx - 1)
-        cy = min(int((pos[i, 1] - ymin) / cell), ny - 1)
+        cx = _grid_cell(pos[i, 0] - xmin, width, nx)
+        cy = _grid_cell(pos[i, 1] - ymin, cell, ny)
         cell_of[i] = cx + nx * cy
         count[cell_of[i] + 1] += 1
     for c in range(nx * ny):

@@ -31,6 +31,32 @@ def test_pair_list_equals_brute_force(n, seed, ratio, skin, size):
     np.testing.assert_array_equal(pairs, expected)
 
 
+
+@settings(max_examples=30, deadline=None)
+@given(n=st.integers(2, 200), seed=st.integers(0, 2**31), runaways=st.integers(1, 4),
+       far=st.floats(1.0, 1e6), periodic=st.booleans())
+@pytest.mark.kernels
+def test_runaway_disks_keep_the_pair_list_exact(n, seed, runaways, far, periodic):
+    """A disk thrown far from the bed (out through a wall, say) joins the grid's edge cells
+    instead of coarsening the grid for all: the list is still every pair within reach, the
+    runaways' among them (two of them may travel together)."""
+    rng = np.random.default_rng(seed)
+    radius = 0.003 * np.exp(-np.log(6.0) * rng.uniform(0, 1, n))
+    pos = rng.uniform(0.0, 0.05, (n, 2))
+    period = 0.05 if periodic else 0.0
+    gone = rng.choice(n, min(runaways, n - 1), replace=False)
+    pos[gone, 1] += far * rng.choice([-1.0, 1.0], len(gone))
+    if not periodic:
+        pos[gone, 0] += far * rng.uniform(-1.0, 1.0, len(gone))
+    pos[gone[-1]] = pos[gone[0]] + 0.002  # a pair of runaways in contact
+    if periodic:
+        pos[:, 0] %= period
+    rowptr = np.zeros(n + 1, np.int64)
+    col = np.zeros(20 * n, np.int64)
+    got = build_pairs(n, pos, radius, 1e-3, rowptr, col, period)
+    pairs = np.column_stack([np.repeat(np.arange(n), np.diff(rowptr)), col[:got]])
+    np.testing.assert_array_equal(pairs, brute_force_pairs(n, pos, radius, 1e-3, period))
+
 def test_shear_history_survives_forced_rebuilds():
     def settled():
         sim = disks_in_box(30, 0.04, 0.06, seed=2, mu=0.5, wall_mu=0.5,
