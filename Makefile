@@ -71,7 +71,11 @@ CRUSHSIM := NUMBA_NUM_THREADS=$(THREADS) $(VENV)/bin/crushsim
 resume_or_run = $(CRUSHSIM) run $(1) --quiet --resume || \
 	{ test $$? -eq 2 && $(CRUSHSIM) run $(1) --quiet --overwrite; }
 
-all: $(foreach s,$(STUDIES),$(RESULTS)/.done/$(s).crushable $(RESULTS)/.done/$(s).unbreakable)
+# the longest studies' crushable twins first, then their unbreakable twins, then the rest: the
+# two longest samples (footing, pile) start together and each crushable twin follows its own
+DONE = $(foreach s,$(2),$(RESULTS)/.done/$(s).$(1))
+all: $(call DONE,crushable,$(LONGEST)) $(call DONE,unbreakable,$(LONGEST)) \
+	$(foreach s,$(filter-out $(LONGEST),$(STUDIES)),$(call DONE,crushable,$(s)) $(call DONE,unbreakable,$(s)))
 
 $(RESULTS)/%_sample.h5: scenarios/%.toml | $(STAMP)
 	$(CRUSHSIM) sample $< --output $@ --overwrite --quiet

@@ -6,11 +6,11 @@ opened, ``touch`` for one that touches, which dispatches on the sub-models the s
 (layout.MODELS), ``hold`` for a bonded pair (the bond sub-model; walls are never bonded). The
 core takes and returns scalars only (an array crossing a call made once per contact costs more
 than the law itself); each pass stores what it returns in the history row, blind to the
-sub-models but for the columns they own. Each pass then adds forces, torques, contact counts
-and the largest normal force per disk, friction, dashpot and rolling losses into an
-accumulator, and (at the last step of a call) the contacts' share of the energy sample;
-``add_stored_energy`` gives what a contact's springs hold. Sign conventions are those of
-``kernels.contacts``.
+sub-models but for the columns they own. Each pass then adds forces, torques and contact counts
+into the disk arrays, the largest normal force per disk where the step ``track``s it (a breakage
+check or the end of a call reads it), friction, dashpot and rolling losses into an accumulator,
+and (at the last step of a call) the contacts' share of the energy sample; ``add_stored_energy``
+gives what a contact's springs hold. Sign conventions are those of ``kernels.contacts``.
 """
 
 import math
@@ -97,14 +97,16 @@ def dashpot_beta(params, iparams):
 
 
 @jit
-def pair_forces(lo, hi, split, d, p, halo, acc, sample, params, iparams, last):
+def pair_forces(lo, hi, split, d, p, halo, acc, sample, params, iparams, last, track):
     """Disk-disk contacts of CSR rows lo..hi-1 (``d`` DiskArrays, ``p`` PairArrays). Adds forces,
-    torques, contact counts and the largest normal force into the disk arrays for disks below
-    ``split``, and into the halo arrays ``halo = (force, torque, coord, pmax, pdir)`` at index
-    j - split for the partners j >= split (a thread's share of a parallel pass writes only its
-    own rows directly), losses into ``acc``, and, at the last step of a call, the contacts'
-    share of ``sample``. Returns -1, or the disk whose overlap is too large. Losses are summed
-    locally and added to ``acc`` once: threads must not share a cache line.
+    torques, contact counts and (with ``track``) the largest normal force into the disk arrays
+    for disks below ``split``, and into the halo arrays ``halo = (force, torque, coord, pmax,
+    pdir)`` at index j - split for the partners j >= split (a thread's share of a parallel pass
+    writes only its own rows directly), losses into ``acc``, and, at the last step of a call,
+    the contacts' share of ``sample``. Returns -1, or the disk whose overlap is too large.
+    Losses are summed locally and added to ``acc`` once: threads must not share a cache line.
+    Without ``track`` (no breakage check reads this step's largest forces and the call goes on)
+    ``pmax`` and ``pdir`` are left as zeroed: what a scene without breakage does not need.
     """
     pos, vel, spin, radius, m_in = d.pos, d.vel, d.spin, d.radius, d.inertial_mass
     force, torque, coord, pmax, pdir = d.force, d.torque, d.coord, d.pmax, d.pdir
@@ -203,20 +205,23 @@ def pair_forces(lo, hi, split, d, p, halo, acc, sample, params, iparams, last):
             force[i, 1] += fy
             torque[i] += arm_i * fs + m_roll  # m_roll = 0 without rolling resistance
             coord[i] += 1
-            _keep_largest(i, fn_el, nx, ny, pmax, pdir)
+            if track:
+                _keep_largest(i, fn_el, nx, ny, pmax, pdir)
             if j < split:
                 force[j, 0] -= fx
                 force[j, 1] -= fy
                 torque[j] += arm_j * fs - m_roll
                 coord[j] += 1
-                _keep_largest(j, fn_el, nx, ny, pmax, pdir)
+                if track:
+                    _keep_largest(j, fn_el, nx, ny, pmax, pdir)
             else:
                 h = j - split
                 hforce[h, 0] -= fx
                 hforce[h, 1] -= fy
                 htorque[h] += arm_j * fs - m_roll
                 hcoord[h] += 1
-                _keep_largest(h, fn_el, nx, ny, hpmax, hpdir)
+                if track:
+                    _keep_largest(h, fn_el, nx, ny, hpmax, hpdir)
             if last:
                 _sample_contact(sample, fn_el, fn_tot, fs, k_n, k_s, m_roll, k_r)
     acc[L.D_FRICTION] += friction
@@ -227,7 +232,7 @@ def pair_forces(lo, hi, split, d, p, halo, acc, sample, params, iparams, last):
 
 
 @jit
-def wall_forces(d, w, p, kbody, acc, sample, params, iparams, last):
+def wall_forces(d, w, p, kbody, acc, sample, params, iparams, last, track):
     """Disk-wall contacts; the wall is body j: flat, no spin, the velocity of its rigid body.
     Adds each contact's normal stiffness to ``kbody`` of its wall's body (for the servo) and the
     force on each segment to ``w.force``. Returns -1 or the disk whose overlap is too large."""
@@ -296,7 +301,8 @@ def wall_forces(d, w, p, kbody, acc, sample, params, iparams, last):
         kbody[b] += k_n
         coord[i] += 1
         wcoord[i] += 1
-        _keep_largest(i, fn_el, nx, ny, pmax, pdir)
+        if track:
+            _keep_largest(i, fn_el, nx, ny, pmax, pdir)
         if last:
             _sample_contact(sample, fn_el, fn_tot, fs, k_n, k_s, m_roll, k_r)
     return -1

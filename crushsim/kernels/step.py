@@ -162,6 +162,9 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
     moved2 = _largest_move2(0, n, d.pos, d.pos_ref, period)  # then kept up to date by the update
     for step in range(n_steps):
         last = step == n_steps - 1
+        now = iparams[L.STEP0] + step
+        check = iparams[L.BREAK_ON] == 1 and now % iparams[L.CHECK_EVERY] == 0
+        track = check or last  # the largest contact force per disk: what a check or Python reads
         if _needs_rebuild(moved2, w.disp, w.disp_ref, skin):
             code, needed = rebuild(n, d, w, p, params, iparams)
             if code != L.DONE:
@@ -178,16 +181,16 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
                 balance(n, chunks, p.rowptr, d.coord, bounds)
             if threaded:
                 bad = parallel_contact_forces(n, chunks, bounds, d, p, energy, sample, params,
-                                              iparams, last, bufs)
+                                              iparams, last, track, bufs)
             else:
                 bad = blocked_contact_forces(n, chunks, bounds, d, p, energy, sample, params,
-                                             iparams, last, bufs)
+                                             iparams, last, track, bufs)
         else:
-            bad = serial_contact_forces(n, d, p, energy, sample, params, iparams, last)
+            bad = serial_contact_forces(n, d, p, energy, sample, params, iparams, last, track)
         if bad >= 0:
             return step, L.UNSTABLE_OVERLAP, bad
         kbody = np.zeros(w.vel.shape[0])
-        bad = wall_forces(d, w, p, kbody, energy, sample, params, iparams, last)
+        bad = wall_forces(d, w, p, kbody, energy, sample, params, iparams, last, track)
         if bad >= 0:
             return step, L.UNSTABLE_OVERLAP, bad
         # boundary work by the trapezoidal rule, exact for a linear spring: F(t) acts over half
@@ -217,8 +220,7 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
             return step, L.UNSTABLE_NAN, bad
         move_walls(n_walls, w.seg, w.body, w.vel, w.disp, dt)
         # --- breakage: flag the disks the forces of this step overload -------------------------
-        now = iparams[L.STEP0] + step
-        if iparams[L.BREAK_ON] == 1 and now % iparams[L.CHECK_EVERY] == 0:
+        if check:
             over = breakage_check(n, d.radius, d.coord, d.wcoord, d.pmax, d.strength, d.born,
                                   d.util, now, iparams, params[L.MIN_BREAK_RADIUS])
             if over > 0:

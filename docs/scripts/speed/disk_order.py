@@ -37,7 +37,7 @@ def hilbert_d(order, x, y):
 def timecase(sim, label):
     d, w, p = sim._bundles(); n = sim.disks.n
     e, s = sim.energy.copy(), sim.sample.copy()
-    t = best(lambda: serial_contact_forces(n, d, p, e, s, sim.params, sim.iparams, False))
+    t = best(lambda: serial_contact_forces(n, d, p, e, s, sim.params, sim.iparams, False, True))
     col = sim.contacts.col[: sim.contacts.rowptr[n]]
     rows = np.repeat(np.arange(n), np.diff(sim.contacts.rowptr[: n + 1]))
     print(f"  {label:10s} {t*1e6:7.0f} us  mean |i-j| {np.abs(col-rows).mean():8.1f}", flush=True)

@@ -31,10 +31,10 @@ for case, make in (("B1", lambda: bench.from_state(bed, 1)), ("B2", lambda: benc
     touching = int((sim.contacts.hist[:npairs, L.H_FN] != 0).sum())
     e, s = sim.energy.copy(), sim.sample.copy()
     h0 = p.hist.copy()
-    t_c = best(lambda: serial_contact_forces(n, d, p, e, s, sim.params, sim.iparams, False),
+    t_c = best(lambda: serial_contact_forces(n, d, p, e, s, sim.params, sim.iparams, False, True),
                reset=lambda: p.hist.__setitem__(slice(None), h0))
     kb = np.zeros(w.vel.shape[0])
-    t_w = best(lambda: wall_forces(d, w, p, kb, e, s, sim.params, sim.iparams, False))
+    t_w = best(lambda: wall_forces(d, w, p, kb, e, s, sim.params, sim.iparams, False, True))
     t_r = best(lambda: rebuild(n, d, w, p, sim.params, sim.iparams), blocks=3, calls=5)
     sim2 = make(); sim2.run(200)
     r0 = sim2.rebuild_count; t0 = time.perf_counter(); sim2.run(2000); tt = time.perf_counter() - t0
