@@ -42,7 +42,6 @@ from crushsim.kernels.neighbours import (
     build_wall_pairs,
     carry_pair_history,
     carry_wall_history,
-    min_image,
     pair_materials,
 )
 
@@ -92,11 +91,15 @@ def rebuild(n, d, w, p, params, iparams):
 
 
 @jit
-def _largest_move2(lo, hi, pos, pos_ref, period):
-    """Largest squared displacement since the last build over disks lo..hi-1, m^2."""
+def _largest_move2(lo, hi, pos, pos_ref):
+    """Largest squared displacement since the last build over disks lo..hi-1, m^2, as the
+    coordinates stand: a disk wrapped round the periodic x axis since the build has moved by
+    about the period, for the walls are not periodic and its wall pairs must be looked up again
+    (the update pass says so by an infinite move; this is where a call that ended on that step
+    hears of it)."""
     disk = 0.0
     for i in range(lo, hi):
-        dx = min_image(pos[i, 0] - pos_ref[i, 0], period)
+        dx = pos[i, 0] - pos_ref[i, 0]
         dy = pos[i, 1] - pos_ref[i, 1]
         disk = max(disk, dx * dx + dy * dy)
     return disk
@@ -149,7 +152,6 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
     """
     dt = params[L.DT]
     skin = params[L.SKIN]
-    period = params[L.PERIOD]
     n_walls = w.seg.shape[0]
     chunks = iparams[L.BLOCKS]
     threaded = iparams[L.THREADED] == 1  # else the same blocks on this thread alone
@@ -159,7 +161,7 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
             np.zeros((chunks, size, 2)), np.zeros((chunks, L.N_ENERGY)),
             np.zeros((chunks, L.N_SAMPLE)))
     bounds = np.zeros(chunks + 1, np.int64)
-    moved2 = _largest_move2(0, n, d.pos, d.pos_ref, period)  # then kept up to date by the update
+    moved2 = _largest_move2(0, n, d.pos, d.pos_ref)  # then kept up to date by the update
     for step in range(n_steps):
         last = step == n_steps - 1
         now = iparams[L.STEP0] + step

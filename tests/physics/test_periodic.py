@@ -9,7 +9,7 @@ from systems import far_wall, scenario
 from crushsim.breakage import break_batch
 from crushsim.engine import Simulation
 from crushsim.kernels.neighbours import brute_force_pairs, build_pairs
-from crushsim.state import make_disks
+from crushsim.state import make_disks, make_walls
 
 pytestmark = pytest.mark.kernels  # cheap enough with the JIT off (make coverage)
 
@@ -50,6 +50,28 @@ def test_a_disk_crossing_the_seam_keeps_its_velocity_and_contact():
     assert sim.contacts.rowptr[2] == 1 and sim.contacts.col[0] == 1  # still neighbours
     np.testing.assert_allclose(x[1] - x[0], 2 * r, rtol=1e-9)  # still touching
 
+
+
+@pytest.mark.parametrize("steps_per_call", [1, 7, 1000])
+def test_a_disk_on_a_wall_keeps_its_wall_contact_across_the_seam(steps_per_call):
+    """A disk pressed against a wall that spans the seam, carried across it: the walls are not
+    periodic, so its wall pairs are looked up again after the wrap, whichever step of a kernel
+    call it falls on. (When the wrap fell on a call's last step the next call missed it: the
+    disk lost its wall, crept through it and was later thrown out of the ring shear.)"""
+    r, y = 0.003, 0.03
+    sc = scenario("[periodic]", width=PERIOD, height=0.06)
+    d = make_disks([PERIOD - 0.002], [y], [r], 2500.0, 1e8, 1e8, 0.0)
+    d.vel[0] = (0.4, 0.0)  # along the walls, held between them by 2 um overlaps
+    x = PERIOD / 40 * np.arange(-30, 71)  # walls of short segments, as the ring shear's, in phase
+    walls = make_walls({name: [(a, y + side * (r - 2e-6), b, y + side * (r - 2e-6))
+                               for a, b in zip(x[:-1], x[1:])]
+                        for name, side in (("top", 1.0), ("bottom", -1.0))}, 1e9, 1e9, 0.0)
+    sim = Simulation(sc, d, walls)
+    for _ in range(6000 // steps_per_call):
+        sim.run(steps_per_call)
+        assert sim.disks.wcoord[0] >= 2, (sim.step, sim.disks.pos[0])  # 4 at a joint
+    assert sim.disks.pos[0, 0] < 0.01  # it crossed the seam
+    assert abs(sim.disks.pos[0, 1] - y) < 1e-6  # and stayed between the walls
 
 def test_a_break_at_the_seam_puts_its_fragments_inside_the_strip():
     r = 0.003
