@@ -1,5 +1,6 @@
-"""Steps and wall time of each preparation stage of a scenario, prepared as a recorded sample is
-(breakage off, the construction stages comparing forces with the scenario's strength law):
+"""Steps, wall time and neighbour-list rebuilds of each preparation stage of a scenario,
+prepared as a recorded sample is (breakage off, the construction stages comparing forces with
+the scenario's strength law):
 
     python docs/scripts/speed/stages.py FILE [table.key=value ...]
 
@@ -20,18 +21,18 @@ disks, walls = protocol.build(unb)
 sim = Simulation(unb, disks, walls)
 sim.strength_model = sc.breakage
 rec = []
-state = {"stage": None, "step": 0, "t": time.perf_counter()}
+state = {"stage": None, "step": 0, "t": time.perf_counter(), "rb": 0}
 def prog(s):
     if s.stage != state["stage"]:
         now = time.perf_counter()
         if state["stage"] is not None:
-            rec.append((state["stage"], s.step - state["step"], now - state["t"]))
-        state.update(stage=s.stage, step=s.step, t=now)
+            rec.append((state["stage"], s.step - state["step"], now - state["t"], s.rebuild_count - state["rb"]))
+        state.update(stage=s.stage, step=s.step, t=now, rb=s.rebuild_count)
 sim.progress = prog
 t0 = time.perf_counter()
 sim.run_stages(protocol.prepare(unb))
 now = time.perf_counter()
-rec.append((state["stage"], sim.step - state["step"], now - state["t"]))
-for name, n, t in rec:
-    print(f"{name:30s} {n:9d} steps {t:8.1f} s")
+rec.append((state["stage"], sim.step - state["step"], now - state["t"], sim.rebuild_count - state["rb"]))
+for name, n, t, rb in rec:
+    print(f"{name:30s} {n:9d} steps {t:8.1f} s {rb:7d} rebuilds")
 print(f"energy error {sim.budget()['energy_error']:.3g}"); print(f"total {sim.step} steps {now-t0:.1f} s; n={sim.disks.n}; notes={ {k: round(v,4) for k,v in sim.notes.items()} }")
