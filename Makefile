@@ -71,8 +71,9 @@ CRUSHSIM := NUMBA_NUM_THREADS=$(THREADS) $(VENV)/bin/crushsim
 resume_or_run = $(CRUSHSIM) run $(1) --quiet --resume || \
 	{ test $$? -eq 2 && $(CRUSHSIM) run $(1) --quiet --overwrite; }
 
-# the longest studies' crushable twins first, then their unbreakable twins, then the rest: the
-# two longest samples (footing, pile) start together and each crushable twin follows its own
+# the longest studies' twins first, then the rest, so that the two longest samples (pile,
+# footing) start together; make's single pass over the goals then starts whatever is ready as a
+# core frees, so a study's unbreakable twin may start before its crushable one
 DONE = $(foreach s,$(2),$(RESULTS)/.done/$(s).$(1))
 all: $(call DONE,crushable,$(LONGEST)) $(call DONE,unbreakable,$(LONGEST)) \
 	$(foreach s,$(filter-out $(LONGEST),$(STUDIES)),$(call DONE,crushable,$(s)) $(call DONE,unbreakable,$(s)))
