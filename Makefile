@@ -67,9 +67,13 @@ STUDIES := $(LONGEST) $(filter-out $(LONGEST),$(basename $(notdir $(wildcard sce
 # a scenario that starts from another's sample (its file says so)
 SAMPLE_OF_ring_shear_150kN := ring_shear
 CRUSHSIM := NUMBA_NUM_THREADS=$(THREADS) $(VENV)/bin/crushsim
-# $(call resume_or_run,ARGS): exit status 2 of --resume means it cannot resume
-resume_or_run = $(CRUSHSIM) run $(1) --quiet --resume || \
-	{ test $$? -eq 2 && $(CRUSHSIM) run $(1) --quiet --overwrite; }
+# $(call resume_or_run,ARGS): exit status 2 of --resume means it cannot resume; status 3 is a
+# run that went unstable: it is over, its file says why (and the report shows it), so the batch
+# goes on with the other studies
+resume_or_run = $(CRUSHSIM) run $(1) --quiet --resume; s=$$?; \
+	if [ $$s -eq 2 ]; then $(CRUSHSIM) run $(1) --quiet --overwrite; s=$$?; fi; \
+	if [ $$s -eq 3 ]; then echo "make: that run went unstable; its file says why"; s=0; fi; \
+	exit $$s
 
 # the longest studies' twins first, then the rest, so that the two longest samples (pile,
 # footing) start together; make's single pass over the goals then starts whatever is ready as a
