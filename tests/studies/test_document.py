@@ -29,8 +29,31 @@ def test_make_all_has_both_twins_of_every_scenario_as_separate_targets(tmp_path)
                          rf"{tmp_path}/{name}_unbreakable\.h5", plan), name
     sample_of = re.search(r"run scenarios/ring_shear_150kN\.toml --sample (\S+)", plan).group(1)
     assert sample_of == f"{tmp_path}/ring_shear_sample.h5"  # its file says to start from it
-    assert "--resume ||" in plan  # an interrupted run goes on from its checkpoint
+    assert "--resume; s=$?; if [ $s -eq 2 ]" in plan  # an interrupted run goes on
     assert plan.count("crushsim sample") == len(list((ROOT / "scenarios").glob("*.toml"))) - 1
+
+
+@pytest.mark.parametrize("status, stamped", [(3, True), (1, False)])
+def test_make_all_goes_on_past_an_unstable_run_and_stops_at_a_bug(tmp_path, status, stamped):
+    """A run that went unstable (exit status 3) is over, its file says why: the batch stamps it
+    and goes on. A crushsim bug (1) stops it. (The commands are a stand-in that records samples
+    as empty files and ends every run with ``status``.)"""
+    stub = tmp_path / "crushsim"
+    stub.write_text("#!/bin/sh\n"
+                    'if [ "$1" = sample ]; then while [ "$1" != --output ]; do shift; done; '
+                    f'touch "$2"; exit 0; fi\nexit {status}\n')
+    stub.chmod(0o755)
+    results = tmp_path / "all"
+    done = subprocess.run(["make", "-s", "all", f"RESULTS={results}", "STAMP=",
+                           f"CRUSHSIM={stub}"], cwd=ROOT, capture_output=True, text=True)
+    if stamped:
+        assert done.returncode == 0, done.stderr
+        stamps = list((results / ".done").glob("*"))
+        assert len(stamps) == 2 * len(list((ROOT / "scenarios").glob("*.toml")))
+        assert "went unstable" in done.stdout
+    else:
+        assert done.returncode != 0
+        assert not (results / ".done").exists()
 
 
 def short(name: str, tmp: Path) -> Path:
