@@ -68,7 +68,7 @@ STUDIES := $(LONGEST) $(filter-out $(LONGEST),$(basename $(notdir $(wildcard sce
 SAMPLE_OF_ring_shear_150kN := ring_shear
 CRUSHSIM := NUMBA_NUM_THREADS=$(THREADS) $(VENV)/bin/crushsim
 # $(call resume_or_run,ARGS): exit status 2 of --resume means it cannot resume; status 3 is a
-# run that went unstable: it is over, its file says why (and the report shows it), so the batch
+# run that went unstable: it is over and its file says why (its /run status), so the batch
 # goes on with the other studies
 resume_or_run = $(CRUSHSIM) run $(1) --quiet --resume; s=$$?; \
 	if [ $$s -eq 2 ]; then $(CRUSHSIM) run $(1) --quiet --overwrite; s=$$?; fi; \
