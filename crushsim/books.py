@@ -77,6 +77,7 @@ def coordination(sim) -> float:
     """Mean number of force-carrying contacts per disk, walls included."""
     return float(sim.disks.coord[: sim.disks.n].mean())
 
+
 def breakage_columns(sim) -> dict[str, float]:
     """The history columns of a crushable run: disks by generation, breaks, the mass books."""
     gen = sim.disks.generation[: sim.disks.n]

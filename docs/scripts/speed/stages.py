@@ -22,17 +22,21 @@ sim = Simulation(unb, disks, walls)
 sim.strength_model = sc.breakage
 rec = []
 state = {"stage": None, "step": 0, "t": time.perf_counter(), "rb": 0}
+def close_stage(s, now):
+    """Record the stage under way: its steps, wall seconds and rebuilds."""
+    rec.append((state["stage"], s.step - state["step"], now - state["t"],
+                s.rebuild_count - state["rb"]))
 def prog(s):
     if s.stage != state["stage"]:
         now = time.perf_counter()
         if state["stage"] is not None:
-            rec.append((state["stage"], s.step - state["step"], now - state["t"], s.rebuild_count - state["rb"]))
+            close_stage(s, now)
         state.update(stage=s.stage, step=s.step, t=now, rb=s.rebuild_count)
 sim.progress = prog
 t0 = time.perf_counter()
 sim.run_stages(protocol.prepare(unb))
 now = time.perf_counter()
-rec.append((state["stage"], sim.step - state["step"], now - state["t"], sim.rebuild_count - state["rb"]))
+close_stage(sim, now)
 for name, n, t, rb in rec:
     print(f"{name:30s} {n:9d} steps {t:8.1f} s {rb:7d} rebuilds")
 print(f"energy error {sim.budget()['energy_error']:.3g}"); print(f"total {sim.step} steps {now-t0:.1f} s; n={sim.disks.n}; notes={ {k: round(v,4) for k,v in sim.notes.items()} }")

@@ -5,11 +5,14 @@ usage: python docs/scripts/speed/wallpairs.py RUN.h5   (e.g. the 1.5e5 N ring sh
 """
 import sys
 import time
+from pathlib import Path
 
 import h5py
 import numpy as np
 
 from crushsim.kernels.neighbours import build_pairs, build_wall_pairs
+from crushsim.output.hdf5 import read_attrs
+from crushsim.scenario import loads
 
 
 def best(f, calls=20):
@@ -23,9 +26,9 @@ def best(f, calls=20):
 with h5py.File(sys.argv[1]) as h:
     g = h["snapshots"][sorted(h["snapshots"].keys())[-1]]
     pos, r, seg = g["disks/pos"][()], g["disks/radius"][()], g["walls/seg"][()]
-period = float(pos[:, 0].max() - pos[:, 0].min())  # about the strip's width
-period = 0.15 if abs(period - 0.15) < 0.01 else 0.0
-skin = 0.5 * r.mean()
+sc = loads(read_attrs(Path(sys.argv[1]), "scenario")["toml"])
+period = sc.box.width if sc.periodic is not None else 0.0
+skin = sc.numerics.skin_over_radius * r.mean()
 print(f"{len(r)} disks (r {r.min():.3g} to {r.max():.3g} m), {len(seg)} wall segments, "
       f"highest y {pos[:, 1].max():.3g} m")
 wd, ww = np.zeros(20 * len(r), np.int64), np.zeros(20 * len(r), np.int64)
