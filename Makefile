@@ -61,11 +61,12 @@ browser:  ## Chromium from Debian, for the report page's browser test
 RESULTS ?= results/all
 # numba threads per run: -j jobs times THREADS should not exceed the cores
 THREADS ?= 1
-# the longest first, so that `make -j` does not leave them for last
-LONGEST := pile footing ballast pavement ring_shear_150kN ring_shear
+# the longest crushable twins first (measured, docs/studies.md)
+LONGEST := pile ring_shear_150kN footing ring_shear pavement ballast
 STUDIES := $(LONGEST) $(filter-out $(LONGEST),$(basename $(notdir $(wildcard scenarios/*.toml))))
 # a scenario that starts from another's sample (its file says so)
 SAMPLE_OF_ring_shear_150kN := ring_shear
+SAMPLE_OF = $(or $(SAMPLE_OF_$(1)),$(1))
 CRUSHSIM := NUMBA_NUM_THREADS=$(THREADS) $(VENV)/bin/crushsim
 # $(call resume_or_run,ARGS): exit status 2 of --resume means it cannot resume; status 3 is a
 # run that went unstable: it is over and its file says why (its /run status), so the batch
@@ -75,22 +76,29 @@ resume_or_run = $(CRUSHSIM) run $(1) --quiet --resume; s=$$?; \
 	if [ $$s -eq 3 ]; then echo "make: that run went unstable; its file says why"; s=0; fi; \
 	exit $$s
 
-# the longest studies' twins first, then the rest, so that the two longest samples (pile,
-# footing) start together; make's single pass over the goals then starts whatever is ready as a
-# core frees, so a study's unbreakable twin may start before its crushable one
+# Two passes: every sample first (the footing's and the pile's, the longest, first), then every
+# twin, the longest first. make -j starts what is ready in the order of its goals as job slots
+# free, but reaches a target whose prerequisite was still running only on its next pass over
+# the goals: in one pass, a long twin would wait for every other study's sample to be started.
+# With the samples recorded, every twin is ready and they start longest first.
 DONE = $(foreach s,$(2),$(RESULTS)/.done/$(s).$(1))
-all: $(call DONE,crushable,$(LONGEST)) $(call DONE,unbreakable,$(LONGEST)) \
+.PHONY: samples twins
+all: | $(STAMP)
+	+@$(MAKE) --no-print-directory samples
+	+@$(MAKE) --no-print-directory twins
+samples: $(foreach s,footing pile $(STUDIES),$(RESULTS)/$(call SAMPLE_OF,$(s))_sample.h5)
+twins: $(call DONE,crushable,$(LONGEST)) $(call DONE,unbreakable,$(LONGEST)) \
 	$(foreach s,$(filter-out $(LONGEST),$(STUDIES)),$(call DONE,crushable,$(s)) $(call DONE,unbreakable,$(s)))
 
 $(RESULTS)/%_sample.h5: scenarios/%.toml | $(STAMP)
 	$(CRUSHSIM) sample $< --output $@ --overwrite --quiet
 
 .SECONDEXPANSION:
-$(RESULTS)/.done/%.crushable: scenarios/%.toml $(RESULTS)/$$(or $$(SAMPLE_OF_$$*),$$*)_sample.h5
+$(RESULTS)/.done/%.crushable: scenarios/%.toml $(RESULTS)/$$(call SAMPLE_OF,$$*)_sample.h5
 	$(call resume_or_run,$< --sample $(word 2,$^) --output $(RESULTS)/$*.h5)
 	mkdir -p $(@D) && touch $@
 
-$(RESULTS)/.done/%.unbreakable: scenarios/%.toml $(RESULTS)/$$(or $$(SAMPLE_OF_$$*),$$*)_sample.h5
+$(RESULTS)/.done/%.unbreakable: scenarios/%.toml $(RESULTS)/$$(call SAMPLE_OF,$$*)_sample.h5
 	$(call resume_or_run,$< --unbreakable --sample $(word 2,$^) --output $(RESULTS)/$*_unbreakable.h5)
 	mkdir -p $(@D) && touch $@
 

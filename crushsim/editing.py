@@ -245,6 +245,12 @@ class Editing:
         self.params[L.ALPHA] = (alpha if alpha is not None else
                                 sc.damping.alpha if sc.damping is not None else 0.0)
 
+    def set_gravity(self, factor: float | None) -> None:
+        """Gravity ``factor`` times the scenario's [gravity] g from now on (the weight, and the
+        work of gravity, booked under it); None: back to the scenario's."""
+        g = self.sc.gravity.g if self.sc.gravity is not None else 0.0
+        self.params[L.GY] = -g * (factor if factor is not None else 1.0)
+
     def set_friction(self, mu: float) -> None:
         """Set every disk's friction coefficient (a frictionless compaction stage and back);
         contacts above the new slip limit slip in the next step, the loss booked as friction."""

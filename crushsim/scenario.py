@@ -34,7 +34,8 @@ its fields are declared by the study (crushsim.study: the registry).
     [settle]    ratio = 1e-3 (mean unbalanced / mean contact force at quiescence);
                 max_steps = 5000000, check_every = 1000 [steps]; beta_n in [0, 1) = 0 (a normal
                 dashpot while settling only); alpha in [0, 1) (local damping while settling
-                only; left out: [damping] alpha)
+                only; left out: [damping] alpha); gravity_factor in [1, 100] = 1 (gravity
+                times this while the sample is deposited, then settled again under g)
     [output]    history_every = 200, snapshot_every = 20000, checkpoint_every = 100000 (0: none)
                 [steps]
     [<study>]   the study's own table, named as run.protocol: its keys are documented in its
@@ -262,6 +263,9 @@ class Settle:
                          lt=1.0)
     alpha: float | None = _key("local damping while settling only (left out: [damping] alpha; "
                                "0: none)", None, ge=0.0, lt=1.0)
+    gravity_factor: float = _key(
+        "gravity multiplied by this while the sample is deposited (its first settling) only, "
+        "after which it settles again under [gravity] g (1: no boost)", 1.0, ge=1.0, le=100.0)
 
 
 @dataclass(frozen=True)

@@ -28,7 +28,7 @@ from crushsim.engine import Simulation
 from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.construct import (ConstructionError, compact_to_force, container, embed,
                                           force_ratio, layer_report)
-from crushsim.protocols.settle import settle
+from crushsim.protocols.settle import deposit, settle
 from crushsim.stages import Stage, edit, observed
 from crushsim.scenario import Scenario, Speed, key
 from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, register
@@ -143,7 +143,7 @@ def prepare(sc: Scenario) -> list[Stage]:
         sim.notes["reference_level"] = base_level(sim)
         sim.notes["seat_travel"] = cfg.bed - base_level(sim)
 
-    stages = [settle(sc), *compact_to_force(sc), settle(sc),
+    stages = [*deposit(sc), *compact_to_force(sc), settle(sc),
               edit("embed the sleepers", embed_sleepers), settle(sc), *seat(sc), settle(sc),
               edit("reference level", reference)]
     return observed(observe, Cycles(reference=np.nan), stages)

@@ -40,7 +40,7 @@ from crushsim.engine import Simulation
 from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.consolidate import NotConsolidated
 from crushsim.protocols.platen import place_above
-from crushsim.protocols.settle import settle
+from crushsim.protocols.settle import deposit
 from crushsim.scenario import Scenario, Speed, key
 from crushsim.measures import strength
 from crushsim.protocols.readings import breaks_in_loading, first_break_steps
@@ -179,7 +179,7 @@ def prepare(sc: Scenario) -> list[Stage]:
         place_above(sim, "top", 0.5 * sc.disks.radius)
         servos(sc)(sim)
 
-    stages = [settle(sc), edit("servos", place)]
+    stages = [*deposit(sc), edit("servos", place)]
     if cfg.axial_strain > 0.0:  # the isotropic test compresses in load(), breakage on
         stages += compress(sc, test)
     return observed(observe, test, stages)

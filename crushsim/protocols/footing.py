@@ -23,7 +23,7 @@ from crushsim.assembly.walls import rectangle
 from crushsim.engine import Simulation
 from crushsim.protocols.construct import (compact_to_force, container, embed, layer_report,
                                           surface_height)
-from crushsim.protocols.settle import settle
+from crushsim.protocols.settle import deposit, settle
 from crushsim.protocols.travel import travel
 from crushsim.stages import Stage, edit, observed
 from crushsim.scenario import Scenario, Speed, key
@@ -98,7 +98,7 @@ def prepare(sc: Scenario) -> list[Stage]:
         sim.notes["footing_base"] = base
         sim.set_friction(sc.disks.mu)
 
-    stages = [settle(sc), edit("frictionless", lambda s: s.set_friction(0.0)),
+    stages = [*deposit(sc), edit("frictionless", lambda s: s.set_friction(0.0)),
               *compact_to_force(sc), edit("embed the footing", embed_footing), settle(sc)]
     return observed(observe, Loading(width=cfg.width), stages)
 

@@ -25,7 +25,7 @@ from crushsim.assembly.walls import open_box, platen
 from crushsim.engine import Simulation
 from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.platen import place_above
-from crushsim.protocols.settle import settle
+from crushsim.protocols.settle import deposit
 from crushsim.measures import strength
 from crushsim.protocols.readings import breaks_in_loading, first_break_steps
 from crushsim.scenario import Scenario, Speed, key
@@ -104,7 +104,7 @@ def prepare(sc: Scenario) -> list[Stage]:
             sim.cut_body(side, max(sc.box.height, surface + 2 * sc.disks.radius))
 
     return observed(observe, Oedometer(width=sc.box.width),
-                    [settle(sc), edit("cut the side walls", cut_sides)])
+                    [*deposit(sc), edit("cut the side walls", cut_sides)])
 
 
 def load(sc: Scenario) -> list[Stage]:

@@ -29,7 +29,7 @@ import numpy as np
 from crushsim.engine import Simulation
 from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.construct import compact, container, layer_report, overloaded
-from crushsim.protocols.settle import settle
+from crushsim.protocols.settle import deposit, settle
 from crushsim.stages import Stage, edit, observed
 from crushsim.scenario import Scenario, Speed, key
 from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, register
@@ -138,7 +138,7 @@ def prepare(sc: Scenario) -> list[Stage]:
         sim.notes["n_bonds"] = sim.bond(ids, cfg.bond_normal, cfg.bond_shear, BOND_GAP * r)
         sim.notes["asphalt_top_row_first_id"] = int(ids[rows == rows.max()][0])
 
-    stages = [settle(sc), *compact(sc, lambda s: overloaded(s) >= cfg.compact_breaks,
+    stages = [*deposit(sc), *compact(sc, lambda s: overloaded(s) >= cfg.compact_breaks,
                                    sc.box.width),
               settle(sc), edit("lay the asphalt", lay_asphalt), settle(sc)]
     return observed(observe, Passes(top_row=np.zeros(0, np.int64)), stages)

@@ -27,7 +27,7 @@ from crushsim.measures.inertia import inertial_density, inertial_number
 from crushsim.protocols.budget import travel_steps
 from crushsim.protocols.construct import (compact_to_force, container, layer_report,
                                           surface_height)
-from crushsim.protocols.settle import settle
+from crushsim.protocols.settle import deposit, settle
 from crushsim.stages import Stage, edit, observed
 from crushsim.scenario import Scenario, Speed, key
 from crushsim.study import Axis, Curve, FigureSpec, Panel, Study, register
@@ -99,7 +99,7 @@ def prepare(sc: Scenario) -> list[Stage]:
     def report(sim: Simulation) -> None:
         sim.notes.update(layer_report(sim, sc.box.width, sc.gravity.g if sc.gravity else 0.0))
 
-    stages = [settle(sc), *compact_to_force(sc, "first_"),
+    stages = [*deposit(sc), *compact_to_force(sc, "first_"),
               edit("frictionless", lambda s: s.set_friction(0.0)),
               *compact_to_force(sc, "second_"),
               edit("friction back", lambda s: s.set_friction(sc.disks.mu)),

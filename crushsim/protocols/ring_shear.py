@@ -32,7 +32,7 @@ from crushsim.assembly.packing import draw_radii, generation_height, place_disks
 from crushsim.engine import Simulation
 from crushsim.protocols.consolidate import consolidate
 from crushsim.protocols.platen import place_above
-from crushsim.protocols.settle import settle
+from crushsim.protocols.settle import deposit
 from crushsim.protocols.travel import travel
 from crushsim.stages import Stage, edit, observed
 from crushsim.scenario import Scenario, ScenarioError, Speed, key, periodic_needed
@@ -128,7 +128,7 @@ def prepare(sc: Scenario) -> list[Stage]:
         sim.set_servo("top", (0.0, -1.0), cfg.normal_force,
                       cfg.servo_max_speed.per_second(sim.dt0), cfg.servo_gain)
 
-    stages = [settle(sc), consolidate("top", cfg.normal_force, cfg.tolerance, begin=place)]
+    stages = [*deposit(sc), consolidate("top", cfg.normal_force, cfg.tolerance, begin=place)]
     return observed(observe, Strip(width=sc.box.width), stages)
 
 

@@ -9,6 +9,15 @@ catch a creeping pile in a quiet moment). With no contact at all the ratio is in
 for the stage's duration only (the stages after it keep the scenario's damping): the
 preparation's inertia is not a result, and together they cut the steps to quiescence, a falling
 disk's acceleration being (1 - alpha) g under local damping (docs/performance.md).
+
+``deposit`` is a protocol's first settling, where the sample forms from disks placed at random.
+With ``[settle] gravity_factor = s > 1`` the disks fall and pack under s g and then settle again
+under g. Gravity, Coulomb friction and local damping are all rate-independent, so for stiff
+disks a deposit under s g is the deposit under g played sqrt(s) times as fast: the same motions in
+sqrt(s) times fewer steps, the step being held by the contact stiffness. What s changes is how
+hard the disks press and strike, relative to their stiffness: s times the weight's overlaps and
+sqrt(s) times the impact speeds (docs/performance.md measures the samples against those made
+under g).
 """
 
 from crushsim.engine import Simulation
@@ -23,8 +32,8 @@ class NotSettled(PreparationFailure):
 QUIET_CHECKS = 3
 
 
-def settle(sc) -> Stage:
-    """The stage that runs until the sample is quiescent."""
+def settle(sc, gravity: float = 1.0, name: str = "settle") -> Stage:
+    """The stage that runs until the sample is quiescent, under ``gravity`` times [gravity] g."""
     cfg = sc.settle
     streak = Tally()
 
@@ -37,6 +46,8 @@ def settle(sc) -> Stage:
             s.set_dashpot(cfg.beta_n)
         if cfg.alpha is not None:
             s.set_local_damping(cfg.alpha)
+        if gravity != 1.0:
+            s.set_gravity(gravity)
         return cfg.max_steps
 
     def end(s: Simulation, quiet: bool) -> None:
@@ -44,11 +55,24 @@ def settle(sc) -> Stage:
             s.set_dashpot(None)
         if cfg.alpha is not None:
             s.set_local_damping(None)
+        if gravity != 1.0:
+            s.set_gravity(None)
         if not quiet:
+            under = f" under {gravity:g} g" if gravity != 1.0 else ""
             raise NotSettled(
-                f"the sample did not settle in [settle] max_steps = {cfg.max_steps} steps "
+                f"the sample did not settle{under} in [settle] max_steps = {cfg.max_steps} steps "
                 f"(unbalanced force ratio {s.unbalanced_ratio():.3g} > [settle] ratio = "
                 f"{cfg.ratio:g}); raise max_steps or ratio, or add a [damping] table")
 
-    return Stage("settle", begin, until=quiet_now,
+    return Stage(name, begin, until=quiet_now,
                  check_every=cfg.check_every, end=end, state=(streak,))
+
+
+def deposit(sc) -> list[Stage]:
+    """A protocol's first settling, where the disks placed at random fall and pack: under
+    ``[settle] gravity_factor`` times g and then settled again under g (one plain ``settle``
+    at a factor of 1)."""
+    factor = sc.settle.gravity_factor
+    if factor == 1.0:
+        return [settle(sc)]
+    return [settle(sc, factor, name="deposit"), settle(sc)]

@@ -37,7 +37,7 @@ from crushsim.measures import geometry
 from crushsim.protocols.consolidate import consolidate
 from crushsim.protocols.platen import place_above
 from crushsim.protocols.readings import friction_figures, friction_headlines, friction_summary
-from crushsim.protocols.settle import settle
+from crushsim.protocols.settle import deposit
 from crushsim.protocols.travel import travel
 from crushsim.stages import Stage, observed
 from crushsim.scenario import Scenario, Speed, key, periodic_needed
@@ -131,7 +131,7 @@ def prepare(sc: Scenario) -> list[Stage]:
         sim.set_servo("top", (0.0, -1.0), force, cfg.servo_max_speed.per_second(sim.dt0),
                       cfg.servo_gain)
 
-    stages = [settle(sc), consolidate("top", force, cfg.tolerance, begin=place)]
+    stages = [*deposit(sc), consolidate("top", force, cfg.tolerance, begin=place)]
     return observed(observe, Layer(width=sc.box.width), stages)
 
 

@@ -6,7 +6,7 @@ import pytest
 from systems import disks_in_box
 
 from crushsim.kernels import layout as L
-from crushsim.protocols.settle import settle
+from crushsim.protocols.settle import deposit, settle
 
 SETTLE = "[gravity]\n\n[damping]\n\n[settle]\nratio = 1e-3\ncheck_every = 500\n"
 
@@ -61,3 +61,42 @@ def test_the_settling_local_damping_acts_while_settling_only():
     assert abs(sim.budget()["energy_error"]) < 2e-2
     # a falling disk accelerates at (1 - alpha) g: less damping, a quicker fall
     assert sim.step < settled(0.3)[0].step
+
+
+def test_boosted_gravity_is_free_fall_under_it_and_its_work_is_booked():
+    """Leapfrog from rest under s g: y_n = y_0 - s g dt^2 n (n + 1) / 2 and the work of gravity
+    m s g (y_0 - y), to round-off; back to the scenario's g after."""
+    sim = disks_in_box(1, 0.04, 0.1, seed=3, extra="[gravity]")  # no damping
+    y0 = float(sim.disks.pos[0, 1])
+    sim.set_gravity(16.0)
+    n = 200
+    sim.run(n)
+    g = sim.sc.gravity.g
+    drop = 16.0 * g * sim.dt**2 * n * (n + 1) / 2
+    assert sim.disks.pos[0, 1] == pytest.approx(y0 - drop, rel=1e-12, abs=1e-15)
+    # the budget stands at the sample of the call's last step, taken before that step's update
+    before = 16.0 * g * sim.dt**2 * (n - 1) * n / 2
+    m = float(sim.disks.mass[0])
+    assert sim.budget()["w_gravity"] == pytest.approx(m * 16.0 * g * before, rel=1e-9)
+    sim.set_gravity(None)
+    assert sim.params[L.GY] == -g
+
+
+def test_a_deposit_under_boosted_gravity_then_settles_under_g():
+    extra = SETTLE + "gravity_factor = 16"
+    sim = disks_in_box(40, 0.04, 0.1, seed=3, extra=extra)
+    seen = []
+    sim.progress = lambda s: seen.append((s.stage, float(s.params[L.GY])))
+    stages = deposit(sim.sc)
+    assert [s.name for s in stages] == ["deposit", "settle"]
+    sim.run_stages(stages)
+    g = sim.sc.gravity.g
+    assert {gy for name, gy in seen if name == "deposit"} == {-16.0 * g}
+    assert {gy for name, gy in seen if name == "settle"} == {-g} and sim.params[L.GY] == -g
+    assert abs(sim.budget()["energy_error"]) < 5e-3
+    assert sim.unbalanced_ratio() < 1e-3  # quiescent under g
+    plain = disks_in_box(40, 0.04, 0.1, seed=3, extra=SETTLE)
+    assert [s.name for s in deposit(plain.sc)] == ["settle"]  # a factor of 1: as before
+    plain.run_stages(deposit(plain.sc))
+    assert sim.step < plain.step
+    assert sim.coordination() == pytest.approx(plain.coordination(), abs=0.5)

@@ -30,7 +30,15 @@ def test_make_all_has_both_twins_of_every_scenario_as_separate_targets(tmp_path)
     sample_of = re.search(r"run scenarios/ring_shear_150kN\.toml --sample (\S+)", plan).group(1)
     assert sample_of == f"{tmp_path}/ring_shear_sample.h5"  # its file says to start from it
     assert "--resume; s=$?; if [ $s -eq 2 ]" in plan  # an interrupted run goes on
-    assert plan.count("crushsim sample") == len(list((ROOT / "scenarios").glob("*.toml"))) - 1
+    # every sample first, the longest (footing, pile) first; then the twins, the longest first
+    samples, twins = plan.split("twins\n", 1)
+    assert samples.count("crushsim sample") == len(list((ROOT / "scenarios").glob("*.toml"))) - 1
+    assert "crushsim run" not in samples
+    assert re.findall(r"sample scenarios/(\w+)\.toml", samples)[:2] == ["footing", "pile"]
+    runs = re.findall(r"^\S* ?\S*crushsim run scenarios/(\w+)\.toml (--unbreakable )?", twins,
+                      re.MULTILINE)
+    assert [name for name, _ in runs[:3]] == ["pile", "ring_shear_150kN", "footing"]
+    assert not any(unbreakable for _, unbreakable in runs[:6])
 
 
 @pytest.mark.parametrize("status, stamped", [(3, True), (1, False)])

@@ -10,7 +10,9 @@ thickness, unit weight, compaction figures) and the twins' member figures.
 
 ``--crushable-base`` takes BASE's crushable figures from a json of seed -> figures (the
 crushable twins run again from BASE's samples with other settings, e.g. by
-``density_scaling.py``) instead of BASE's ensemble.json. Prints a Markdown table.
+``density_scaling.py``) instead of BASE's ensemble.json. ``--samples-only`` compares the
+recorded samples alone (folders of ``runs/seed=N_sample.h5`` written by ``crushsim sample``,
+no ensemble.json). Prints a Markdown table.
 """
 
 import json
@@ -63,12 +65,15 @@ def main(argv: list[str]) -> None:
         k = argv.index("--crushable-base")
         crushable_json = Path(argv[k + 1])
         argv = argv[:k] + argv[k + 2:]
+    samples_only = "--samples-only" in argv
+    argv = [a for a in argv if a != "--samples-only"]
     base, new = Path(argv[0]), Path(argv[1])
     groups = []
     for folder, cj in ((base, crushable_json), (new, None)):
         rows = sample_figures(folder)
-        for seed, figs in twin_figures(folder, cj).items():
-            rows.setdefault(seed, {}).update(figs)
+        if not samples_only:
+            for seed, figs in twin_figures(folder, cj).items():
+                rows.setdefault(seed, {}).update(figs)
         groups.append(rows)
     names = list(dict.fromkeys(k for g in groups for r in g.values() for k in r))  # in order
     names = [k for k in names if all(any(k in r for r in g.values()) for g in groups)]
