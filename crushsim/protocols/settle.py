@@ -12,12 +12,13 @@ disk's acceleration being (1 - alpha) g under local damping (docs/performance.md
 
 ``deposit`` is a protocol's first settling, where the sample forms from disks placed at random.
 With ``[settle] gravity_factor = s > 1`` the disks fall and pack under s g and then settle again
-under g. Gravity, Coulomb friction and local damping are all rate-independent, so for stiff
-disks a deposit under s g is the deposit under g played sqrt(s) times as fast: the same motions in
-sqrt(s) times fewer steps, the step being held by the contact stiffness. What s changes is how
-hard the disks press and strike, relative to their stiffness: s times the weight's overlaps and
-sqrt(s) times the impact speeds (docs/performance.md measures the samples against those made
-under g).
+under g. Gravity, Coulomb friction and local damping are all rate-independent, so for rigid
+disks a deposit under s g would be the deposit under g played sqrt(s) times as fast, in sqrt(s)
+times fewer steps, the step being held by the contact stiffness. What s changes is how hard the
+disks press and strike against their finite stiffness: s times the weight's overlaps, sqrt(s)
+times the impact speeds. Measured on ensembles of the shrunk pile (docs/performance.md), the
+samples deposited under 4 g are the material deposited under g within the intervals; those
+under 16 g are not (the unbreakable pile denser, its shaft force higher).
 """
 
 from crushsim.engine import Simulation
