@@ -59,7 +59,7 @@ def uninterrupted(tmp_path_factory):
 @pytest.mark.parametrize("name, step", [
     ("ballast", 25_000),  # in the first settling (to step 29,000)
     ("ballast", 130_000),  # in the load cycles (steps 125,100-133,000), after embedding, seating
-    ("pile", 200_000),  # driving (steps 187,000-210,000), after two compaction layers
+    ("pile", 130_000),  # driving (steps 119,000-144,000), after two compaction layers
     ("pavement", 388_000),  # in the second wheel pass (passes: 379,200-392,650), bonded asphalt
 ])
 def test_a_resumed_run_equals_an_uninterrupted_one(uninterrupted, tmp_path, name, step):
@@ -91,7 +91,7 @@ def test_a_twin_resumed_from_its_sample_equals_an_uninterrupted_one(tmp_path):
     sc = with_settings(shrunk("pile"), [f"output.checkpoint_every={EVERY}"])
     sample = record_sample(sc, tmp_path / "sample.h5")
     whole = run_scenario(sc, tmp_path / "whole.h5", plots=False, sample=sample).path
-    part = interrupted_then_resumed(sc, tmp_path / "part.h5", 150_000, sample=sample)
+    part = interrupted_then_resumed(sc, tmp_path / "part.h5", 130_000, sample=sample)  # driving
     assert_same_datasets(whole, part)
     assert read_attrs(part, "run")["sample_sha256"] == read_attrs(whole, "run")["sample_sha256"]
 
