@@ -11,9 +11,15 @@ into the disk arrays, the largest normal force per disk where the step ``track``
 check or the end of a call reads it), friction, dashpot and rolling losses into an accumulator,
 and (at the last step of a call) the contacts' share of the energy sample; ``add_stored_energy``
 gives what a contact's springs hold. Sign conventions are those of ``kernels.contacts``.
+
+The pair pass indexes its disks and pairs as unsigned integers (``ui``, ``uj``, ``uk``): numba
+then leaves out the handling of negative indices it compiles into every signed one, 7 % of the
+pass on the bench beds, with the same results bit for bit (docs/performance.md).
 """
 
 import math
+
+import numpy as np
 
 from crushsim.kernels import layout as L
 from crushsim.kernels._jit import jit, jit_inline
@@ -128,31 +134,34 @@ def pair_forces(lo, hi, split, d, p, halo, acc, sample, params, iparams, last, t
     for i in range(lo, hi):
         if bad >= 0:
             break
-        for k in range(rowptr[i], rowptr[i + 1]):
-            j = col[k]
-            dx = min_image(pos[j, 0] - pos[i, 0], period)
-            dy = pos[j, 1] - pos[i, 1]
+        ui = np.uint64(i)
+        for k in range(rowptr[ui], rowptr[ui + np.uint64(1)]):
+            uk = np.uint64(k)
+            j = col[uk]
+            uj = np.uint64(j)
+            dx = min_image(pos[uj, 0] - pos[ui, 0], period)
+            dy = pos[uj, 1] - pos[ui, 1]
             dist = math.sqrt(dx * dx + dy * dy)
-            overlap = radius[i] + radius[j] - dist
-            bonded = bonds and hist[k, L.H_BN] > 0.0
+            overlap = radius[ui] + radius[uj] - dist
+            bonded = bonds and hist[uk, L.H_BN] > 0.0
             if dist == 0.0:  # coincident centres: no normal is defined, and no sound state
                 bad = i
                 break
             if overlap <= 0.0 and not bonded:
-                if hist[k, L.H_FS] != 0.0 or (rolling and hist[k, L.H_MR] != 0.0):
-                    k_s = mat[k, L.M_KS]
+                if hist[uk, L.H_FS] != 0.0 or (rolling and hist[uk, L.H_MR] != 0.0):
+                    k_s = mat[uk, L.M_KS]
                     m_old, k_r = 0.0, 0.0
                     if rolling:
-                        r_roll = rolling_radius(radius[i], radius[j])
-                        m_old, k_r = hist[k, L.H_MR], k_roll * k_s * r_roll * r_roll
-                        hist[k, L.H_MR] = 0.0
-                    lost, lost_r = separate(hist[k, L.H_FS], k_s, m_old, k_r)
+                        r_roll = rolling_radius(radius[ui], radius[uj])
+                        m_old, k_r = hist[uk, L.H_MR], k_roll * k_s * r_roll * r_roll
+                        hist[uk, L.H_MR] = 0.0
+                    lost, lost_r = separate(hist[uk, L.H_FS], k_s, m_old, k_r)
                     friction += lost
                     roll_loss += lost_r
-                    hist[k, L.H_FS] = 0.0
-                hist[k, L.H_FN] = 0.0
+                    hist[uk, L.H_FS] = 0.0
+                hist[uk, L.H_FN] = 0.0
                 continue
-            if overlap > max_overlap * min(radius[i], radius[j]):
+            if overlap > max_overlap * min(radius[ui], radius[uj]):
                 bad = i
                 break
             inv = 1.0 / dist
@@ -160,58 +169,58 @@ def pair_forces(lo, hi, split, d, p, halo, acc, sample, params, iparams, last, t
             ny = dy * inv
             tx = -ny
             ty = nx
-            arm_i = radius[i] - 0.5 * overlap
-            arm_j = radius[j] - 0.5 * overlap
-            dvx = vel[i, 0] - vel[j, 0]
-            dvy = vel[i, 1] - vel[j, 1]
+            arm_i = radius[ui] - 0.5 * overlap
+            arm_j = radius[uj] - 0.5 * overlap
+            dvx = vel[ui, 0] - vel[uj, 0]
+            dvy = vel[ui, 1] - vel[uj, 1]
             vn = dvx * nx + dvy * ny
-            vt = dvx * tx + dvy * ty + spin[i] * arm_i + spin[j] * arm_j
-            k_n = mat[k, L.M_KN]
-            k_s = mat[k, L.M_KS]
-            m_eff = m_in[i] * m_in[j] / (m_in[i] + m_in[j]) if beta_n > 0.0 else 0.0
+            vt = dvx * tx + dvy * ty + spin[ui] * arm_i + spin[uj] * arm_j
+            k_n = mat[uk, L.M_KN]
+            k_s = mat[uk, L.M_KS]
+            m_eff = m_in[ui] * m_in[uj] / (m_in[ui] + m_in[uj]) if beta_n > 0.0 else 0.0
             m_roll = 0.0
             k_r = 0.0
             if bonded:
-                broke, fn_el, fs, out = hold(hist[k, L.H_FS], hist[k, L.H_BN], hist[k, L.H_BS],
-                                             overlap, vt, k_n, k_s, mat[k, L.M_MU], dt)
+                broke, fn_el, fs, out = hold(hist[uk, L.H_FS], hist[uk, L.H_BN], hist[uk, L.H_BS],
+                                             overlap, vt, k_n, k_s, mat[uk, L.M_MU], dt)
                 if broke:
                     released += out
-                    hist[k, L.H_BN] = 0.0
-                    hist[k, L.H_BS] = 0.0
+                    hist[uk, L.H_BN] = 0.0
+                    hist[uk, L.H_BS] = 0.0
                     if fn_el == 0.0:  # pulled apart: an open contact now
-                        hist[k, L.H_FS] = 0.0
-                        hist[k, L.H_FN] = 0.0
+                        hist[uk, L.H_FS] = 0.0
+                        hist[uk, L.H_FN] = 0.0
                         continue
                 fn_tot = fn_el
             else:
                 r_roll = 0.0
                 if rolling:
-                    r_roll = rolling_radius(radius[i], radius[j])
+                    r_roll = rolling_radius(radius[ui], radius[uj])
                     k_r = k_roll * k_s * r_roll * r_roll
                 fn_el, fn_tot, fs, m_roll, loss, visc, loss_r = touch(
-                    hist[k, L.H_FS], hist[k, L.H_MR] if rolling else 0.0, overlap, vn, vt,
-                    spin[i] - spin[j], k_n, k_s, k_r, mat[k, L.M_MU], m_eff, r_roll, dt, beta_n,
+                    hist[uk, L.H_FS], hist[uk, L.H_MR] if rolling else 0.0, overlap, vn, vt,
+                    spin[ui] - spin[uj], k_n, k_s, k_r, mat[uk, L.M_MU], m_eff, r_roll, dt, beta_n,
                     rolling, mu_r)
                 friction += loss
                 viscous += visc
                 if rolling:
                     roll_loss += loss_r
-                    hist[k, L.H_MR] = m_roll
-            hist[k, L.H_FS] = fs
-            hist[k, L.H_FN] = fn_el
+                    hist[uk, L.H_MR] = m_roll
+            hist[uk, L.H_FS] = fs
+            hist[uk, L.H_FN] = fn_el
             fx = -fn_tot * nx + fs * tx
             fy = -fn_tot * ny + fs * ty
-            force[i, 0] += fx
-            force[i, 1] += fy
-            torque[i] += arm_i * fs + m_roll  # m_roll = 0 without rolling resistance
-            coord[i] += 1
+            force[ui, 0] += fx
+            force[ui, 1] += fy
+            torque[ui] += arm_i * fs + m_roll  # m_roll = 0 without rolling resistance
+            coord[ui] += 1
             if track:
                 _keep_largest(i, fn_el, nx, ny, pmax, pdir)
             if j < split:
-                force[j, 0] -= fx
-                force[j, 1] -= fy
-                torque[j] += arm_j * fs - m_roll
-                coord[j] += 1
+                force[uj, 0] -= fx
+                force[uj, 1] -= fy
+                torque[uj] += arm_j * fs - m_roll
+                coord[uj] += 1
                 if track:
                     _keep_largest(j, fn_el, nx, ny, pmax, pdir)
             else:

@@ -23,7 +23,8 @@ def integrate(lo, hi, d, params, iparams, acc, sample, last):
     W_BOUNDARY. It spins freely.
     Returns (-1, or the disk whose velocity became NaN or infinite or would carry it more than
     half the skin in one step, past contacts the neighbour list cannot see coming, left
-    un-updated; the largest squared displacement since the last neighbour-list build, m^2)."""
+    un-updated; the largest squared displacement since the last neighbour-list build, m^2).
+    The disks are indexed as unsigned integers, as in the pair pass (kernels.forces)."""
     pos, vel, spin, force, torque = d.pos, d.vel, d.spin, d.force, d.torque
     mass, m_in, inertia, pos_ref = d.mass, d.inertial_mass, d.inertia, d.pos_ref
     gx, gy, alpha, dt = params[L.GX], params[L.GY], params[L.ALPHA], params[L.DT]
@@ -36,10 +37,11 @@ def integrate(lo, hi, d, params, iparams, acc, sample, last):
     external = 0.0
     moved2 = 0.0
     bad = -1
-    for i in range(lo, hi):
+    for ii in range(lo, hi):
+        i = np.uint64(ii)
         fx = force[i, 0] + mass[i] * gx
         fy = force[i, 1] + mass[i] * gy
-        if i == driven:
+        if ii == driven:
             fx += drive_fx
             fy += drive_fy
         tq = torque[i]
@@ -58,7 +60,7 @@ def integrate(lo, hi, d, params, iparams, acc, sample, last):
         ax = fx / m_in[i]  # gravity acts on the real mass, inertia on the inertial one
         ay = fy / m_in[i]
         aw = tq / inertia[i]
-        if i == driven:
+        if ii == driven:
             held = 0.0  # the x force that holds the prescribed speed, N
             if not math.isnan(drive_vx):
                 held = m_in[i] * (drive_vx - vel[i, 0]) / dt - fx
@@ -75,10 +77,10 @@ def integrate(lo, hi, d, params, iparams, acc, sample, last):
         vy = vel[i, 1] + ay * dt
         w = spin[i] + aw * dt
         if not (math.isfinite(vx) and math.isfinite(vy) and math.isfinite(w)):
-            bad = i
+            bad = ii
             break
         if (vx * vx + vy * vy) * dt * dt > max_move * max_move:
-            bad = i
+            bad = ii
             break
         if alpha > 0.0:
             # work of the damping force over the step, with the mid-step velocity
