@@ -12,9 +12,9 @@ check or the end of a call reads it), friction, dashpot and rolling losses into 
 and (at the last step of a call) the contacts' share of the energy sample; ``add_stored_energy``
 gives what a contact's springs hold. Sign conventions are those of ``kernels.contacts``.
 
-The pair pass indexes its disks and pairs as unsigned integers (``ui``, ``uj``, ``uk``): numba
-then leaves out the handling of negative indices it compiles into every signed one, 7 % of the
-pass on the bench beds, with the same results bit for bit (docs/performance.md).
+The pair pass indexes its disks and pairs as unsigned integers (``ui``, ``uj``, ``uk``), which
+numba need not allow to be negative: 7 % faster on the bench beds, with the same results bit for
+bit (docs/performance.md).
 """
 
 import math
