@@ -111,11 +111,13 @@ def pile_cli(tmp_path_factory):
     scenario = folder / "pile.toml"
     scenario.write_text(shrunk_text("pile"))
     whole = folder / "whole.h5"
+    # deposited under g, as the file did before its 4 g deposit: a run long enough (its settling
+    # alone 186,000 steps) for the kills below, up to 3 s after the first checkpoint, to fall in it
     args = ["run", str(scenario), "-o", str(whole), "--no-plots", "--quiet",
-            "--set", f"output.checkpoint_every={EVERY}"]
+            "--set", f"output.checkpoint_every={EVERY}", "--set", "settle.gravity_factor=1"]
     out, err = cli(*args).communicate(timeout=600)
     assert "completed" in out, err
-    return scenario, whole, args[-2:]
+    return scenario, whole, args[-4:]
 
 
 def kill_and_resume(pile_cli, path: Path, sig: int, after: float) -> subprocess.CompletedProcess:
