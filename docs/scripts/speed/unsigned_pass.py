@@ -25,10 +25,6 @@ def unsigned(text):
     body = body.replace("_keep_largest(ui", "_keep_largest(i").replace("_keep_largest(uj", "_keep_largest(j")
     return text[:a] + body + text[b:]
 
-def unsigned_local(text):
-    t = unsigned(text)
-    return t
-
 VARIANTS = {"unsigned": unsigned}
 if not SOURCE.startswith("import numpy"):
     SOURCE = "import numpy as np\n" + SOURCE

@@ -1,5 +1,5 @@
-"""The update pass (kernels/motion.py: integrate) with its disks and pairs indexed as unsigned integers, timed
-against the pass as it stood, in one process, alternating, median of 7 rounds of 30 calls, and
+"""The update pass (kernels/motion.py: integrate) with its disks indexed as unsigned integers
+(and, for comparison, np.sign replaced by comparisons), timed against the pass as it stood, in one process, alternating, median of 7 rounds of 30 calls, and
 its results compared (docs/performance.md, session 8). Written against the kernels of commit
 daa0b4b, before the change: run it in a checkout of that commit,
 
