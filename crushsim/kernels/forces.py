@@ -88,12 +88,11 @@ def _sample_contact(sample, fn_el, fn, fs, k_n, k_s, m_roll, k_r):
 
 
 @jit
-def _keep_largest(i, fn_el, nx, ny, pmax, pdir):
-    """Remember the largest normal force on disk i and the direction it acts along."""
-    if fn_el > pmax[i]:
-        pmax[i] = fn_el
-        pdir[i, 0] = nx
-        pdir[i, 1] = ny
+def _raise_largest(pmax, i, fn_el):
+    """pmax[i] = max(pmax[i], fn_el): the largest normal force on disk i so far, by a select
+    rather than a branch (which force is the largest is not predictable)."""
+    p = pmax[i]
+    pmax[i] = fn_el if fn_el > p else p
 
 
 @jit
@@ -102,137 +101,250 @@ def dashpot_beta(params, iparams):
     return params[L.BETA_N] if iparams[L.DAMPING_MODEL] == L.DAMPING_VISCOUS else 0.0
 
 
+#: pairs per tile of the pair pass: its fields (below) stay in the 48 KB L1 cache
+TILE = 128
+# the tile's fields, each TILE long in one flat array (constant offsets, so that LLVM sees the
+# law's loads and stores apart and vectorises it): gathered from the disks and pairs ...
+T_DX, T_DY, T_RI, T_RJ, T_DVX, T_DVY, T_WI, T_WJ, T_FS, T_MR, T_KN, T_KS, T_MU, T_ME = range(14)
+# ... and what the law returns: geometry, forces, moments, losses, the pair's state
+(T_NX, T_NY, T_OV, T_VT, T_AI, T_AJ, T_FX, T_FY, T_TI, T_TJ, T_FNEL, T_FN, T_FSN, T_MRN, T_KR,
+ T_LOSS, T_VISC, T_RLOSS, T_STATE) = range(14, 33)
+N_TILE = 33
+OPEN, TOUCHING, BAD = 0.0, 1.0, 2.0  # T_STATE: apart, in contact, no sound state
+_U = np.uint64
+
+
+@jit
+def _at(field, t):
+    """Index of entry t of a tile field (unsigned: no wrap-around test for numba to add)."""
+    return _U(field) * _U(TILE) + t
+
+
+@jit
+def tile_law(m, tile, dt, beta_n, rolling, mu_r, k_roll, max_overlap):
+    """The contact law of the first m pairs of a tile, from the geometry and history gathered
+    into it: ``touch`` where the disks overlap, ``separate`` where they do not (forces,
+    moments, torques and the contact count then zero). No branch and one array: LLVM evaluates
+    it four pairs at a time. Bonded pairs are evaluated too and overridden by the scatter."""
+    for tt in range(m):
+        t = _U(tt)
+        dx = tile[_at(T_DX, t)]
+        dy = tile[_at(T_DY, t)]
+        r_i = tile[_at(T_RI, t)]
+        r_j = tile[_at(T_RJ, t)]
+        dist = math.sqrt(dx * dx + dy * dy)
+        overlap = r_i + r_j - dist
+        touching = overlap > 0.0
+        inv = 1.0 / dist
+        nx = dx * inv
+        ny = dy * inv
+        tx = -ny
+        ty = nx
+        arm_i = r_i - 0.5 * overlap
+        arm_j = r_j - 0.5 * overlap
+        dvx = tile[_at(T_DVX, t)]
+        dvy = tile[_at(T_DVY, t)]
+        w_i = tile[_at(T_WI, t)]
+        w_j = tile[_at(T_WJ, t)]
+        vn = dvx * nx + dvy * ny
+        vt = dvx * tx + dvy * ty + w_i * arm_i + w_j * arm_j
+        k_s = tile[_at(T_KS, t)]
+        fs_old = tile[_at(T_FS, t)]
+        m_old = tile[_at(T_MR, t)] if rolling else 0.0
+        r_roll = rolling_radius(r_i, r_j) if rolling else 0.0
+        k_r = k_roll * k_s * r_roll * r_roll if rolling else 0.0
+        fn_el, fn, fs, m_roll, loss, visc, loss_r = touch(
+            fs_old, m_old, overlap, vn, vt, w_i - w_j, tile[_at(T_KN, t)], k_s, k_r,
+            tile[_at(T_MU, t)], tile[_at(T_ME, t)] if beta_n > 0.0 else 0.0, r_roll, dt,
+            beta_n, rolling, mu_r)
+        lost, lost_r = separate(fs_old, k_s, m_old, k_r)
+        fs = fs if touching else 0.0
+        m_roll = m_roll if touching else 0.0
+        fn = fn if touching else 0.0
+        tile[_at(T_NX, t)] = nx
+        tile[_at(T_NY, t)] = ny
+        tile[_at(T_OV, t)] = overlap
+        tile[_at(T_VT, t)] = vt
+        tile[_at(T_AI, t)] = arm_i
+        tile[_at(T_AJ, t)] = arm_j
+        tile[_at(T_FX, t)] = -fn * nx + fs * tx
+        tile[_at(T_FY, t)] = -fn * ny + fs * ty
+        tile[_at(T_TI, t)] = arm_i * fs + m_roll
+        tile[_at(T_TJ, t)] = arm_j * fs - m_roll
+        tile[_at(T_FNEL, t)] = fn_el
+        tile[_at(T_FN, t)] = fn
+        tile[_at(T_FSN, t)] = fs
+        tile[_at(T_MRN, t)] = m_roll
+        tile[_at(T_KR, t)] = k_r
+        tile[_at(T_LOSS, t)] = loss if touching else lost
+        tile[_at(T_VISC, t)] = visc if touching else 0.0
+        tile[_at(T_RLOSS, t)] = loss_r if touching else lost_r
+        too_big = touching and overlap > max_overlap * min(r_i, r_j)
+        tile[_at(T_STATE, t)] = BAD if dist == 0.0 or too_big else (
+            TOUCHING if touching else OPEN)
+
+
+@jit
+def _hold_tile(tile, t, hist, uk, mat, dt, rolling):
+    """A bonded pair of a tile: the bond law (``hold``) from the tile's geometry; writes its
+    forces, torques and state over what ``tile_law`` left (no losses, no rolling moment: its
+    history's is kept as it was). Returns the energy released."""
+    overlap = tile[_at(T_OV, t)]
+    k_n = mat[uk, L.M_KN]
+    k_s = mat[uk, L.M_KS]
+    broke, fn_el, fs, out = hold(hist[uk, L.H_FS], hist[uk, L.H_BN], hist[uk, L.H_BS], overlap,
+                                 tile[_at(T_VT, t)], k_n, k_s, mat[uk, L.M_MU], dt)
+    state = TOUCHING
+    if broke:
+        hist[uk, L.H_BN] = 0.0
+        hist[uk, L.H_BS] = 0.0
+        if fn_el == 0.0:  # pulled apart: an open contact now
+            state = OPEN
+            fs = 0.0
+    if state == OPEN:
+        fn_el = 0.0
+    nx = tile[_at(T_NX, t)]
+    ny = tile[_at(T_NY, t)]
+    tile[_at(T_FX, t)] = -fn_el * nx + fs * -ny if state == TOUCHING else 0.0
+    tile[_at(T_FY, t)] = -fn_el * ny + fs * nx if state == TOUCHING else 0.0
+    tile[_at(T_TI, t)] = tile[_at(T_AI, t)] * fs + 0.0 if state == TOUCHING else 0.0
+    tile[_at(T_TJ, t)] = tile[_at(T_AJ, t)] * fs - 0.0 if state == TOUCHING else 0.0
+    tile[_at(T_FNEL, t)] = fn_el
+    tile[_at(T_FN, t)] = fn_el
+    tile[_at(T_FSN, t)] = fs
+    tile[_at(T_MRN, t)] = hist[uk, L.H_MR] if rolling else 0.0  # k_r = 0: no rolling energy
+    tile[_at(T_KR, t)] = 0.0
+    tile[_at(T_LOSS, t)] = 0.0
+    tile[_at(T_VISC, t)] = 0.0
+    tile[_at(T_RLOSS, t)] = 0.0
+    tile[_at(T_STATE, t)] = state
+    return out
+
+
 @jit
 def pair_forces(lo, hi, split, d, p, halo, acc, sample, params, iparams, last, track):
     """Disk-disk contacts of CSR rows lo..hi-1 (``d`` DiskArrays, ``p`` PairArrays). Adds forces,
     torques, contact counts and (with ``track``) the largest normal force into the disk arrays
-    for disks below ``split``, and into the halo arrays ``halo = (force, torque, coord, pmax,
-    pdir)`` at index j - split for the partners j >= split (a thread's share of a parallel pass
-    writes only its own rows directly), losses into ``acc``, and, at the last step of a call,
-    the contacts' share of ``sample``. Returns -1, or the disk whose overlap is too large.
-    Losses are summed locally and added to ``acc`` once: threads must not share a cache line.
-    Without ``track`` (no breakage check reads this step's largest forces and the call goes on)
-    ``pmax`` and ``pdir`` are left as zeroed: what a scene without breakage does not need.
+    for disks below ``split``, and into the halo arrays ``halo = (force, torque, coord, pmax)``
+    at index j - split for the partners j >= split (a thread's share of a parallel pass writes
+    only its own rows directly), losses into ``acc``, and, at the last step of a call, the
+    contacts' share of ``sample``. Returns -1, or the disk whose overlap is too large. Losses
+    are summed locally and added to ``acc`` once: threads must not share a cache line. Without
+    ``track`` (no breakage check reads this step's largest forces and the call goes on)
+    ``pmax`` is left as zeroed: what a scene without breakage does not need. The direction of
+    the largest force is found afterwards where it is read (``largest_force_directions``).
+
+    The pairs go in tiles of TILE, three loops each: *gather* each pair's geometry, velocities,
+    history and materials into the tile; *law* (``tile_law``), without a branch, which LLVM
+    vectorises; *scatter* the results into the history, the disks and the books, pair by pair
+    in list order, so that every sum is added in the order of a pass that takes one pair at a
+    time (the same results bit for bit). Bonded pairs get their own law between the two.
     """
     pos, vel, spin, radius, m_in = d.pos, d.vel, d.spin, d.radius, d.inertial_mass
-    force, torque, coord, pmax, pdir = d.force, d.torque, d.coord, d.pmax, d.pdir
-    hforce, htorque, hcoord, hpmax, hpdir = halo
+    force, torque, coord, pmax = d.force, d.torque, d.coord, d.pmax
+    hforce, htorque, hcoord, hpmax = halo
     rowptr, col, hist, mat = p.rowptr, p.col, p.hist, p.mat
     dt = params[L.DT]
     period = params[L.PERIOD]
-    max_overlap = params[L.MAX_OVERLAP]
     beta_n = dashpot_beta(params, iparams)
     bonds = iparams[L.BONDS_MODEL] == L.BONDS_CONTACT
     rolling = iparams[L.ROLLING_MODEL] == L.ROLLING_SPRING
-    mu_r = params[L.MU_ROLL]
-    k_roll = params[L.K_ROLL]
+    tile = np.empty(N_TILE * TILE)
+    rows = np.empty(TILE, np.int64)
     friction = 0.0
     viscous = 0.0
     roll_loss = 0.0
     released = 0.0
     bad = -1
-    for i in range(lo, hi):
-        if bad >= 0:
-            break
-        ui = np.uint64(i)
-        for k in range(rowptr[ui], rowptr[ui + np.uint64(1)]):
-            uk = np.uint64(k)
-            j = col[uk]
-            uj = np.uint64(j)
-            dx = min_image(pos[uj, 0] - pos[ui, 0], period)
-            dy = pos[uj, 1] - pos[ui, 1]
-            dist = math.sqrt(dx * dx + dy * dy)
-            overlap = radius[ui] + radius[uj] - dist
-            bonded = bonds and hist[uk, L.H_BN] > 0.0
-            if dist == 0.0:  # coincident centres: no normal is defined, and no sound state
-                bad = i
+    i = lo  # the row being gathered
+    k0 = rowptr[lo]
+    k_end = rowptr[hi]
+    while k0 < k_end:
+        m = min(TILE, k_end - k0)
+        for tt in range(m):  # gather
+            t = _U(tt)
+            uk = _U(k0 + tt)
+            while rowptr[i + 1] <= k0 + tt:
+                i += 1
+            rows[t] = i
+            ui = _U(i)
+            uj = _U(col[uk])
+            tile[_at(T_DX, t)] = min_image(pos[uj, 0] - pos[ui, 0], period)
+            tile[_at(T_DY, t)] = pos[uj, 1] - pos[ui, 1]
+            tile[_at(T_RI, t)] = radius[ui]
+            tile[_at(T_RJ, t)] = radius[uj]
+            tile[_at(T_DVX, t)] = vel[ui, 0] - vel[uj, 0]
+            tile[_at(T_DVY, t)] = vel[ui, 1] - vel[uj, 1]
+            tile[_at(T_WI, t)] = spin[ui]
+            tile[_at(T_WJ, t)] = spin[uj]
+            tile[_at(T_FS, t)] = hist[uk, L.H_FS]
+            tile[_at(T_KN, t)] = mat[uk, L.M_KN]
+            tile[_at(T_KS, t)] = mat[uk, L.M_KS]
+            tile[_at(T_MU, t)] = mat[uk, L.M_MU]
+            if rolling:
+                tile[_at(T_MR, t)] = hist[uk, L.H_MR]
+            if beta_n > 0.0:
+                tile[_at(T_ME, t)] = m_in[ui] * m_in[uj] / (m_in[ui] + m_in[uj])
+        tile_law(m, tile, dt, beta_n, rolling, params[L.MU_ROLL], params[L.K_ROLL],
+                 params[L.MAX_OVERLAP])
+        if bonds:  # the bonded pairs' own law, over what tile_law left, up to a bad pair
+            for tt in range(m):
+                t = _U(tt)
+                uk = _U(k0 + tt)
+                if tile[_at(T_STATE, t)] == BAD:
+                    break
+                if hist[uk, L.H_BN] > 0.0:
+                    released += _hold_tile(tile, t, hist, uk, mat, dt, rolling)
+        for tt in range(m):  # scatter
+            t = _U(tt)
+            uk = _U(k0 + tt)
+            r = rows[t]
+            ua = _U(r)
+            if tile[_at(T_STATE, t)] == BAD:
+                bad = r
                 break
-            if overlap <= 0.0 and not bonded:
-                if hist[uk, L.H_FS] != 0.0 or (rolling and hist[uk, L.H_MR] != 0.0):
-                    k_s = mat[uk, L.M_KS]
-                    m_old, k_r = 0.0, 0.0
-                    if rolling:
-                        r_roll = rolling_radius(radius[ui], radius[uj])
-                        m_old, k_r = hist[uk, L.H_MR], k_roll * k_s * r_roll * r_roll
-                        hist[uk, L.H_MR] = 0.0
-                    lost, lost_r = separate(hist[uk, L.H_FS], k_s, m_old, k_r)
-                    friction += lost
-                    roll_loss += lost_r
-                    hist[uk, L.H_FS] = 0.0
-                hist[uk, L.H_FN] = 0.0
-                continue
-            if overlap > max_overlap * min(radius[ui], radius[uj]):
-                bad = i
-                break
-            inv = 1.0 / dist
-            nx = dx * inv
-            ny = dy * inv
-            tx = -ny
-            ty = nx
-            arm_i = radius[ui] - 0.5 * overlap
-            arm_j = radius[uj] - 0.5 * overlap
-            dvx = vel[ui, 0] - vel[uj, 0]
-            dvy = vel[ui, 1] - vel[uj, 1]
-            vn = dvx * nx + dvy * ny
-            vt = dvx * tx + dvy * ty + spin[ui] * arm_i + spin[uj] * arm_j
-            k_n = mat[uk, L.M_KN]
-            k_s = mat[uk, L.M_KS]
-            m_eff = m_in[ui] * m_in[uj] / (m_in[ui] + m_in[uj]) if beta_n > 0.0 else 0.0
-            m_roll = 0.0
-            k_r = 0.0
-            if bonded:
-                broke, fn_el, fs, out = hold(hist[uk, L.H_FS], hist[uk, L.H_BN], hist[uk, L.H_BS],
-                                             overlap, vt, k_n, k_s, mat[uk, L.M_MU], dt)
-                if broke:
-                    released += out
-                    hist[uk, L.H_BN] = 0.0
-                    hist[uk, L.H_BS] = 0.0
-                    if fn_el == 0.0:  # pulled apart: an open contact now
-                        hist[uk, L.H_FS] = 0.0
-                        hist[uk, L.H_FN] = 0.0
-                        continue
-                fn_tot = fn_el
-            else:
-                r_roll = 0.0
-                if rolling:
-                    r_roll = rolling_radius(radius[ui], radius[uj])
-                    k_r = k_roll * k_s * r_roll * r_roll
-                fn_el, fn_tot, fs, m_roll, loss, visc, loss_r = touch(
-                    hist[uk, L.H_FS], hist[uk, L.H_MR] if rolling else 0.0, overlap, vn, vt,
-                    spin[ui] - spin[uj], k_n, k_s, k_r, mat[uk, L.M_MU], m_eff, r_roll, dt, beta_n,
-                    rolling, mu_r)
-                friction += loss
-                viscous += visc
-                if rolling:
-                    roll_loss += loss_r
-                    hist[uk, L.H_MR] = m_roll
+            friction += tile[_at(T_LOSS, t)]
+            viscous += tile[_at(T_VISC, t)]
+            roll_loss += tile[_at(T_RLOSS, t)]
+            fn_el = tile[_at(T_FNEL, t)]
+            fs = tile[_at(T_FSN, t)]
             hist[uk, L.H_FS] = fs
             hist[uk, L.H_FN] = fn_el
-            fx = -fn_tot * nx + fs * tx
-            fy = -fn_tot * ny + fs * ty
-            force[ui, 0] += fx
-            force[ui, 1] += fy
-            torque[ui] += arm_i * fs + m_roll  # m_roll = 0 without rolling resistance
-            coord[ui] += 1
+            if rolling:
+                hist[uk, L.H_MR] = tile[_at(T_MRN, t)]
+            state = tile[_at(T_STATE, t)]
+            c = 1 if state == TOUCHING else 0
+            fx = tile[_at(T_FX, t)]
+            fy = tile[_at(T_FY, t)]
+            force[ua, 0] += fx
+            force[ua, 1] += fy
+            torque[ua] += tile[_at(T_TI, t)]
+            coord[ua] += c
             if track:
-                _keep_largest(i, fn_el, nx, ny, pmax, pdir)
+                _raise_largest(pmax, ua, fn_el)
+            j = col[uk]
             if j < split:
+                uj = _U(j)
                 force[uj, 0] -= fx
                 force[uj, 1] -= fy
-                torque[uj] += arm_j * fs - m_roll
-                coord[uj] += 1
+                torque[uj] += tile[_at(T_TJ, t)]
+                coord[uj] += c
                 if track:
-                    _keep_largest(j, fn_el, nx, ny, pmax, pdir)
+                    _raise_largest(pmax, uj, fn_el)
             else:
                 h = j - split
                 hforce[h, 0] -= fx
                 hforce[h, 1] -= fy
-                htorque[h] += arm_j * fs - m_roll
-                hcoord[h] += 1
+                htorque[h] += tile[_at(T_TJ, t)]
+                hcoord[h] += c
                 if track:
-                    _keep_largest(h, fn_el, nx, ny, hpmax, hpdir)
-            if last:
-                _sample_contact(sample, fn_el, fn_tot, fs, k_n, k_s, m_roll, k_r)
+                    _raise_largest(hpmax, h, fn_el)
+            if last and state == TOUCHING:
+                _sample_contact(sample, fn_el, tile[_at(T_FN, t)], fs, mat[uk, L.M_KN],
+                                mat[uk, L.M_KS], tile[_at(T_MRN, t)], tile[_at(T_KR, t)])
+        if bad >= 0:
+            break
+        k0 += m
     acc[L.D_FRICTION] += friction
     acc[L.D_VISCOUS] += viscous
     acc[L.D_BONDS] += released
@@ -246,7 +358,7 @@ def wall_forces(d, w, p, kbody, acc, sample, params, iparams, last, track):
     Adds each contact's normal stiffness to ``kbody`` of its wall's body (for the servo) and the
     force on each segment to ``w.force``. Returns -1 or the disk whose overlap is too large."""
     pos, vel, spin, radius, m_in = d.pos, d.vel, d.spin, d.radius, d.inertial_mass
-    force, torque, coord, wcoord, pmax, pdir = d.force, d.torque, d.coord, d.wcoord, d.pmax, d.pdir
+    force, torque, coord, wcoord, pmax = d.force, d.torque, d.coord, d.wcoord, d.pmax
     seg, wbody, bvel, wforce = w.seg, w.body, w.vel, w.force
     hist = p.wp_hist
     dt = params[L.DT]
@@ -311,7 +423,53 @@ def wall_forces(d, w, p, kbody, acc, sample, params, iparams, last, track):
         coord[i] += 1
         wcoord[i] += 1
         if track:
-            _keep_largest(i, fn_el, nx, ny, pmax, pdir)
+            _raise_largest(pmax, i, fn_el)
         if last:
             _sample_contact(sample, fn_el, fn_tot, fs, k_n, k_s, m_roll, k_r)
     return -1
+
+
+@jit
+def largest_force_directions(n, d, w, p, params):
+    """``pdir``: for each disk with a force-carrying contact (``pmax`` > 0), the unit normal of
+    the first contact in list order (pairs by row, then disk-wall contacts) whose elastic normal
+    force is ``pmax``, as the contact passes compute it (from i to j; from the disk to the
+    wall): the contact a pass keeping the largest force one contact after another would keep.
+    (0, 0) for the other disks. Run after the contact passes of a step, before the disks move.
+    """
+    pos, pmax, pdir = d.pos, d.pmax, d.pdir
+    rowptr, col, hist = p.rowptr, p.col, p.hist
+    period = params[L.PERIOD]
+    found = np.zeros(n, np.bool_)
+    for i in range(n):
+        pdir[i, 0] = 0.0
+        pdir[i, 1] = 0.0
+        found[i] = not pmax[i] > 0.0
+    for i in range(n):
+        for k in range(rowptr[i], rowptr[i + 1]):
+            fn = hist[k, L.H_FN]
+            j = col[k]
+            at_i = not found[i] and fn == pmax[i]
+            at_j = not found[j] and fn == pmax[j]
+            if at_i or at_j:
+                dx = min_image(pos[j, 0] - pos[i, 0], period)
+                dy = pos[j, 1] - pos[i, 1]
+                inv = 1.0 / math.sqrt(dx * dx + dy * dy)
+                for x, hit in ((i, at_i), (j, at_j)):
+                    if hit:
+                        pdir[x, 0] = dx * inv
+                        pdir[x, 1] = dy * inv
+                        found[x] = True
+    seg = w.seg
+    for k in range(p.wp_count[0]):
+        i = p.wp_disk[k]
+        if not found[i] and p.wp_hist[k, L.H_FN] == pmax[i]:
+            s = p.wp_wall[k]
+            qx, qy = segment_closest_point(pos[i, 0], pos[i, 1], seg[s, 0], seg[s, 1],
+                                           seg[s, 2], seg[s, 3])
+            dx = qx - pos[i, 0]
+            dy = qy - pos[i, 1]
+            dist = math.sqrt(dx * dx + dy * dy)
+            pdir[i, 0] = dx / dist
+            pdir[i, 1] = dy / dist
+            found[i] = True

@@ -51,14 +51,14 @@ def _clear(lo, hi, d):
 @jit
 def serial_contact_forces(n, d, p, energy, sample, params, iparams, last, track):
     _clear(0, n, d)
-    halo = (d.force, d.torque, d.coord, d.pmax, d.pdir)  # never written: every j < split = n
+    halo = (d.force, d.torque, d.coord, d.pmax)  # never written: every j < split = n
     return pair_forces(0, n, n, d, p, halo, energy, sample, params, iparams, last, track)
 
 
 @jit
 def _chunk_forces(c, bounds, d, p, bufs, width, params, iparams, last, track):
     """Chunk c of the parallel contact pass: zero its block and its halo, then its pairs."""
-    fbuf, tbuf, cbuf, pbuf, dbuf, abuf, sbuf = bufs
+    fbuf, tbuf, cbuf, pbuf, abuf, sbuf = bufs
     lo = bounds[c]
     hi = bounds[c + 1]
     _clear(lo, hi, d)
@@ -72,7 +72,7 @@ def _chunk_forces(c, bounds, d, p, bufs, width, params, iparams, last, track):
     pbuf[c, : width[c]] = 0.0
     abuf[c] = 0.0
     sbuf[c] = 0.0
-    return pair_forces(lo, hi, hi, d, p, (fbuf[c], tbuf[c], cbuf[c], pbuf[c], dbuf[c]),
+    return pair_forces(lo, hi, hi, d, p, (fbuf[c], tbuf[c], cbuf[c], pbuf[c]),
                        abuf[c], sbuf[c], params, iparams, last, track)
 
 
@@ -82,7 +82,7 @@ def parallel_contact_forces(n, chunks, bounds, d, p, energy, sample, params, ipa
     """``pair_forces`` on ``chunks`` threads without races. Chunk c takes the contiguous block
     of CSR rows [lo, hi) holding about 1/chunks of the pairs; it alone writes the global arrays
     of disks lo..hi-1 (it zeroes them first), and its partners j >= hi go to its own halo
-    buffers (``bufs`` = force, torque, coord, pmax, pdir, energy and sample buffers, first axis
+    buffers (``bufs`` = force, torque, coord, pmax, energy and sample buffers, first axis
     the chunk), added in afterwards. As rows hold j > i, no chunk ever writes below its own
     block. With the disks sorted spatially the halos span a few hundred disks. Same results as
     the serial pass within round-off (sums grouped by chunk). The parallel loop only calls
@@ -113,8 +113,8 @@ def blocked_contact_forces(n, chunks, bounds, d, p, energy, sample, params, ipar
 @jit
 def _add_halos(chunks, bounds, width, d, bufs, energy, sample):
     """Add each block's halo buffers and energy and sample accumulators in, block by block."""
-    fbuf, tbuf, cbuf, pbuf, dbuf, abuf, sbuf = bufs
-    force, torque, coord, pmax, pdir = d.force, d.torque, d.coord, d.pmax, d.pdir
+    fbuf, tbuf, cbuf, pbuf, abuf, sbuf = bufs
+    force, torque, coord, pmax = d.force, d.torque, d.coord, d.pmax
     for c in range(chunks):
         hi = bounds[c + 1]
         for h in range(width[c]):
@@ -123,10 +123,7 @@ def _add_halos(chunks, bounds, width, d, bufs, energy, sample):
             force[j, 1] += fbuf[c, h, 1]
             torque[j] += tbuf[c, h]
             coord[j] += cbuf[c, h]
-            if pbuf[c, h] > pmax[j]:
-                pmax[j] = pbuf[c, h]
-                pdir[j, 0] = dbuf[c, h, 0]
-                pdir[j, 1] = dbuf[c, h, 1]
+            pmax[j] = max(pmax[j], pbuf[c, h])
         energy += abuf[c]
         sample[: L.N_SAMPLE_OWN] += sbuf[c, : L.N_SAMPLE_OWN]
 

@@ -32,7 +32,7 @@ import numpy as np
 from crushsim.kernels import layout as L
 from crushsim.kernels._jit import jit
 from crushsim.kernels.disks import counted_contacts, tensile_stress
-from crushsim.kernels.forces import wall_forces
+from crushsim.kernels.forces import largest_force_directions, wall_forces
 from crushsim.kernels.motion import boundary_work, cycle_loading, integrate, move_walls, servo
 from crushsim.kernels.parallel import (balance, blocked_contact_forces, blocked_integrate,
                                        parallel_contact_forces, parallel_integrate,
@@ -158,8 +158,7 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
     size = n if chunks > 1 else 1  # the per-thread buffers, allocated once a call
     bufs = (np.zeros((chunks, size, 2)), np.zeros((chunks, size)),
             np.zeros((chunks, size), np.int64), np.zeros((chunks, size)),
-            np.zeros((chunks, size, 2)), np.zeros((chunks, L.N_ENERGY)),
-            np.zeros((chunks, L.N_SAMPLE)))
+            np.zeros((chunks, L.N_ENERGY)), np.zeros((chunks, L.N_SAMPLE)))
     bounds = np.zeros(chunks + 1, np.int64)
     moved2 = _largest_move2(0, n, d.pos, d.pos_ref)  # then kept up to date by the update
     for step in range(n_steps):
@@ -209,24 +208,27 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
         if last:
             sample[L.N_SAMPLE_OWN :] = energy
         energy[L.W_BOUNDARY] += boundary_work(n_walls, w.body, w.force, w.vel, 0.5 * dt)
+        # --- breakage: flag the disks the forces of this step overload -------------------------
+        over = 0
+        if check:
+            over = breakage_check(n, d.radius, d.coord, d.wcoord, d.pmax, d.strength, d.born,
+                                  d.util, now, iparams, params[L.MIN_BREAK_RADIUS])
+        if track and (last or over > 0 or turns > 0):  # the call returns: Python reads them
+            largest_force_directions(n, d, w, p, params)
         if chunks > 1:
             if threaded:
                 bad, moved2 = parallel_integrate(n, chunks, d, params, iparams, energy, sample,
-                                                 last, bufs[5], bufs[6])
+                                                 last, bufs[4], bufs[5])
             else:
                 bad, moved2 = blocked_integrate(n, chunks, d, params, iparams, energy, sample,
-                                                last, bufs[5], bufs[6])
+                                                last, bufs[4], bufs[5])
         else:
             bad, moved2 = integrate(0, n, d, params, iparams, energy, sample, last)
         if bad >= 0:
             return step, L.UNSTABLE_NAN, bad
         move_walls(n_walls, w.seg, w.body, w.vel, w.disp, dt)
-        # --- breakage: flag the disks the forces of this step overload -------------------------
-        if check:
-            over = breakage_check(n, d.radius, d.coord, d.wcoord, d.pmax, d.strength, d.born,
-                                  d.util, now, iparams, params[L.MIN_BREAK_RADIUS])
-            if over > 0:
-                return step + 1, L.BREAK, over
+        if over > 0:
+            return step + 1, L.BREAK, over
         if turns > 0:
             return step + 1, L.TURN, turns
     return n_steps, L.DONE, 0
