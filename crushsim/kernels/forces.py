@@ -115,6 +115,12 @@ _U = np.uint64
 
 
 @jit
+def new_scratch(count):
+    """``count`` tiles for the pair pass and the rows of their pairs, allocated once a call."""
+    return np.empty((count, N_TILE * TILE)), np.empty((count, TILE), np.int64)
+
+
+@jit
 def _at(field, t):
     """Index of entry t of a tile field (unsigned: no wrap-around test for numba to add)."""
     return _U(field) * _U(TILE) + t
@@ -222,7 +228,7 @@ def _hold_tile(tile, t, hist, uk, mat, dt, rolling):
 
 
 @jit
-def pair_forces(lo, hi, split, d, p, halo, acc, sample, params, iparams, last, track):
+def pair_forces(lo, hi, split, d, p, halo, scratch, acc, sample, params, iparams, last, track):
     """Disk-disk contacts of CSR rows lo..hi-1 (``d`` DiskArrays, ``p`` PairArrays). Adds forces,
     torques, contact counts and (with ``track``) the largest normal force into the disk arrays
     for disks below ``split``, and into the halo arrays ``halo = (force, torque, coord, pmax)``
@@ -234,7 +240,7 @@ def pair_forces(lo, hi, split, d, p, halo, acc, sample, params, iparams, last, t
     ``pmax`` is left as zeroed: what a scene without breakage does not need. The direction of
     the largest force is found afterwards where it is read (``largest_force_directions``).
 
-    The pairs go in tiles of TILE, three loops each: *gather* each pair's geometry, velocities,
+    The pairs go in tiles of TILE (``scratch = (tile, rows)``, ``new_scratch``), three loops each: *gather* each pair's geometry, velocities,
     history and materials into the tile; *law* (``tile_law``), without a branch, which LLVM
     vectorises; *scatter* the results into the history, the disks and the books, pair by pair
     in list order, so that every sum is added in the order of a pass that takes one pair at a
@@ -249,8 +255,7 @@ def pair_forces(lo, hi, split, d, p, halo, acc, sample, params, iparams, last, t
     beta_n = dashpot_beta(params, iparams)
     bonds = iparams[L.BONDS_MODEL] == L.BONDS_CONTACT
     rolling = iparams[L.ROLLING_MODEL] == L.ROLLING_SPRING
-    tile = np.empty(N_TILE * TILE)
-    rows = np.empty(TILE, np.int64)
+    tile, rows = scratch
     friction = 0.0
     viscous = 0.0
     roll_loss = 0.0

@@ -49,14 +49,16 @@ def _clear(lo, hi, d):
 
 
 @jit
-def serial_contact_forces(n, d, p, energy, sample, params, iparams, last, track):
+def serial_contact_forces(n, d, p, energy, sample, params, iparams, last, track, scratch):
     _clear(0, n, d)
     halo = (d.force, d.torque, d.coord, d.pmax)  # never written: every j < split = n
-    return pair_forces(0, n, n, d, p, halo, energy, sample, params, iparams, last, track)
+    tiles, rows = scratch
+    return pair_forces(0, n, n, d, p, halo, (tiles[0], rows[0]), energy, sample, params,
+                       iparams, last, track)
 
 
 @jit
-def _chunk_forces(c, bounds, d, p, bufs, width, params, iparams, last, track):
+def _chunk_forces(c, bounds, d, p, bufs, scratch, width, params, iparams, last, track):
     """Chunk c of the parallel contact pass: zero its block and its halo, then its pairs."""
     fbuf, tbuf, cbuf, pbuf, abuf, sbuf = bufs
     lo = bounds[c]
@@ -72,13 +74,14 @@ def _chunk_forces(c, bounds, d, p, bufs, width, params, iparams, last, track):
     pbuf[c, : width[c]] = 0.0
     abuf[c] = 0.0
     sbuf[c] = 0.0
+    tiles, rows = scratch
     return pair_forces(lo, hi, hi, d, p, (fbuf[c], tbuf[c], cbuf[c], pbuf[c]),
-                       abuf[c], sbuf[c], params, iparams, last, track)
+                       (tiles[c], rows[c]), abuf[c], sbuf[c], params, iparams, last, track)
 
 
 @jit_parallel
 def parallel_contact_forces(n, chunks, bounds, d, p, energy, sample, params, iparams, last,
-                            track, bufs):
+                            track, bufs, scratch):
     """``pair_forces`` on ``chunks`` threads without races. Chunk c takes the contiguous block
     of CSR rows [lo, hi) holding about 1/chunks of the pairs; it alone writes the global arrays
     of disks lo..hi-1 (it zeroes them first), and its partners j >= hi go to its own halo
@@ -91,21 +94,22 @@ def parallel_contact_forces(n, chunks, bounds, d, p, energy, sample, params, ipa
     bad = np.full(chunks, -1, np.int64)
     width = np.zeros(chunks, np.int64)
     for c in prange(chunks):
-        bad[c] = _chunk_forces(c, bounds, d, p, bufs, width, params, iparams, last, track)
+        bad[c] = _chunk_forces(c, bounds, d, p, bufs, scratch, width, params, iparams, last,
+                               track)
     _add_halos(chunks, bounds, width, d, bufs, energy, sample)
     return bad.max()
 
 
 @jit
 def blocked_contact_forces(n, chunks, bounds, d, p, energy, sample, params, iparams, last,
-                           track, bufs):
+                           track, bufs, scratch):
     """``parallel_contact_forces`` on the calling thread alone: the same blocks and the same
     sums, so the same results bit for bit, without the threading layer's cost."""
     bad = -1
     width = np.zeros(chunks, np.int64)
     for c in range(chunks):
-        bad = max(bad, _chunk_forces(c, bounds, d, p, bufs, width, params, iparams, last,
-                                     track))
+        bad = max(bad, _chunk_forces(c, bounds, d, p, bufs, scratch, width, params, iparams,
+                                     last, track))
     _add_halos(chunks, bounds, width, d, bufs, energy, sample)
     return bad
 

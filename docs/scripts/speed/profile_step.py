@@ -6,7 +6,7 @@ import numpy as np
 from crushsim import bench
 from crushsim.kernels import layout as L
 from crushsim.kernels.parallel import serial_contact_forces
-from crushsim.kernels.forces import wall_forces
+from crushsim.kernels.forces import new_scratch, wall_forces
 from crushsim.kernels.step import rebuild
 bed = Path(sys.argv[1])  # the bench bed: crushsim bench --cache DIR makes DIR/bed_15000.h5
 
@@ -31,7 +31,9 @@ for case, make in (("B1", lambda: bench.from_state(bed, 1)), ("B2", lambda: benc
     touching = int((sim.contacts.hist[:npairs, L.H_FN] != 0).sum())
     e, s = sim.energy.copy(), sim.sample.copy()
     h0 = p.hist.copy()
-    t_c = best(lambda: serial_contact_forces(n, d, p, e, s, sim.params, sim.iparams, False, True),
+    scratch = new_scratch(1)
+    t_c = best(lambda: serial_contact_forces(n, d, p, e, s, sim.params, sim.iparams, False, True,
+                                             scratch),
                reset=lambda: p.hist.__setitem__(slice(None), h0))
     kb = np.zeros(w.vel.shape[0])
     t_w = best(lambda: wall_forces(d, w, p, kb, e, s, sim.params, sim.iparams, False, True))
