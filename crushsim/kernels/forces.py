@@ -8,13 +8,17 @@ core takes and returns scalars only (an array crossing a call made once per cont
 than the law itself); each pass stores what it returns in the history row, blind to the
 sub-models but for the columns they own. Each pass then adds forces, torques and contact counts
 into the disk arrays, the largest normal force per disk where the step ``track``s it (a breakage
-check or the end of a call reads it), friction, dashpot and rolling losses into an accumulator,
-and (at the last step of a call) the contacts' share of the energy sample; ``add_stored_energy``
-gives what a contact's springs hold. Sign conventions are those of ``kernels.contacts``.
+check or the end of a call reads it; its direction, ``largest_force_directions``, only where it
+is read), friction, dashpot and rolling losses into an accumulator, and (at the last step of a
+call) the contacts' share of the energy sample; ``add_stored_energy`` gives what a contact's
+springs hold. Sign conventions are those of ``kernels.contacts``.
 
-The pair pass indexes its disks and pairs as unsigned integers (``ui``, ``uj``, ``uk``), which
-numba need not allow to be negative: 7 % faster on the bench beds, with the same results bit for
-bit (docs/performance.md).
+The pair pass, where a step spends most of its time, goes through its pairs in tiles
+(``pair_forces``): it gathers each pair's inputs into a tile, evaluates the core over the tile in
+one loop without a branch and with one array, which LLVM vectorises (``tile_law``), and
+scatters the results pair by pair in list order, so its results are those of a pass that takes
+one pair at a time, bit for bit. Disks, pairs and tile entries are indexed as unsigned integers,
+which numba need not test for negative values (docs/performance.md).
 """
 
 import math
@@ -116,8 +120,10 @@ _U = np.uint64
 
 @jit
 def new_scratch(count):
-    """``count`` tiles for the pair pass and the rows of their pairs, allocated once a call."""
-    return np.empty((count, N_TILE * TILE)), np.empty((count, TILE), np.int64)
+    """``count`` tiles for the pair pass, with the rows and list indices of their pairs,
+    allocated once a kernel call."""
+    return (np.empty((count, N_TILE * TILE)), np.empty((count, TILE), np.int64),
+            np.empty((count, TILE), np.int64))
 
 
 @jit
@@ -255,54 +261,65 @@ def pair_forces(lo, hi, split, d, p, halo, scratch, acc, sample, params, iparams
     beta_n = dashpot_beta(params, iparams)
     bonds = iparams[L.BONDS_MODEL] == L.BONDS_CONTACT
     rolling = iparams[L.ROLLING_MODEL] == L.ROLLING_SPRING
-    tile, rows = scratch
+    tile, rows, pairs = scratch
     friction = 0.0
     viscous = 0.0
     roll_loss = 0.0
     released = 0.0
     bad = -1
     i = lo  # the row being gathered
-    k0 = rowptr[lo]
+    k = rowptr[lo]
     k_end = rowptr[hi]
-    while k0 < k_end:
-        m = min(TILE, k_end - k0)
-        for tt in range(m):  # gather
-            t = _U(tt)
-            uk = _U(k0 + tt)
-            while rowptr[i + 1] <= k0 + tt:
+    while k < k_end:
+        m = 0
+        while k < k_end and m < TILE:  # gather the pairs that touch or keep a history
+            t = _U(m)
+            uk = _U(k)
+            while rowptr[i + 1] <= k:
                 i += 1
-            rows[t] = i
             ui = _U(i)
             uj = _U(col[uk])
-            tile[_at(T_DX, t)] = min_image(pos[uj, 0] - pos[ui, 0], period)
-            tile[_at(T_DY, t)] = pos[uj, 1] - pos[ui, 1]
+            dx = min_image(pos[uj, 0] - pos[ui, 0], period)
+            dy = pos[uj, 1] - pos[ui, 1]
+            rows[t] = i
+            pairs[t] = k
+            tile[_at(T_DX, t)] = dx
+            tile[_at(T_DY, t)] = dy
             tile[_at(T_RI, t)] = radius[ui]
             tile[_at(T_RJ, t)] = radius[uj]
             tile[_at(T_DVX, t)] = vel[ui, 0] - vel[uj, 0]
             tile[_at(T_DVY, t)] = vel[ui, 1] - vel[uj, 1]
             tile[_at(T_WI, t)] = spin[ui]
             tile[_at(T_WJ, t)] = spin[uj]
-            tile[_at(T_FS, t)] = hist[uk, L.H_FS]
+            fs_old = hist[uk, L.H_FS]
+            tile[_at(T_FS, t)] = fs_old
             tile[_at(T_KN, t)] = mat[uk, L.M_KN]
             tile[_at(T_KS, t)] = mat[uk, L.M_KS]
             tile[_at(T_MU, t)] = mat[uk, L.M_MU]
+            keep = radius[ui] + radius[uj] - math.sqrt(dx * dx + dy * dy) > 0.0 or fs_old != 0.0
             if rolling:
                 tile[_at(T_MR, t)] = hist[uk, L.H_MR]
+                keep = keep or hist[uk, L.H_MR] != 0.0
+            if bonds:
+                keep = keep or hist[uk, L.H_BN] > 0.0
             if beta_n > 0.0:
                 tile[_at(T_ME, t)] = m_in[ui] * m_in[uj] / (m_in[ui] + m_in[uj])
+            hist[uk, L.H_FN] = 0.0  # what an open pair keeps; the scatter writes the others'
+            m += 1 if keep else 0  # a pair left out is overwritten by the next
+            k += 1
         tile_law(m, tile, dt, beta_n, rolling, params[L.MU_ROLL], params[L.K_ROLL],
                  params[L.MAX_OVERLAP])
         if bonds:  # the bonded pairs' own law, over what tile_law left, up to a bad pair
             for tt in range(m):
                 t = _U(tt)
-                uk = _U(k0 + tt)
+                uk = _U(pairs[t])
                 if tile[_at(T_STATE, t)] == BAD:
                     break
                 if hist[uk, L.H_BN] > 0.0:
                     released += _hold_tile(tile, t, hist, uk, mat, dt, rolling)
         for tt in range(m):  # scatter
             t = _U(tt)
-            uk = _U(k0 + tt)
+            uk = _U(pairs[t])
             r = rows[t]
             ua = _U(r)
             if tile[_at(T_STATE, t)] == BAD:
@@ -349,7 +366,6 @@ def pair_forces(lo, hi, split, d, p, halo, scratch, acc, sample, params, iparams
                                 mat[uk, L.M_KS], tile[_at(T_MRN, t)], tile[_at(T_KR, t)])
         if bad >= 0:
             break
-        k0 += m
     acc[L.D_FRICTION] += friction
     acc[L.D_VISCOUS] += viscous
     acc[L.D_BONDS] += released

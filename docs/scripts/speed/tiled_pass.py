@@ -1,0 +1,101 @@
+"""The pair pass in tiles (kernels/forces.py: pair_forces, session 9) timed against the pass one
+pair at a time as it stood at commit 86b2b63 (read with ``git show``), in one process,
+alternating, median of 25 rounds of 8 calls, with and without the largest-force bookkeeping
+(``track``), and its results compared bit for bit (forces, torques, history, contact counts,
+largest forces, energy books, sample); and, to see where the tiled pass spends its time, the
+same pass cut short after its gather and after its law (docs/performance.md, session 9):
+
+    NUMBA_NUM_THREADS=1 BED=<bench cache>/bed_15000.h5 python docs/scripts/speed/tiled_pass.py
+"""
+import importlib, os, subprocess, sys, tempfile, time
+from pathlib import Path
+import numpy as np
+from crushsim import bench
+from crushsim.kernels import forces
+from crushsim.kernels._jit import jit
+from crushsim.kernels.parallel import _clear
+
+BEFORE = "86b2b63"
+ROOT = Path(forces.__file__).resolve().parents[2]
+
+
+def before_module():
+    text = subprocess.run(["git", "-C", str(ROOT), "show", f"{BEFORE}:crushsim/kernels/forces.py"],
+                          check=True, capture_output=True, text=True).stdout
+    folder = Path(tempfile.mkdtemp())
+    (folder / "forces_before.py").write_text(text)
+    sys.path.insert(0, str(folder))
+    return importlib.import_module("forces_before"), folder
+
+
+LAW = """        tile_law(m, tile, dt, beta_n, rolling, params[L.MU_ROLL], params[L.K_ROLL],
+                 params[L.MAX_OVERLAP])
+"""
+SCATTER = "        for tt in range(m):  # scatter\n"
+CUTS = {"gather only": [(LAW, ""), (SCATTER, "        for tt in range(0):\n")],
+        "gather and law": [(SCATTER, "        for tt in range(0):\n")]}
+
+
+def cut_module(name, subs, folder):
+    text = Path(forces.__file__).read_text()
+    for a, b in subs:
+        assert a in text, a
+        text = text.replace(a, b)
+    module = "forces_" + name.replace(" ", "_")
+    (folder / f"{module}.py").write_text(text)
+    return importlib.import_module(module)
+
+
+def wrap_before(pf):
+    @jit
+    def run(n, d, p, energy, sample, params, iparams, last, track):
+        _clear(0, n, d)
+        return pf(0, n, n, d, p, (d.force, d.torque, d.coord, d.pmax, d.pdir), energy, sample,
+                  params, iparams, last, track)
+    return run
+
+
+def wrap_tiled(pf):
+    @jit
+    def run(n, d, p, energy, sample, params, iparams, last, track):
+        _clear(0, n, d)
+        tiles, rows, pairs = forces.new_scratch(1)
+        return pf(0, n, n, d, p, (d.force, d.torque, d.coord, d.pmax),
+                  (tiles[0], rows[0], pairs[0]), energy, sample, params, iparams, last, track)
+    return run
+
+
+def main(rounds=25, calls=8):
+    before, folder = before_module()
+    fns = {"before": wrap_before(before.pair_forces), "tiled": wrap_tiled(forces.pair_forces)}
+    for name, subs in CUTS.items():
+        fns[name] = wrap_tiled(cut_module(name, subs, folder).pair_forces)
+    bed = Path(os.environ["BED"])
+    for case, make in (("B1", lambda: bench.from_state(bed, 1)), ("B2", lambda: bench.b2_simulation(bed, 1))):
+        sim = make(); sim.run(200)
+        d, w, p = sim._bundles(); n = sim.disks.n
+        h0 = p.hist.copy()
+        for track in (False, True):
+            res = {k: [] for k in fns}; outs = {}
+            for _ in range(rounds):
+                for k, f in fns.items():
+                    p.hist[:] = h0
+                    e, s = sim.energy.copy(), sim.sample.copy()
+                    f(n, d, p, e, s, sim.params, sim.iparams, True, track)
+                    outs[k] = (d.force.copy(), d.torque.copy(), p.hist.copy(), d.coord.copy(),
+                               d.pmax.copy(), e.copy(), s.copy())
+                    t0 = time.perf_counter()
+                    for _ in range(calls):
+                        f(n, d, p, e, s, sim.params, sim.iparams, False, track)
+                    res[k].append((time.perf_counter() - t0) / calls * 1e6)
+            same = all(np.array_equal(a, b) for a, b in zip(outs["tiled"], outs["before"]))
+            b, t = np.median(res["before"]), np.median(res["tiled"])
+            pairs = p.rowptr[n]
+            cuts = ", ".join(f"{k} {np.median(res[k]):.0f} us" for k in CUTS)
+            print(f"{case} track={track}: before {b:.0f} us ({b / pairs * 1e3:.1f} ns/pair), "
+                  f"tiled {t:.0f} us ({t / pairs * 1e3:.1f} ns/pair), tiled/before {t / b:.2f}, "
+                  f"{'the same bit for bit' if same else 'DIFFERENT'}; {cuts}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
