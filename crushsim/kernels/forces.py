@@ -137,7 +137,8 @@ def tile_law(m, tile, dt, beta_n, rolling, mu_r, k_roll, max_overlap):
     """The contact law of the first m pairs of a tile, from the geometry and history gathered
     into it: ``touch`` where the disks overlap, ``separate`` where they do not (forces,
     moments, torques and the contact count then zero). No branch and one array: LLVM evaluates
-    it four pairs at a time. Bonded pairs are evaluated too and overridden by the scatter."""
+    it four pairs at a time. Bonded pairs are evaluated too; ``_hold_tile`` then overrides
+    them."""
     for tt in range(m):
         t = _U(tt)
         dx = tile[_at(T_DX, t)]
@@ -147,7 +148,7 @@ def tile_law(m, tile, dt, beta_n, rolling, mu_r, k_roll, max_overlap):
         dist = math.sqrt(dx * dx + dy * dy)
         overlap = r_i + r_j - dist
         touching = overlap > 0.0
-        inv = 1.0 / dist
+        inv = 1.0 / dist if dist > 0.0 else 0.0  # (coincident centres: BAD, below)
         nx = dx * inv
         ny = dy * inv
         tx = -ny
@@ -246,11 +247,14 @@ def pair_forces(lo, hi, split, d, p, halo, scratch, acc, sample, params, iparams
     ``pmax`` is left as zeroed: what a scene without breakage does not need. The direction of
     the largest force is found afterwards where it is read (``largest_force_directions``).
 
-    The pairs go in tiles of TILE (``scratch = (tile, rows)``, ``new_scratch``), three loops each: *gather* each pair's geometry, velocities,
-    history and materials into the tile; *law* (``tile_law``), without a branch, which LLVM
-    vectorises; *scatter* the results into the history, the disks and the books, pair by pair
-    in list order, so that every sum is added in the order of a pass that takes one pair at a
-    time (the same results bit for bit). Bonded pairs get their own law between the two.
+    The pairs go in tiles of TILE (``scratch = (tile, rows, pairs)``, ``new_scratch``), three
+    loops each: *gather* the geometry, velocities, history and materials of the pairs that touch
+    or keep a history into the tile (a branch-free compaction: the others are open with nothing
+    to release, their normal force set to 0 here); *law* (``tile_law``), without a branch,
+    which LLVM vectorises; *scatter* the results into the history, the disks and the books,
+    pair by pair in list order, so that every sum is added in the order of a pass that takes
+    one pair at a time (the same results bit for bit). Bonded pairs get their own law between
+    the two.
     """
     pos, vel, spin, radius, m_in = d.pos, d.vel, d.spin, d.radius, d.inertial_mass
     force, torque, coord, pmax = d.force, d.torque, d.coord, d.pmax

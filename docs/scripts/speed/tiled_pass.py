@@ -67,11 +67,13 @@ def wrap_tiled(pf):
 
 def main(rounds=25, calls=8):
     before, folder = before_module()
-    fns = {"before": wrap_before(before.pair_forces), "tiled": wrap_tiled(forces.pair_forces)}
+    fns = {"before": wrap_before(before.pair_forces),
+           "tiled": wrap_tiled(forces.pair_forces)}
     for name, subs in CUTS.items():
         fns[name] = wrap_tiled(cut_module(name, subs, folder).pair_forces)
     bed = Path(os.environ["BED"])
-    for case, make in (("B1", lambda: bench.from_state(bed, 1)), ("B2", lambda: bench.b2_simulation(bed, 1))):
+    for case, make in (("B1", lambda: bench.from_state(bed, 1)),
+                       ("B2", lambda: bench.b2_simulation(bed, 1))):
         sim = make(); sim.run(200)
         d, w, p = sim._bundles(); n = sim.disks.n
         h0 = p.hist.copy()
