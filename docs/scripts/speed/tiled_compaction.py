@@ -6,13 +6,14 @@ this checkout against the one of commit b0a4f35 (every listed pair into the tile
 
     NUMBA_NUM_THREADS=1 BED=<bench cache>/bed_15000.h5 python docs/scripts/speed/tiled_compaction.py
 """
-import importlib, os, subprocess, sys, tempfile, time
+import importlib, os, subprocess, sys, tempfile
 from pathlib import Path
 import numpy as np
 from crushsim import bench
 from crushsim.kernels import forces
 from crushsim.kernels._jit import jit
 from crushsim.kernels.parallel import _clear
+from tiled_pass import alternate  # the same harness (this folder)
 
 BEFORE = "b0a4f35"
 ROOT = Path(forces.__file__).resolve().parents[2]
@@ -60,21 +61,8 @@ def main(rounds=25, calls=8):
                        ("B2", lambda: settled(lambda: bench.b2_simulation(bed, 1))),
                        ("B1 gaps widened 1 %", loose)):
         sim = make()
-        d, w, p = sim._bundles(); n = sim.disks.n
-        h0 = p.hist.copy()
         for track in (False, True):
-            res = {k: [] for k in fns}; outs = {}
-            for _ in range(rounds):
-                for k, f in fns.items():
-                    p.hist[:] = h0
-                    e, s = sim.energy.copy(), sim.sample.copy()
-                    f(n, d, p, e, s, sim.params, sim.iparams, True, track)
-                    outs[k] = (d.force.copy(), d.torque.copy(), p.hist.copy(), d.coord.copy(),
-                               d.pmax.copy(), e.copy(), s.copy())
-                    t0 = time.perf_counter()
-                    for _ in range(calls):
-                        f(n, d, p, e, s, sim.params, sim.iparams, False, track)
-                    res[k].append((time.perf_counter() - t0) / calls * 1e6)
+            res, outs = alternate(fns, sim, track, rounds, calls)
             same = all(np.array_equal(a, b) for a, b in zip(outs["uncompacted"], outs["compacted"]))
             a, b = np.median(res["uncompacted"]), np.median(res["compacted"])
             print(f"{case} track={track}: uncompacted {a:.0f} us, compacted {b:.0f} us "

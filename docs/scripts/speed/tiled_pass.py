@@ -65,6 +65,26 @@ def wrap_tiled(pf):
     return run
 
 
+def alternate(fns, sim, track, rounds, calls):
+    """Each pass of ``fns`` on ``sim``'s bundles in turn, ``rounds`` times: its results (one
+    call from the same history) and the us a call of ``calls`` calls, by name."""
+    d, w, p = sim._bundles(); n = sim.disks.n
+    h0 = p.hist.copy()
+    res = {k: [] for k in fns}; outs = {}
+    for _ in range(rounds):
+        for k, f in fns.items():
+            p.hist[:] = h0
+            e, s = sim.energy.copy(), sim.sample.copy()
+            f(n, d, p, e, s, sim.params, sim.iparams, True, track)
+            outs[k] = (d.force.copy(), d.torque.copy(), p.hist.copy(), d.coord.copy(),
+                       d.pmax.copy(), e.copy(), s.copy())
+            t0 = time.perf_counter()
+            for _ in range(calls):
+                f(n, d, p, e, s, sim.params, sim.iparams, False, track)
+            res[k].append((time.perf_counter() - t0) / calls * 1e6)
+    return res, outs
+
+
 def main(rounds=25, calls=8):
     before, folder = before_module()
     fns = {"before": wrap_before(before.pair_forces),
@@ -75,21 +95,9 @@ def main(rounds=25, calls=8):
     for case, make in (("B1", lambda: bench.from_state(bed, 1)),
                        ("B2", lambda: bench.b2_simulation(bed, 1))):
         sim = make(); sim.run(200)
-        d, w, p = sim._bundles(); n = sim.disks.n
-        h0 = p.hist.copy()
+        n, p = sim.disks.n, sim.contacts
         for track in (False, True):
-            res = {k: [] for k in fns}; outs = {}
-            for _ in range(rounds):
-                for k, f in fns.items():
-                    p.hist[:] = h0
-                    e, s = sim.energy.copy(), sim.sample.copy()
-                    f(n, d, p, e, s, sim.params, sim.iparams, True, track)
-                    outs[k] = (d.force.copy(), d.torque.copy(), p.hist.copy(), d.coord.copy(),
-                               d.pmax.copy(), e.copy(), s.copy())
-                    t0 = time.perf_counter()
-                    for _ in range(calls):
-                        f(n, d, p, e, s, sim.params, sim.iparams, False, track)
-                    res[k].append((time.perf_counter() - t0) / calls * 1e6)
+            res, outs = alternate(fns, sim, track, rounds, calls)
             same = all(np.array_equal(a, b) for a, b in zip(outs["tiled"], outs["before"]))
             b, t = np.median(res["before"]), np.median(res["tiled"])
             pairs = p.rowptr[n]
