@@ -213,9 +213,7 @@ def _hold_tile(tile, t, hist, uk, mat, dt, rolling):
         hist[uk, L.H_BS] = 0.0
         if fn_el == 0.0:  # pulled apart: an open contact now
             state = OPEN
-            fs = 0.0
-    if state == OPEN:
-        fn_el = 0.0
+            fn_el = fs = 0.0
     nx = tile[_at(T_NX, t)]
     ny = tile[_at(T_NY, t)]
     tile[_at(T_FX, t)] = -fn_el * nx + fs * -ny if state == TOUCHING else 0.0
