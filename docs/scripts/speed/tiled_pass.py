@@ -3,11 +3,12 @@ pair at a time as it stood at commit 86b2b63 (read with ``git show``), in one pr
 alternating, median of 25 rounds of 8 calls, with and without the largest-force bookkeeping
 (``track``), and its results compared bit for bit (forces, torques, history, contact counts,
 largest forces, energy books, sample); and, to see where the tiled pass spends its time, the
-same pass cut short after its gather and after its law (docs/performance.md, session 9):
+same pass cut short after its gather and after its law; last, the packed (vector) square roots
+and divisions in the law's assembly (docs/performance.md, session 9):
 
     NUMBA_NUM_THREADS=1 BED=<bench cache>/bed_15000.h5 python docs/scripts/speed/tiled_pass.py
 """
-import importlib, os, subprocess, sys, tempfile, time
+import importlib, os, re, subprocess, sys, tempfile, time
 from pathlib import Path
 import numpy as np
 from crushsim import bench
@@ -107,5 +108,13 @@ def main(rounds=25, calls=8):
                   f"{'the same bit for bit' if same else 'DIFFERENT'}; {cuts}", flush=True)
 
 
+def vector_instructions():
+    """Counts of packed and scalar square roots and divisions in ``tile_law`` as compiled here
+    (after a call: numba compiles on the first)."""
+    asm = "".join(forces.tile_law.inspect_asm().values())
+    return {op: len(re.findall(op, asm)) for op in ("vsqrtpd", "vdivpd", "vsqrtsd", "vdivsd")}
+
+
 if __name__ == "__main__":
     main()
+    print("tile_law:", vector_instructions())
