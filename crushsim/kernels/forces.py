@@ -324,7 +324,8 @@ def pair_forces(lo, hi, split, d, p, halo, scratch, acc, sample, params, iparams
             uk = _U(pairs[t])
             r = rows[t]
             ua = _U(r)
-            if tile[_at(T_STATE, t)] == BAD:
+            state = tile[_at(T_STATE, t)]
+            if state == BAD:
                 bad = r
                 break
             friction += tile[_at(T_LOSS, t)]
@@ -336,7 +337,6 @@ def pair_forces(lo, hi, split, d, p, halo, scratch, acc, sample, params, iparams
             hist[uk, L.H_FN] = fn_el
             if rolling:
                 hist[uk, L.H_MR] = tile[_at(T_MRN, t)]
-            state = tile[_at(T_STATE, t)]
             c = 1 if state == TOUCHING else 0
             fx = tile[_at(T_FX, t)]
             fy = tile[_at(T_FY, t)]
