@@ -119,11 +119,24 @@ _U = np.uint64
 
 
 @jit
-def new_scratch(count):
-    """``count`` tiles for the pair pass, with the rows and list indices of their pairs,
-    allocated once a kernel call."""
+def pair_rows(n, rowptr, row_of):
+    """``row_of[k]``: the row (first disk) of pair k of the CSR list of ``n`` rows; refreshed
+    whenever the list is rebuilt. The gather reads it rather than walking ``rowptr``, whose
+    rows of a few pairs each make that walk a branch the processor cannot predict."""
+    for i in range(n):
+        for k in range(rowptr[i], rowptr[i + 1]):
+            row_of[k] = i
+
+
+@jit
+def new_scratch(count, n, p):
+    """``count`` tiles for the pair pass, with the rows and list indices of their pairs, and
+    the row of each pair of ``p``'s list (``pair_rows``), allocated once a kernel call:
+    ``(tiles, rows, pairs, row_of)``."""
+    row_of = np.empty(p.col.shape[0], np.int64)
+    pair_rows(n, p.rowptr, row_of)
     return (np.empty((count, N_TILE * TILE)), np.empty((count, TILE), np.int64),
-            np.empty((count, TILE), np.int64))
+            np.empty((count, TILE), np.int64), row_of)
 
 
 @jit
@@ -245,7 +258,8 @@ def pair_forces(lo, hi, split, d, p, halo, scratch, acc, sample, params, iparams
     ``pmax`` is left as zeroed: what a scene without breakage does not need. The direction of
     the largest force is found afterwards where it is read (``largest_force_directions``).
 
-    The pairs go in tiles of TILE (``scratch = (tile, rows, pairs)``, ``new_scratch``), three
+    The pairs go in tiles of TILE (``scratch = (tile, rows, pairs, row_of)``, one block's
+    share of ``new_scratch``), three
     loops each: *gather* the geometry, velocities, history and materials of the pairs that touch
     or keep a history into the tile (a branch-free compaction: the others are open with nothing
     to release, their normal force set to 0 here); *law* (``tile_law``), without a branch,
@@ -263,13 +277,12 @@ def pair_forces(lo, hi, split, d, p, halo, scratch, acc, sample, params, iparams
     beta_n = dashpot_beta(params, iparams)
     bonds = iparams[L.BONDS_MODEL] == L.BONDS_CONTACT
     rolling = iparams[L.ROLLING_MODEL] == L.ROLLING_SPRING
-    tile, rows, pairs = scratch
+    tile, rows, pairs, row_of = scratch
     friction = 0.0
     viscous = 0.0
     roll_loss = 0.0
     released = 0.0
     bad = -1
-    i = lo  # the row being gathered
     k = rowptr[lo]
     k_end = rowptr[hi]
     while k < k_end:
@@ -277,8 +290,7 @@ def pair_forces(lo, hi, split, d, p, halo, scratch, acc, sample, params, iparams
         while k < k_end and m < TILE:  # gather the pairs that touch or keep a history
             t = _U(m)
             uk = _U(k)
-            while rowptr[i + 1] <= k:
-                i += 1
+            i = row_of[uk]
             ui = _U(i)
             uj = _U(col[uk])
             dx = min_image(pos[uj, 0] - pos[ui, 0], period)
@@ -298,7 +310,10 @@ def pair_forces(lo, hi, split, d, p, halo, scratch, acc, sample, params, iparams
             tile[_at(T_KN, t)] = mat[uk, L.M_KN]
             tile[_at(T_KS, t)] = mat[uk, L.M_KS]
             tile[_at(T_MU, t)] = mat[uk, L.M_MU]
-            keep = radius[ui] + radius[uj] - math.sqrt(dx * dx + dy * dy) > 0.0 or fs_old != 0.0
+            # touching, by the squared distance with a margin: every pair the law finds in
+            # contact and a few more at a hair's breadth, which it finds open, as if left out
+            reach = radius[ui] + radius[uj]
+            keep = (dx * dx + dy * dy < reach * reach * (1.0 + 1e-12)) | (fs_old != 0.0)
             if rolling:
                 tile[_at(T_MR, t)] = hist[uk, L.H_MR]
                 keep = keep or hist[uk, L.H_MR] != 0.0

@@ -52,9 +52,9 @@ def _clear(lo, hi, d):
 def serial_contact_forces(n, d, p, energy, sample, params, iparams, last, track, scratch):
     _clear(0, n, d)
     halo = (d.force, d.torque, d.coord, d.pmax)  # never written: every j < split = n
-    tiles, rows, pairs = scratch
-    return pair_forces(0, n, n, d, p, halo, (tiles[0], rows[0], pairs[0]), energy, sample,
-                       params, iparams, last, track)
+    tiles, rows, pairs, row_of = scratch
+    return pair_forces(0, n, n, d, p, halo, (tiles[0], rows[0], pairs[0], row_of), energy,
+                       sample, params, iparams, last, track)
 
 
 @jit
@@ -74,10 +74,10 @@ def _chunk_forces(c, bounds, d, p, bufs, scratch, width, params, iparams, last, 
     pbuf[c, : width[c]] = 0.0
     abuf[c] = 0.0
     sbuf[c] = 0.0
-    tiles, rows, pairs = scratch
+    tiles, rows, pairs, row_of = scratch
     return pair_forces(lo, hi, hi, d, p, (fbuf[c], tbuf[c], cbuf[c], pbuf[c]),
-                       (tiles[c], rows[c], pairs[c]), abuf[c], sbuf[c], params, iparams, last,
-                       track)
+                       (tiles[c], rows[c], pairs[c], row_of), abuf[c], sbuf[c], params, iparams,
+                       last, track)
 
 
 @jit_parallel

@@ -32,7 +32,8 @@ import numpy as np
 from crushsim.kernels import layout as L
 from crushsim.kernels._jit import jit
 from crushsim.kernels.disks import counted_contacts, tensile_stress
-from crushsim.kernels.forces import largest_force_directions, new_scratch, wall_forces
+from crushsim.kernels.forces import (largest_force_directions, new_scratch, pair_rows,
+                                     wall_forces)
 from crushsim.kernels.motion import boundary_work, cycle_loading, integrate, move_walls, servo
 from crushsim.kernels.parallel import (balance, blocked_contact_forces, blocked_integrate,
                                        parallel_contact_forces, parallel_integrate,
@@ -160,7 +161,7 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
             np.zeros((chunks, size), np.int64), np.zeros((chunks, size)),
             np.zeros((chunks, L.N_ENERGY)), np.zeros((chunks, L.N_SAMPLE)))
     bounds = np.zeros(chunks + 1, np.int64)
-    scratch = new_scratch(chunks)  # a tile of the pair pass per block
+    scratch = new_scratch(chunks, n, p)  # a tile of the pair pass per block
     moved2 = _largest_move2(0, n, d.pos, d.pos_ref)  # then kept up to date by the update
     for step in range(n_steps):
         last = step == n_steps - 1
@@ -172,6 +173,7 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
             if code != L.DONE:
                 return step, code, needed
             iparams[L.REBUILDS] += 1
+            pair_rows(n, p.rowptr, scratch[3])
             moved2 = 0.0
             if chunks > 1:
                 balance(n, chunks, p.rowptr, d.coord, bounds)

@@ -60,7 +60,7 @@ def contact_pass(sim, track=True):
     n = sim.disks.n
     energy, sample = np.zeros(L.N_ENERGY), np.zeros(L.N_SAMPLE)
     bad = serial_contact_forces(n, d, p, energy, sample, sim.params, sim.iparams, True, track,
-                                new_scratch(1))
+                                new_scratch(1, n, p))
     assert bad == -1
     assert wall_forces(d, w, p, np.zeros(w.vel.shape[0]), energy, sample, sim.params,
                        sim.iparams, True, track) == -1

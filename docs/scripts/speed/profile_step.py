@@ -31,7 +31,7 @@ for case, make in (("B1", lambda: bench.from_state(bed, 1)), ("B2", lambda: benc
     touching = int((sim.contacts.hist[:npairs, L.H_FN] != 0).sum())
     e, s = sim.energy.copy(), sim.sample.copy()
     h0 = p.hist.copy()
-    scratch = new_scratch(1)
+    scratch = new_scratch(1, n, p)
     t_c = best(lambda: serial_contact_forces(n, d, p, e, s, sim.params, sim.iparams, False, True,
                                              scratch),
                reset=lambda: p.hist.__setitem__(slice(None), h0))

@@ -1,6 +1,6 @@
 """The pair pass's tiles with and without the compaction of their gather (session 9): the pass of
-this checkout against the one of commit b0a4f35 (every listed pair into the tile; read with
-``git show``), in one process, alternating, median of 25 rounds of 8 calls, with and without
+commit ab79ce5 against the one of commit b0a4f35 (every listed pair into the tile; both read
+with ``git show``), in one process, alternating, median of 25 rounds of 8 calls, with and without
 ``track``, results compared bit for bit; on B1, B2 and B1 with every gap widened by 1 %
 (positions scaled about the centre by 1.01: no pair touches, as in a loose deposit):
 
@@ -15,14 +15,20 @@ from crushsim.kernels._jit import jit
 from crushsim.kernels.parallel import _clear
 from tiled_pass import alternate  # the same harness (this folder)
 
-BEFORE = "b0a4f35"
+BEFORE, AFTER = "b0a4f35", "ab79ce5"  # session 9's pass before and after the compaction
 ROOT = Path(forces.__file__).resolve().parents[2]
-text = subprocess.run(["git", "-C", str(ROOT), "show", f"{BEFORE}:crushsim/kernels/forces.py"],
-                      check=True, capture_output=True, text=True).stdout
 folder = Path(tempfile.mkdtemp())
-(folder / "forces_uncompacted.py").write_text(text)
 sys.path.insert(0, str(folder))
-old = importlib.import_module("forces_uncompacted")
+
+
+def at(commit, name):
+    text = subprocess.run(["git", "-C", str(ROOT), "show", f"{commit}:crushsim/kernels/forces.py"],
+                          check=True, capture_output=True, text=True).stdout
+    (folder / f"{name}.py").write_text(text)
+    return importlib.import_module(name)
+
+
+old, new = at(BEFORE, "forces_uncompacted"), at(AFTER, "forces_compacted")
 
 
 @jit
@@ -35,12 +41,12 @@ def run_old(n, d, p, energy, sample, params, iparams, last, track, tile, rows):
 @jit
 def run_new(n, d, p, energy, sample, params, iparams, last, track, tile, rows, pairs):
     _clear(0, n, d)
-    return forces.pair_forces(0, n, n, d, p, (d.force, d.torque, d.coord, d.pmax),
-                              (tile, rows, pairs), energy, sample, params, iparams, last, track)
+    return new.pair_forces(0, n, n, d, p, (d.force, d.torque, d.coord, d.pmax),
+                           (tile, rows, pairs), energy, sample, params, iparams, last, track)
 
 
 def main(rounds=25, calls=8):
-    tiles, rows, pairs = forces.new_scratch(1)
+    tiles, rows, pairs = new.new_scratch(1)
     fns = {"uncompacted": lambda *a: run_old(*a, tiles[0], rows[0]),
            "compacted": lambda *a: run_new(*a, tiles[0], rows[0], pairs[0])}
     bed = Path(os.environ["BED"])

@@ -60,9 +60,10 @@ def wrap_tiled(pf):
     @jit
     def run(n, d, p, energy, sample, params, iparams, last, track):
         _clear(0, n, d)
-        tiles, rows, pairs = forces.new_scratch(1)
+        tiles, rows, pairs, row_of = forces.new_scratch(1, n, p)
         return pf(0, n, n, d, p, (d.force, d.torque, d.coord, d.pmax),
-                  (tiles[0], rows[0], pairs[0]), energy, sample, params, iparams, last, track)
+                  (tiles[0], rows[0], pairs[0], row_of), energy, sample, params, iparams, last,
+                  track)
     return run
 
 
