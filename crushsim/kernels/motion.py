@@ -7,8 +7,120 @@ import math
 import numpy as np
 
 from crushsim.kernels import layout as L
-from crushsim.kernels._jit import jit
+from crushsim.kernels._jit import jit, jit_inline
 from crushsim.kernels.neighbours import min_image
+
+
+#: disks per tile of the update pass (its fields stay in the L1 cache)
+DTILE = 128
+# the tile's fields, each DTILE long in one flat array: the new velocities and spin, the
+# accelerations, and the damping and gravity work of the step, per disk
+U_VX, U_VY, U_W, U_AX, U_AY, U_AW, U_DAMP, U_GRAV = range(8)
+N_U = 8
+_U = np.uint64
+
+
+@jit
+def _at(field, t):
+    """Index of entry t of a tile field (unsigned: no wrap-around test for numba to add)."""
+    return _U(field) * _U(DTILE) + t
+
+
+@jit_inline
+def local_damping(f, v, alpha):
+    """The local non-viscous damping force on a force (or moment) component f of a body moving
+    at v along it, -alpha |f| sign(v) (0 without damping)."""
+    s = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else v)  # np.sign, signed zeros and NaN as numba's
+    return -alpha * abs(f) * s if alpha > 0.0 else 0.0
+
+
+@jit_inline
+def accelerate(fx, fy, tq, vx, vy, w, m_in, inertia, alpha):
+    """One disk's accelerations under the force (fx, fy) and moment tq, gravity included, less
+    the local damping at velocity (vx, vy) and spin w: (ax, ay, aw, dfx, dfy, dtq), the damping
+    force and moment last. Gravity acts on the real mass, inertia on the inertial one."""
+    dfx = local_damping(fx, vx, alpha)
+    dfy = local_damping(fy, vy, alpha)
+    dtq = local_damping(tq, w, alpha)
+    fx = fx + dfx if alpha > 0.0 else fx
+    fy = fy + dfy if alpha > 0.0 else fy
+    tq = tq + dtq if alpha > 0.0 else tq
+    return fx / m_in, fy / m_in, tq / inertia, dfx, dfy, dtq
+
+
+@jit_inline
+def step_work(vx0, vy0, w0, vx, vy, w, dfx, dfy, dtq, mass, gx, gy, dt):
+    """The work of the damping force and of gravity over a step from (vx0, vy0, w0) to
+    (vx, vy, w), J: the damping's with the mid-step velocity (v(t - dt/2) + v(t + dt/2)) / 2
+    that the leapfrog kinetic energy change uses, its sign that of a loss."""
+    damping = 0.5 * (dfx * (vx + vx0) + dfy * (vy + vy0) + dtq * (w + w0)) * dt
+    return damping, mass * (gx * vx + gy * vy) * dt
+
+
+@jit
+def _tile_motion(lo, m, u, d, params, driven):
+    """The new velocities, accelerations and work of disks lo..lo+m-1 into the tile ``u``,
+    without a branch, so that LLVM evaluates it four disks at a time; the disks themselves are
+    left as they are."""
+    force, vel = d.force.reshape(-1), d.vel.reshape(-1)  # (x, y) pairs, a constant stride
+    torque, spin = d.torque, d.spin
+    mass, m_in, inertia = d.mass, d.inertial_mass, d.inertia
+    gx, gy, alpha, dt = params[L.GX], params[L.GY], params[L.ALPHA], params[L.DT]
+    drive_fx, drive_fy = params[L.DRIVEN_FX], params[L.DRIVEN_FY]
+    for tt in range(m):
+        t = _U(tt)
+        i = _U(lo + tt)
+        fx = force[_U(2) * i] + mass[i] * gx
+        fy = force[_U(2) * i + _U(1)] + mass[i] * gy
+        fx = fx + drive_fx if lo + tt == driven else fx
+        fy = fy + drive_fy if lo + tt == driven else fy
+        vx0 = vel[_U(2) * i]
+        vy0 = vel[_U(2) * i + _U(1)]
+        w0 = spin[i]
+        ax, ay, aw, dfx, dfy, dtq = accelerate(fx, fy, torque[i], vx0, vy0, w0, m_in[i],
+                                               inertia[i], alpha)
+        vx = vx0 + ax * dt
+        vy = vy0 + ay * dt
+        w = w0 + aw * dt
+        damping, gravity = step_work(vx0, vy0, w0, vx, vy, w, dfx, dfy, dtq, mass[i], gx, gy, dt)
+        u[_at(U_VX, t)] = vx
+        u[_at(U_VY, t)] = vy
+        u[_at(U_W, t)] = w
+        u[_at(U_AX, t)] = ax
+        u[_at(U_AY, t)] = ay
+        u[_at(U_AW, t)] = aw
+        u[_at(U_DAMP, t)] = damping
+        u[_at(U_GRAV, t)] = gravity
+
+
+@jit
+def _drive(i, t, u, d, params):
+    """The driven disk of a tile: with ``params[DRIVEN_VX]`` set, its x velocity held at that
+    value by whatever force it takes (its tile entries recomputed). Returns the work of the
+    applied and holding forces over the step, J."""
+    vel, spin, mass = d.vel, d.spin, d.mass
+    gx, gy, alpha, dt = params[L.GX], params[L.GY], params[L.ALPHA], params[L.DT]
+    drive_fx, drive_fy, drive_vx = params[L.DRIVEN_FX], params[L.DRIVEN_FY], params[L.DRIVEN_VX]
+    ax = u[_at(U_AX, t)]
+    ay = u[_at(U_AY, t)]
+    held = 0.0  # the x force that holds the prescribed speed, N
+    if not math.isnan(drive_vx):
+        fx = d.force[i, 0] + mass[i] * gx + drive_fx
+        fy = d.force[i, 1] + mass[i] * gy + drive_fy
+        _, _, _, dfx, dfy, dtq = accelerate(fx, fy, d.torque[i], vel[i, 0], vel[i, 1], spin[i],
+                                            d.inertial_mass[i], d.inertia[i], alpha)
+        fx = fx + dfx if alpha > 0.0 else fx
+        held = d.inertial_mass[i] * (drive_vx - vel[i, 0]) / dt - fx
+        ax = (drive_vx - vel[i, 0]) / dt
+        vx = vel[i, 0] + ax * dt
+        damping, gravity = step_work(vel[i, 0], vel[i, 1], spin[i], vx, u[_at(U_VY, t)],
+                                     u[_at(U_W, t)], dfx, dfy, dtq, mass[i], gx, gy, dt)
+        u[_at(U_AX, t)] = ax
+        u[_at(U_VX, t)] = vx
+        u[_at(U_DAMP, t)] = damping
+        u[_at(U_GRAV, t)] = gravity
+    return ((drive_fx + held) * (2.0 * vel[i, 0] + ax * dt)
+            + drive_fy * (2.0 * vel[i, 1] + ay * dt)) * 0.5 * dt
 
 
 @jit
@@ -24,83 +136,77 @@ def integrate(lo, hi, d, params, iparams, acc, sample, last):
     Returns (-1, or the disk whose velocity became NaN or infinite or would carry it more than
     half the skin in one step, past contacts the neighbour list cannot see coming, left
     un-updated; the largest squared displacement since the last neighbour-list build, m^2).
-    The disks are indexed as unsigned integers, as in the pair pass (kernels.forces)."""
-    pos, vel, spin, force, torque = d.pos, d.vel, d.spin, d.force, d.torque
-    mass, m_in, inertia, pos_ref = d.mass, d.inertial_mass, d.inertia, d.pos_ref
-    gx, gy, alpha, dt = params[L.GX], params[L.GY], params[L.ALPHA], params[L.DT]
+
+    The disks go in tiles of DTILE, two loops each: their new velocities and the work of the
+    step into the tile (``_tile_motion``: no branch, vectorised), then, disk by disk in order,
+    the checks, the sums and the update of the disks, so every sum is added in the order of a
+    loop that takes one disk at a time. The disks are indexed as unsigned integers, as in the
+    pair pass (kernels.forces)."""
+    # the (x, y) arrays flat, x of disk i at 2 i and y at 2 i + 1: a constant stride for LLVM
+    pos, vel, force, pos_ref = (d.pos.reshape(-1), d.vel.reshape(-1), d.force.reshape(-1),
+                                d.pos_ref.reshape(-1))
+    spin, mass, m_in, inertia = d.spin, d.mass, d.inertial_mass, d.inertia
+    gx, gy, dt = params[L.GX], params[L.GY], params[L.DT]
     period = params[L.PERIOD]
     driven = iparams[L.DRIVEN]
-    drive_fx, drive_fy, drive_vx = params[L.DRIVEN_FX], params[L.DRIVEN_FY], params[L.DRIVEN_VX]
+    drive_fx, drive_fy = params[L.DRIVEN_FX], params[L.DRIVEN_FY]
     max_move = 0.5 * params[L.SKIN]
+    u = np.empty(N_U * DTILE)
     damping = 0.0
     gravity = 0.0
     external = 0.0
     moved2 = 0.0
-    bad = -1
-    for ii in range(lo, hi):
-        i = np.uint64(ii)
-        fx = force[i, 0] + mass[i] * gx
-        fy = force[i, 1] + mass[i] * gy
-        if ii == driven:
-            fx += drive_fx
-            fy += drive_fy
-        tq = torque[i]
-        if last:
-            sample[L.SUM_UNBALANCED] += math.sqrt(fx * fx + fy * fy)
-        dfx = 0.0
-        dfy = 0.0
-        dtq = 0.0
-        if alpha > 0.0:
-            dfx = -alpha * abs(fx) * np.sign(vel[i, 0])
-            dfy = -alpha * abs(fy) * np.sign(vel[i, 1])
-            dtq = -alpha * abs(tq) * np.sign(spin[i])
-            fx += dfx
-            fy += dfy
-            tq += dtq
-        ax = fx / m_in[i]  # gravity acts on the real mass, inertia on the inertial one
-        ay = fy / m_in[i]
-        aw = tq / inertia[i]
-        if ii == driven:
-            held = 0.0  # the x force that holds the prescribed speed, N
-            if not math.isnan(drive_vx):
-                held = m_in[i] * (drive_vx - vel[i, 0]) / dt - fx
-                ax = (drive_vx - vel[i, 0]) / dt
-            external += ((drive_fx + held) * (2.0 * vel[i, 0] + ax * dt)
-                         + drive_fy * (2.0 * vel[i, 1] + ay * dt)) * 0.5 * dt
-        if last:
-            ux = vel[i, 0] + 0.5 * ax * dt
-            uy = vel[i, 1] + 0.5 * ay * dt
-            uw = spin[i] + 0.5 * aw * dt
-            sample[L.E_KIN_TRANS] += 0.5 * m_in[i] * (ux * ux + uy * uy)
-            sample[L.E_KIN_ROT] += 0.5 * inertia[i] * uw * uw
-        vx = vel[i, 0] + ax * dt
-        vy = vel[i, 1] + ay * dt
-        w = spin[i] + aw * dt
-        if not (math.isfinite(vx) and math.isfinite(vy) and math.isfinite(w)):
-            bad = ii
-            break
-        if (vx * vx + vy * vy) * dt * dt > max_move * max_move:
-            bad = ii
-            break
-        if alpha > 0.0:
-            # work of the damping force over the step, with the mid-step velocity
-            # (v(t - dt/2) + v(t + dt/2)) / 2 that the leapfrog kinetic energy change uses
-            damping -= 0.5 * (dfx * (vx + vel[i, 0]) + dfy * (vy + vel[i, 1])
-                              + dtq * (w + spin[i])) * dt
-        gravity += mass[i] * (gx * vx + gy * vy) * dt
-        vel[i, 0] = vx
-        vel[i, 1] = vy
-        spin[i] = w
-        pos[i, 0] += vx * dt
-        pos[i, 1] += vy * dt
-        ex = min_image(pos[i, 0] - pos_ref[i, 0], period)
-        ey = pos[i, 1] - pos_ref[i, 1]
-        moved2 = max(moved2, ex * ex + ey * ey)
-        if period > 0.0 and (pos[i, 0] < 0.0 or pos[i, 0] >= period):
-            # back into [0, period); the walls are not periodic (they are drawn beyond the
-            # strip), so the disk's wall contacts must be looked up again: force a rebuild
-            pos[i, 0] -= period * np.floor(pos[i, 0] / period)
-            moved2 = np.inf
+    for a in range(lo, hi, DTILE):
+        m = min(DTILE, hi - a)
+        _tile_motion(a, m, u, d, params, driven)
+        for tt in range(m):
+            t = _U(tt)
+            ii = a + tt
+            i = _U(ii)
+            x = _U(2) * i
+            y = x + _U(1)
+            if ii == driven:
+                external += _drive(i, t, u, d, params)
+            if last:
+                fx = force[x] + mass[i] * gx
+                fy = force[y] + mass[i] * gy
+                if ii == driven:
+                    fx += drive_fx
+                    fy += drive_fy
+                sample[L.SUM_UNBALANCED] += math.sqrt(fx * fx + fy * fy)
+                ux = vel[x] + 0.5 * u[_at(U_AX, t)] * dt
+                uy = vel[y] + 0.5 * u[_at(U_AY, t)] * dt
+                uw = spin[i] + 0.5 * u[_at(U_AW, t)] * dt
+                sample[L.E_KIN_TRANS] += 0.5 * m_in[i] * (ux * ux + uy * uy)
+                sample[L.E_KIN_ROT] += 0.5 * inertia[i] * uw * uw
+            vx = u[_at(U_VX, t)]
+            vy = u[_at(U_VY, t)]
+            w = u[_at(U_W, t)]
+            if not (math.isfinite(vx) and math.isfinite(vy) and math.isfinite(w)):
+                return _finish(acc, damping, gravity, external, ii, moved2)
+            if (vx * vx + vy * vy) * dt * dt > max_move * max_move:
+                return _finish(acc, damping, gravity, external, ii, moved2)
+            damping -= u[_at(U_DAMP, t)]
+            gravity += u[_at(U_GRAV, t)]
+            vel[x] = vx
+            vel[y] = vy
+            spin[i] = w
+            pos[x] += vx * dt
+            pos[y] += vy * dt
+            ex = min_image(pos[x] - pos_ref[x], period)
+            ey = pos[y] - pos_ref[y]
+            moved2 = max(moved2, ex * ex + ey * ey)
+            if period > 0.0 and (pos[x] < 0.0 or pos[x] >= period):
+                # back into [0, period); the walls are not periodic (they are drawn beyond the
+                # strip), so the disk's wall contacts must be looked up again: force a rebuild
+                pos[x] -= period * np.floor(pos[x] / period)
+                moved2 = np.inf
+    return _finish(acc, damping, gravity, external, -1, moved2)
+
+
+@jit
+def _finish(acc, damping, gravity, external, bad, moved2):
+    """The update pass's sums into ``acc``; its return value (bad, moved2)."""
     acc[L.D_DAMPING] += damping
     acc[L.W_GRAVITY] += gravity
     acc[L.W_BOUNDARY] += external
