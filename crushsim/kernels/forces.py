@@ -287,43 +287,47 @@ def pair_forces(lo, hi, split, d, p, halo, scratch, acc, sample, params, iparams
     k_end = rowptr[hi]
     while k < k_end:
         m = 0
-        while k < k_end and m < TILE:  # gather the pairs that touch or keep a history
-            t = _U(m)
+        while k < k_end and m < TILE:  # select the pairs that touch or keep a history
             uk = _U(k)
-            i = row_of[uk]
-            ui = _U(i)
+            ui = _U(row_of[uk])
             uj = _U(col[uk])
             dx = min_image(pos[uj, 0] - pos[ui, 0], period)
             dy = pos[uj, 1] - pos[ui, 1]
+            # touching, by the squared distance with a margin: every pair the law finds in
+            # contact and a few more at a hair's breadth, which it finds open, as if left out
+            reach = radius[ui] + radius[uj]
+            keep = (dx * dx + dy * dy < reach * reach * (1.0 + 1e-12)) | (hist[uk, L.H_FS] != 0.0)
+            if rolling:
+                keep = keep | (hist[uk, L.H_MR] != 0.0)
+            if bonds:
+                keep = keep | (hist[uk, L.H_BN] > 0.0)
+            hist[uk, L.H_FN] = 0.0  # what an open pair keeps; the scatter writes the others'
+            pairs[_U(m)] = k
+            m += 1 if keep else 0  # a pair left out is overwritten by the next
+            k += 1
+        for tt in range(m):  # gather them
+            t = _U(tt)
+            uk = _U(pairs[t])
+            i = row_of[uk]
+            ui = _U(i)
+            uj = _U(col[uk])
             rows[t] = i
-            pairs[t] = k
-            tile[_at(T_DX, t)] = dx
-            tile[_at(T_DY, t)] = dy
+            tile[_at(T_DX, t)] = min_image(pos[uj, 0] - pos[ui, 0], period)
+            tile[_at(T_DY, t)] = pos[uj, 1] - pos[ui, 1]
             tile[_at(T_RI, t)] = radius[ui]
             tile[_at(T_RJ, t)] = radius[uj]
             tile[_at(T_DVX, t)] = vel[ui, 0] - vel[uj, 0]
             tile[_at(T_DVY, t)] = vel[ui, 1] - vel[uj, 1]
             tile[_at(T_WI, t)] = spin[ui]
             tile[_at(T_WJ, t)] = spin[uj]
-            fs_old = hist[uk, L.H_FS]
-            tile[_at(T_FS, t)] = fs_old
+            tile[_at(T_FS, t)] = hist[uk, L.H_FS]
             tile[_at(T_KN, t)] = mat[uk, L.M_KN]
             tile[_at(T_KS, t)] = mat[uk, L.M_KS]
             tile[_at(T_MU, t)] = mat[uk, L.M_MU]
-            # touching, by the squared distance with a margin: every pair the law finds in
-            # contact and a few more at a hair's breadth, which it finds open, as if left out
-            reach = radius[ui] + radius[uj]
-            keep = (dx * dx + dy * dy < reach * reach * (1.0 + 1e-12)) | (fs_old != 0.0)
             if rolling:
                 tile[_at(T_MR, t)] = hist[uk, L.H_MR]
-                keep = keep or hist[uk, L.H_MR] != 0.0
-            if bonds:
-                keep = keep or hist[uk, L.H_BN] > 0.0
             if beta_n > 0.0:
                 tile[_at(T_ME, t)] = m_in[ui] * m_in[uj] / (m_in[ui] + m_in[uj])
-            hist[uk, L.H_FN] = 0.0  # what an open pair keeps; the scatter writes the others'
-            m += 1 if keep else 0  # a pair left out is overwritten by the next
-            k += 1
         tile_law(m, tile, dt, beta_n, rolling, params[L.MU_ROLL], params[L.K_ROLL],
                  params[L.MAX_OVERLAP])
         if bonds:  # the bonded pairs' own law, over what tile_law left, up to a bad pair
