@@ -14,8 +14,9 @@ call) the contacts' share of the energy sample; ``add_stored_energy`` gives what
 springs hold. Sign conventions are those of ``kernels.contacts``.
 
 The pair pass, where a step spends most of its time, goes through its pairs in tiles
-(``pair_forces``): it gathers each pair's inputs into a tile, evaluates the core over the tile in
-one loop without a branch and with one array, which LLVM vectorises (``tile_law``), and
+(``pair_forces``): it selects the pairs that touch or keep a history, gathers their inputs into
+a tile, evaluates the core over the tile in one loop without a branch and with one array, which
+LLVM vectorises (``tile_law``), and
 scatters the results pair by pair in list order, so its results are those of a pass that takes
 one pair at a time, bit for bit. Disks, pairs and tile entries are indexed as unsigned integers,
 which numba need not test for negative values (docs/performance.md).
@@ -259,14 +260,13 @@ def pair_forces(lo, hi, split, d, p, halo, scratch, acc, sample, params, iparams
     the largest force is found afterwards where it is read (``largest_force_directions``).
 
     The pairs go in tiles of TILE (``scratch = (tile, rows, pairs, row_of)``, one block's
-    share of ``new_scratch``), three
-    loops each: *gather* the geometry, velocities, history and materials of the pairs that touch
-    or keep a history into the tile (a branch-free compaction: the others are open with nothing
-    to release, their normal force set to 0 here); *law* (``tile_law``), without a branch,
-    which LLVM vectorises; *scatter* the results into the history, the disks and the books,
-    pair by pair in list order, so that every sum is added in the order of a pass that takes
-    one pair at a time (the same results bit for bit). Bonded pairs get their own law between
-    the two.
+    share of ``new_scratch``), four loops each: *select* the pairs that touch or keep a history
+    (a branch-free compaction of their list indices: the others are open with nothing to
+    release, their normal force set to 0 here); *gather* their geometry, velocities, history
+    and materials into the tile; *law* (``tile_law``), without a branch, which LLVM
+    vectorises; *scatter* the results into the history, the disks and the books, pair by pair
+    in list order, so that every sum is added in the order of a pass that takes one pair at a
+    time (the same results bit for bit). Bonded pairs get their own law between the last two.
     """
     pos, vel, spin, radius, m_in = d.pos, d.vel, d.spin, d.radius, d.inertial_mass
     force, torque, coord, pmax = d.force, d.torque, d.coord, d.pmax
