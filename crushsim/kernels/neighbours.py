@@ -17,9 +17,10 @@ import math
 
 import numba
 import numpy as np
+from numba import prange
 
 from crushsim.kernels import layout as L
-from crushsim.kernels._jit import jit
+from crushsim.kernels._jit import jit, jit_parallel
 from crushsim.kernels.contacts import series
 
 
@@ -91,16 +92,10 @@ def _grid_cell(offset, width, count):
 
 
 @jit
-def build_pairs(n, pos, radius, skin, rowptr, col, period=0.0):
-    """Fill ``rowptr`` (n+1) and ``col`` with the half pair list; returns the pair count.
-
-    With ``period`` > 0 the x axis is periodic (disks in [0, period)): the grid's columns wrap
-    and distances are minimum images. If ``col`` is too small the rows are still counted but
-    not stored and the (positive) number of pairs needed is returned as a negative number.
-    """
-    if n == 0:
-        rowptr[0] = 0
-        return 0
+def _grid(n, pos, radius, skin, period):
+    """The cell grid of a pair search: (nx, ny, cell_of, start, order), nx by ny cells at least
+    the largest reach wide, the cell of each disk, and the disks cell by cell
+    (``order[start[c]:start[c + 1]]``, in increasing index within a cell)."""
     r_max = radius[:n].max()
     xmin = pos[:n, 0].min()
     ymin = pos[:n, 1].min()
@@ -124,25 +119,32 @@ def build_pairs(n, pos, radius, skin, rowptr, col, period=0.0):
     ny = int((ymax - ymin) / cell) + 1
     width = period / nx if period > 0.0 else cell
     cell_of = np.empty(n, np.int64)
-    count = np.zeros(nx * ny + 1, np.int64)
+    start = np.zeros(nx * ny + 1, np.int64)
     for i in range(n):
         cx = _grid_cell(pos[i, 0] - xmin, width, nx)
         cy = _grid_cell(pos[i, 1] - ymin, cell, ny)
         cell_of[i] = cx + nx * cy
-        count[cell_of[i] + 1] += 1
+        start[cell_of[i] + 1] += 1
     for c in range(nx * ny):
-        count[c + 1] += count[c]
+        start[c + 1] += start[c]
     order = np.empty(n, np.int64)
-    fill = count[:-1].copy()
+    fill = start[:-1].copy()
     for i in range(n):
         order[fill[cell_of[i]]] = i
         fill[cell_of[i]] += 1
+    return nx, ny, cell_of, start, order
 
-    capacity = col.shape[0]
+
+@jit
+def _search(lo, hi, pos, radius, skin, period, grid, out, counts):
+    """The rows lo..hi-1 of the half pair list: each disk's partners j > i within reach,
+    sorted, one row after another into ``out`` as far as it holds them, and each row's length
+    into ``counts[i]``. Returns the pairs found."""
+    nx, ny, cell_of, start, order = grid
+    capacity = out.shape[0]
     row = np.empty(64, np.int64)
     total = 0
-    for i in range(n):
-        rowptr[i] = total
+    for i in range(lo, hi):
         cx = cell_of[i] % nx
         cy = cell_of[i] // nx
         k = 0
@@ -154,12 +156,13 @@ def build_pairs(n, pos, radius, skin, rowptr, col, period=0.0):
             gx_lo, gx_hi = max(cx - 1, 0), min(cx + 2, nx)
         for gy in range(max(cy - 1, 0), min(cy + 2, ny)):
             for gxx in range(gx_lo, gx_hi):
-                gx = gxx % nx
+                gx = gxx % nx if period > 0.0 else gxx
                 c = gx + nx * gy
-                for m in range(count[c], count[c + 1]):
+                # a cell's disks are in increasing index: from its last down to the first j <= i
+                for m in range(start[c + 1] - 1, start[c] - 1, -1):
                     j = order[m]
                     if j <= i:
-                        continue
+                        break
                     dx = min_image(pos[j, 0] - pos[i, 0], period)
                     dy = pos[j, 1] - pos[i, 1]
                     reach = radius[i] + radius[j] + skin
@@ -172,9 +175,56 @@ def build_pairs(n, pos, radius, skin, rowptr, col, period=0.0):
                         k += 1
         _insertion_sort(row, k)
         if total + k <= capacity:
-            col[total : total + k] = row[:k]
+            out[total : total + k] = row[:k]
         total += k
-    rowptr[n] = total
+        counts[i] = k
+    return total
+
+
+@jit_parallel
+def _parallel_search(n, chunks, pos, radius, skin, period, grid, outs, counts, found):
+    """``_search`` of ``chunks`` blocks of rows on numba's threads, block c into ``outs[c]``."""
+    for c in prange(chunks):
+        found[c] = _search(c * n // chunks, (c + 1) * n // chunks, pos, radius, skin, period,
+                           grid, outs[c], counts)
+
+
+@jit
+def build_pairs(n, pos, radius, skin, rowptr, col, period, chunks, threaded):
+    """Fill ``rowptr`` (n+1) and ``col`` with the half pair list; returns the pair count.
+
+    With ``period`` > 0 the x axis is periodic (disks in [0, period)): the grid's columns wrap
+    and distances are minimum images (0: not periodic). If ``col`` is too small the rows are
+    still counted but not stored and the (positive) number of pairs needed is returned as a
+    negative number. With ``chunks`` > 1 the rows are searched in that many blocks, on numba's
+    threads where ``threaded``, and put together in order: the same list as one search.
+    """
+    if n == 0:
+        rowptr[0] = 0
+        return 0
+    grid = _grid(n, pos, radius, skin, period)
+    capacity = col.shape[0]
+    counts = np.empty(n, np.int64)
+    if chunks == 1:
+        total = _search(0, n, pos, radius, skin, period, grid, col, counts)
+    else:
+        outs = np.empty((chunks, capacity), np.int64)
+        found = np.zeros(chunks, np.int64)
+        if threaded:
+            _parallel_search(n, chunks, pos, radius, skin, period, grid, outs, counts, found)
+        else:
+            for c in range(chunks):
+                found[c] = _search(c * n // chunks, (c + 1) * n // chunks, pos, radius, skin,
+                                   period, grid, outs[c], counts)
+        total = found.sum()
+        if total <= capacity:
+            at = 0
+            for c in range(chunks):
+                col[at : at + found[c]] = outs[c, : found[c]]
+                at += found[c]
+    rowptr[0] = 0
+    for i in range(n):
+        rowptr[i + 1] = rowptr[i] + counts[i]
     if total > capacity:
         return -total
     return total

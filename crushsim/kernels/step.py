@@ -64,7 +64,8 @@ def rebuild(n, d, w, p, params, iparams):
     rowptr_old = rowptr[: n + 1].copy()
     col_old = col[:n_pairs].copy()
     hist_old = hist[:n_pairs].copy()
-    got = build_pairs(n, d.pos, d.radius, skin, rowptr, col, params[L.PERIOD])
+    got = build_pairs(n, d.pos, d.radius, skin, rowptr, col, params[L.PERIOD], iparams[L.BLOCKS],
+                      iparams[L.THREADED] == 1)
     if got < 0:
         rowptr[: n + 1] = rowptr_old
         col[:n_pairs] = col_old

@@ -95,7 +95,7 @@ def test_periodic_pair_list_equals_brute_force(n, seed, skin):
     pos = np.column_stack([rng.uniform(0, PERIOD, n), rng.uniform(0, 0.05, n)])
     rowptr = np.zeros(n + 1, np.int64)
     col = np.zeros(8 * n + 8, np.int64)
-    got = build_pairs(n, pos, radius, skin, rowptr, col, PERIOD)
+    got = build_pairs(n, pos, radius, skin, rowptr, col, PERIOD, 1, False)
     pairs = np.column_stack([np.repeat(np.arange(n), np.diff(rowptr)), col[:got]])
     np.testing.assert_array_equal(pairs, brute_force_pairs(n, pos, radius, skin, PERIOD))
 

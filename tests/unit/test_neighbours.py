@@ -13,19 +13,21 @@ from crushsim.protocols.settle import settle
 
 @settings(max_examples=40, deadline=None)
 @given(n=st.integers(1, 300), seed=st.integers(0, 2**31), ratio=st.floats(1.0, 36.0),
-       skin=st.floats(0.0, 2e-3), size=st.floats(0.01, 0.2))
+       skin=st.floats(0.0, 2e-3), size=st.floats(0.01, 0.2),
+       blocks=st.sampled_from([(1, False), (3, False), (4, True)]))
 @pytest.mark.kernels
-def test_pair_list_equals_brute_force(n, seed, ratio, skin, size):
+def test_pair_list_equals_brute_force(n, seed, ratio, skin, size, blocks):
+    """In one search or in blocks of rows (on the calling thread or numba's): every pair."""
     rng = np.random.default_rng(seed)
     r_max = 0.003
     radius = r_max * np.exp(-np.log(ratio) * rng.uniform(0, 1, n))  # 1 : ratio polydisperse
     pos = rng.uniform(0.0, size, (n, 2))  # overlaps allowed: the list must not care
     rowptr = np.zeros(n + 1, np.int64)
     col = np.zeros(4, np.int64)
-    got = build_pairs(n, pos, radius, skin, rowptr, col)
+    got = build_pairs(n, pos, radius, skin, rowptr, col, 0.0, *blocks)
     if got < 0:  # too small: it must say how much it needs
         col = np.zeros(-got, np.int64)
-        got = build_pairs(n, pos, radius, skin, rowptr, col)
+        got = build_pairs(n, pos, radius, skin, rowptr, col, 0.0, *blocks)
     pairs = np.column_stack([np.repeat(np.arange(n), np.diff(rowptr)), col[:got]])
     expected = brute_force_pairs(n, pos, radius, skin)
     np.testing.assert_array_equal(pairs, expected)
@@ -53,7 +55,7 @@ def test_runaway_disks_keep_the_pair_list_exact(n, seed, runaways, far, periodic
         pos[:, 0] %= period
     rowptr = np.zeros(n + 1, np.int64)
     col = np.zeros(20 * n, np.int64)
-    got = build_pairs(n, pos, radius, 1e-3, rowptr, col, period)
+    got = build_pairs(n, pos, radius, 1e-3, rowptr, col, period, 1, False)
     pairs = np.column_stack([np.repeat(np.arange(n), np.diff(rowptr)), col[:got]])
     np.testing.assert_array_equal(pairs, brute_force_pairs(n, pos, radius, 1e-3, period))
 

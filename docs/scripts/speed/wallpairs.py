@@ -38,5 +38,5 @@ rowptr, col = np.zeros(len(r) + 1, np.int64), np.zeros(50 * len(r), np.int64)
 for label, keep in (("all disks", pos[:, 1] < np.inf), ("without the runaways", pos[:, 1] < 1.0)):
     p, rr = np.ascontiguousarray(pos[keep]), np.ascontiguousarray(r[keep])
     for per in (0.0, period):
-        got, us = best(lambda: build_pairs(len(rr), p, rr, skin, rowptr, col, per))
+        got, us = best(lambda: build_pairs(len(rr), p, rr, skin, rowptr, col, per, 1, False))
         print(f"{label}, period {per}: {got} pairs, {us:.0f} us a build")
