@@ -21,6 +21,12 @@ _U = np.uint64
 
 
 @jit
+def new_motion_tiles(count):
+    """``count`` tiles for the update pass (one a block), allocated once a kernel call."""
+    return np.empty((count, N_U * DTILE))
+
+
+@jit
 def _at(field, t):
     """Index of entry t of a tile field (unsigned: no wrap-around test for numba to add)."""
     return _U(field) * _U(DTILE) + t
@@ -124,7 +130,7 @@ def _drive(i, t, u, d, params):
 
 
 @jit
-def integrate(lo, hi, d, params, iparams, acc, sample, last):
+def integrate(lo, hi, d, params, iparams, acc, sample, last, u):
     """Local damping and the leapfrog update of disks lo..hi-1 (``d`` DiskArrays); damping and
     gravity work into ``acc``, kinetic energy and unbalanced force into ``sample`` at the last
     step.
@@ -137,8 +143,9 @@ def integrate(lo, hi, d, params, iparams, acc, sample, last):
     half the skin in one step, past contacts the neighbour list cannot see coming, left
     un-updated; the largest squared displacement since the last neighbour-list build, m^2).
 
-    The disks go in tiles of DTILE, two loops each: their new velocities and the work of the
-    step into the tile (``_tile_motion``: no branch, vectorised), then, disk by disk in order,
+    The disks go in tiles of DTILE (``u``, one of ``new_motion_tiles``), two loops each: their
+    new velocities and the work of the step into the tile (``_tile_motion``: no branch,
+    vectorised), then, disk by disk in order,
     the checks, the sums and the update of the disks, so every sum is added in the order of a
     loop that takes one disk at a time. The disks are indexed as unsigned integers, as in the
     pair pass (kernels.forces)."""
@@ -151,7 +158,6 @@ def integrate(lo, hi, d, params, iparams, acc, sample, last):
     driven = iparams[L.DRIVEN]
     drive_fx, drive_fy = params[L.DRIVEN_FX], params[L.DRIVEN_FY]
     max_move = 0.5 * params[L.SKIN]
-    u = np.empty(N_U * DTILE)
     damping = 0.0
     gravity = 0.0
     external = 0.0

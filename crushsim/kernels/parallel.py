@@ -134,29 +134,29 @@ def _add_halos(chunks, bounds, width, d, bufs, energy, sample):
 
 
 @jit_parallel
-def parallel_integrate(n, chunks, d, params, iparams, energy, sample, last, abuf, sbuf):
+def parallel_integrate(n, chunks, d, params, iparams, energy, sample, last, abuf, sbuf, utiles):
     """``integrate`` on ``chunks`` threads, each over a block of disks with its own energy and
-    sample accumulators, summed afterwards block by block."""
+    sample accumulators, summed afterwards block by block, and its own tile (``utiles[c]``)."""
     bad = np.full(chunks, -1, np.int64)
     moved2 = np.zeros(chunks)
     for c in prange(chunks):
         abuf[c] = 0.0
         sbuf[c] = 0.0
         bad[c], moved2[c] = integrate(c * n // chunks, (c + 1) * n // chunks, d, params, iparams,
-                                      abuf[c], sbuf[c], last)
+                                      abuf[c], sbuf[c], last, utiles[c])
     _add_sums(chunks, energy, sample, abuf, sbuf)
     return bad.max(), moved2.max()
 
 
 @jit
-def blocked_integrate(n, chunks, d, params, iparams, energy, sample, last, abuf, sbuf):
+def blocked_integrate(n, chunks, d, params, iparams, energy, sample, last, abuf, sbuf, utiles):
     """``parallel_integrate`` on the calling thread alone: the same blocks and sums."""
     bad, moved2 = -1, 0.0
     for c in range(chunks):
         abuf[c] = 0.0
         sbuf[c] = 0.0
         b, m = integrate(c * n // chunks, (c + 1) * n // chunks, d, params, iparams, abuf[c],
-                         sbuf[c], last)
+                         sbuf[c], last, utiles[c])
         bad, moved2 = max(bad, b), max(moved2, m)
     _add_sums(chunks, energy, sample, abuf, sbuf)
     return bad, moved2

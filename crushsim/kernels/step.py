@@ -34,7 +34,8 @@ from crushsim.kernels._jit import jit
 from crushsim.kernels.disks import counted_contacts, tensile_stress
 from crushsim.kernels.forces import (largest_force_directions, new_scratch, pair_rows,
                                      wall_forces)
-from crushsim.kernels.motion import boundary_work, cycle_loading, integrate, move_walls, servo
+from crushsim.kernels.motion import (boundary_work, cycle_loading, integrate, move_walls,
+                                     new_motion_tiles, servo)
 from crushsim.kernels.parallel import (balance, blocked_contact_forces, blocked_integrate,
                                        parallel_contact_forces, parallel_integrate,
                                        serial_contact_forces)
@@ -163,6 +164,8 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
             np.zeros((chunks, L.N_ENERGY)), np.zeros((chunks, L.N_SAMPLE)))
     bounds = np.zeros(chunks + 1, np.int64)
     scratch = new_scratch(chunks, n, p)  # a tile of the pair pass per block
+    utiles = new_motion_tiles(chunks)  # and of the update pass
+    kbody = np.zeros(w.vel.shape[0])  # the walls' contact stiffness per body, each step
     moved2 = _largest_move2(0, n, d.pos, d.pos_ref)  # then kept up to date by the update
     for step in range(n_steps):
         last = step == n_steps - 1
@@ -195,7 +198,7 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
                                         scratch)
         if bad >= 0:
             return step, L.UNSTABLE_OVERLAP, bad
-        kbody = np.zeros(w.vel.shape[0])
+        kbody[:] = 0.0
         bad = wall_forces(d, w, p, kbody, energy, sample, params, iparams, last, track)
         if bad >= 0:
             return step, L.UNSTABLE_OVERLAP, bad
@@ -223,12 +226,12 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
         if chunks > 1:
             if threaded:
                 bad, moved2 = parallel_integrate(n, chunks, d, params, iparams, energy, sample,
-                                                 last, bufs[4], bufs[5])
+                                                 last, bufs[4], bufs[5], utiles)
             else:
                 bad, moved2 = blocked_integrate(n, chunks, d, params, iparams, energy, sample,
-                                                last, bufs[4], bufs[5])
+                                                last, bufs[4], bufs[5], utiles)
         else:
-            bad, moved2 = integrate(0, n, d, params, iparams, energy, sample, last)
+            bad, moved2 = integrate(0, n, d, params, iparams, energy, sample, last, utiles[0])
         if bad >= 0:
             return step, L.UNSTABLE_NAN, bad
         move_walls(n_walls, w.seg, w.body, w.vel, w.disp, dt)

@@ -8,7 +8,7 @@ from systems import scenario
 
 from crushsim.engine import Simulation
 from crushsim.kernels import layout as L
-from crushsim.kernels.motion import DTILE, integrate
+from crushsim.kernels.motion import DTILE, integrate, new_motion_tiles
 from crushsim.state import make_disks, make_walls
 
 pytestmark = pytest.mark.kernels
@@ -71,7 +71,8 @@ def reference(sim):
 def run(sim, lo=0, hi=N):
     d, w, p = sim._bundles()
     energy, sample = np.zeros(L.N_ENERGY), np.zeros(L.N_SAMPLE)
-    bad, _ = integrate(lo, hi, d, sim.params, sim.iparams, energy, sample, True)
+    bad, _ = integrate(lo, hi, d, sim.params, sim.iparams, energy, sample, True,
+                       new_motion_tiles(1)[0])
     return bad, energy, sample
 
 
@@ -112,6 +113,7 @@ def test_a_block_of_disks_updates_only_its_own():
 
 
 @pytest.mark.parametrize("fault", ["infinite force", "too fast"])
+@pytest.mark.filterwarnings("ignore:invalid value:RuntimeWarning")  # interpreted: inf - inf
 def test_the_pass_stops_at_the_first_unsound_disk(fault):
     sim = scene()
     d = sim.disks

@@ -15,6 +15,7 @@ import numpy as np
 from crushsim import bench
 from crushsim.kernels import layout as L
 from crushsim.kernels.forces import new_scratch, wall_forces
+from crushsim.kernels.motion import new_motion_tiles
 from crushsim.kernels.neighbours import (build_pairs, build_wall_pairs, carry_pair_history,
                                          pair_materials)
 from crushsim.kernels.parallel import (_chunk_forces, balance, blocked_contact_forces,
@@ -47,6 +48,7 @@ def main():
                 np.zeros((chunks, n)), np.zeros((chunks, L.N_ENERGY)),
                 np.zeros((chunks, L.N_SAMPLE)))
         sc = new_scratch(chunks, n, p)
+        ut = new_motion_tiles(chunks)
         e, s = sim.energy.copy(), sim.sample.copy()
         h0 = p.hist.copy()
         st = [a.copy() for a in (d.pos, d.vel, d.spin)]
@@ -66,7 +68,7 @@ def main():
             r[f"contacts, {threads}"] = best(lambda: contacts(
                 n, chunks, bounds, d, p, e, s, P, I, False, True, bufs, sc), reset=history)
             r[f"update, {threads}"] = best(lambda: update(
-                n, chunks, d, P, I, e, s, False, bufs[4], bufs[5]), reset=state)
+                n, chunks, d, P, I, e, s, False, bufs[4], bufs[5], ut), reset=state)
         numba.set_num_threads(1)
         width = np.zeros(chunks, np.int64)
         blocks = [best(lambda c=c: _chunk_forces(c, bounds, d, p, bufs, sc, width, P, I, False,

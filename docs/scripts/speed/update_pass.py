@@ -47,7 +47,8 @@ def settled(make):
 
 def main(rounds=15, calls=20):
     bed = Path(os.environ["BED"])
-    fns = {"before": before.integrate, "now": motion.integrate}
+    tile = motion.new_motion_tiles(1)[0]
+    fns = {"before": before.integrate, "now": lambda *a: motion.integrate(*a, tile)}
     for case, make in (("B1", lambda: bench.from_state(bed, 1)),
                        ("B2", lambda: bench.b2_simulation(bed, 1))):
         sim, st, n = settled(make)
