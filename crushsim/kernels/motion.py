@@ -33,6 +33,15 @@ def _at(field, t):
 
 
 @jit_inline
+def applied_force(fx, fy, mass, gx, gy, driven, drive_fx, drive_fy):
+    """The force on a disk from its contacts (fx, fy) plus its weight, and the drive where it
+    is the ``driven`` one (a select, not a branch), N."""
+    fx = fx + mass * gx
+    fy = fy + mass * gy
+    return (fx + drive_fx if driven else fx), (fy + drive_fy if driven else fy)
+
+
+@jit_inline
 def local_damping(f, v, alpha):
     """The local non-viscous damping force on a force (or moment) component f of a body moving
     at v along it, -alpha |f| sign(v) (0 without damping)."""
@@ -76,10 +85,8 @@ def _tile_motion(lo, m, u, d, params, driven):
     for tt in range(m):
         t = _U(tt)
         i = _U(lo + tt)
-        fx = force[_U(2) * i] + mass[i] * gx
-        fy = force[_U(2) * i + _U(1)] + mass[i] * gy
-        fx = fx + drive_fx if lo + tt == driven else fx
-        fy = fy + drive_fy if lo + tt == driven else fy
+        fx, fy = applied_force(force[_U(2) * i], force[_U(2) * i + _U(1)], mass[i], gx, gy,
+                               lo + tt == driven, drive_fx, drive_fy)
         vx0 = vel[_U(2) * i]
         vy0 = vel[_U(2) * i + _U(1)]
         w0 = spin[i]
@@ -111,8 +118,8 @@ def _drive(i, t, u, d, params):
     ay = u[_at(U_AY, t)]
     held = 0.0  # the x force that holds the prescribed speed, N
     if not math.isnan(drive_vx):
-        fx = d.force[i, 0] + mass[i] * gx + drive_fx
-        fy = d.force[i, 1] + mass[i] * gy + drive_fy
+        fx, fy = applied_force(d.force[i, 0], d.force[i, 1], mass[i], gx, gy, True, drive_fx,
+                               drive_fy)
         _, _, _, dfx, dfy, dtq = accelerate(fx, fy, d.torque[i], vel[i, 0], vel[i, 1], spin[i],
                                             d.inertial_mass[i], d.inertia[i], alpha)
         fx = fx + dfx if alpha > 0.0 else fx
@@ -174,11 +181,8 @@ def integrate(lo, hi, d, params, iparams, acc, sample, last, u):
             if ii == driven:
                 external += _drive(i, t, u, d, params)
             if last:
-                fx = force[x] + mass[i] * gx
-                fy = force[y] + mass[i] * gy
-                if ii == driven:
-                    fx += drive_fx
-                    fy += drive_fy
+                fx, fy = applied_force(force[x], force[y], mass[i], gx, gy, ii == driven,
+                                       drive_fx, drive_fy)
                 sample[L.SUM_UNBALANCED] += math.sqrt(fx * fx + fy * fy)
                 ux = vel[x] + 0.5 * u[_at(U_AX, t)] * dt
                 uy = vel[y] + 0.5 * u[_at(U_AY, t)] * dt

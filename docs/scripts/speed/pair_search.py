@@ -47,7 +47,8 @@ def main():
             rowptr, col = np.zeros(n + 1, np.int64), np.zeros(cap, np.int64)
             got = f(rowptr, col)
             ref = ref or (got, rowptr.copy(), col[:got].copy())
-            same = got == ref[0] and np.array_equal(rowptr, ref[1]) and np.array_equal(col[:got], ref[2])
+            same = (got == ref[0] and np.array_equal(rowptr, ref[1])
+                    and np.array_equal(col[:got], ref[2]))
             short = f(np.zeros(n + 1, np.int64), np.zeros(got - 5, np.int64)) == -got
             line.append(f"{name} {median_ms(lambda: f(rowptr, col)):.2f} ms"
                         f"{'' if same and short else ' DIFFERENT'}")

@@ -20,8 +20,9 @@ ROOT = Path(forces.__file__).resolve().parents[2]
 
 
 def at(commit, module):
-    text = subprocess.run(["git", "-C", str(ROOT), "show", f"{commit}:crushsim/kernels/{module}.py"],
-                          check=True, capture_output=True, text=True).stdout
+    source = f"{commit}:crushsim/kernels/{module}.py"
+    text = subprocess.run(["git", "-C", str(ROOT), "show", source], check=True,
+                          capture_output=True, text=True).stdout
     folder = Path(tempfile.mkdtemp())
     (folder / f"{module}_before.py").write_text(text)
     sys.path.insert(0, str(folder))

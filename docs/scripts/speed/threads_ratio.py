@@ -30,10 +30,10 @@ def main(rounds=int(os.environ.get("ROUNDS", 7))):
             one.append(rate(make, 1))
             two.append(rate(make, 2))
         ratios = np.array(two) / np.array(one)
-        print(f"{case}: 1 thread {' '.join(f'{x:.2f}' for x in one)} (median {np.median(one):.2f}); "
-              f"2 threads {' '.join(f'{x:.2f}' for x in two)} (median {np.median(two):.2f}); "
-              f"2 / 1 by round {' '.join(f'{x:.2f}' for x in ratios)} (median {np.median(ratios):.2f})",
-              flush=True)
+        def listed(xs):
+            return f"{' '.join(f'{x:.2f}' for x in xs)} (median {np.median(xs):.2f})"
+        print(f"{case}: 1 thread {listed(one)}; 2 threads {listed(two)}; "
+              f"2 / 1 by round {listed(ratios)}", flush=True)
 
 
 if __name__ == "__main__":

@@ -58,13 +58,20 @@ def wrap_before(pf):
 
 def wrap_tiled(pf):
     @jit
-    def run(n, d, p, energy, sample, params, iparams, last, track):
+    def run(n, d, p, energy, sample, params, iparams, last, track, tiles, rows, pairs, row_of):
         _clear(0, n, d)
-        tiles, rows, pairs, row_of = forces.new_scratch(1, n, p)
         return pf(0, n, n, d, p, (d.force, d.torque, d.coord, d.pmax),
                   (tiles[0], rows[0], pairs[0], row_of), energy, sample, params, iparams, last,
                   track)
     return run
+
+
+def with_scratch(fns, sim):
+    """The tiled passes of ``fns`` with a scratch made once for ``sim``, as a kernel call makes
+    it once for all its steps (the list of each pair's row included); the others as they are."""
+    sc = forces.new_scratch(1, sim.disks.n, sim._bundles()[2])
+    return {k: (f if k == "before" else (lambda g: lambda *a: g(*a, *sc))(f))
+            for k, f in fns.items()}
 
 
 def alternate(fns, sim, track, rounds, calls):
@@ -98,8 +105,9 @@ def main(rounds=25, calls=8):
                        ("B2", lambda: bench.b2_simulation(bed, 1))):
         sim = make(); sim.run(200)
         n, p = sim.disks.n, sim.contacts
+        timed = with_scratch(fns, sim)
         for track in (False, True):
-            res, outs = alternate(fns, sim, track, rounds, calls)
+            res, outs = alternate(timed, sim, track, rounds, calls)
             same = all(np.array_equal(a, b) for a, b in zip(outs["tiled"], outs["before"]))
             b, t = np.median(res["before"]), np.median(res["tiled"])
             pairs = p.rowptr[n]
@@ -111,8 +119,11 @@ def main(rounds=25, calls=8):
 
 def vector_instructions():
     """Counts of packed and scalar square roots and divisions in ``tile_law`` as compiled here
-    (after a call: numba compiles on the first)."""
+    (after a call: numba compiles on the first). numba keeps no assembly of a function it loaded
+    from its cache: run with an empty ``NUMBA_CACHE_DIR`` to see them."""
     asm = "".join(forces.tile_law.inspect_asm().values())
+    if not asm:
+        return "no assembly: tile_law came from the compile cache"
     return {op: len(re.findall(op, asm)) for op in ("vsqrtpd", "vdivpd", "vsqrtsd", "vdivsd")}
 
 
