@@ -152,10 +152,9 @@ def integrate(lo, hi, d, params, iparams, acc, sample, last, u):
 
     The disks go in tiles of DTILE (``u``, one of ``new_motion_tiles``), two loops each: their
     new velocities and the work of the step into the tile (``_tile_motion``: no branch,
-    vectorised), then, disk by disk in order,
-    the checks, the sums and the update of the disks, so every sum is added in the order of a
-    loop that takes one disk at a time. The disks are indexed as unsigned integers, as in the
-    pair pass (kernels.forces)."""
+    vectorised), then, disk by disk in order, the checks, the sums and the update of the disks,
+    so every sum is added in the order of a loop that takes one disk at a time. The disks are
+    indexed as unsigned integers, as in the pair pass (kernels.forces)."""
     # the (x, y) arrays flat, x of disk i at 2 i and y at 2 i + 1: a constant stride for LLVM
     pos, vel, force, pos_ref = (d.pos.reshape(-1), d.vel.reshape(-1), d.force.reshape(-1),
                                 d.pos_ref.reshape(-1))
