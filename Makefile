@@ -45,7 +45,7 @@ bench: $(STAMP)  ## time the core: B1-B4 (the first run settles and caches the b
 bench-lammps: $(STAMP)  ## the same cases side by side with LAMMPS (installed from Debian)
 	command -v lmp >/dev/null && command -v mpirun >/dev/null || \
 	  (apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y lammps openmpi-bin)
-	$(VENV)/bin/crushsim bench --lammps --json results/bench/bench-lammps.json
+	$(VENV)/bin/crushsim bench --lammps --repeats 5 --json results/bench/bench-lammps.json
 
 # the report page's headless-browser test (tests/unit/test_report_page.py) is skipped without it
 .PHONY: browser

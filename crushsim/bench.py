@@ -247,7 +247,11 @@ def compile_times() -> dict[str, float]:
 
 def run_all(cache: Path, with_lammps: bool = False, repeats: int = 3, steps: int = 2000,
             progress=print) -> tuple[list[Result], dict]:
-    """Every case; crushsim and LAMMPS alternate ``repeats`` times and the medians are kept."""
+    """Every case. B1 and B2 go in ``repeats`` rounds, each round one thread, (LAMMPS on one
+    rank,) two threads (and LAMMPS on two ranks), seconds apart: the results keep each one's
+    median, and ``extra["rounds"]`` every round's rates (M particle-steps/s), for ratios taken
+    within a round (``round_ratios``), which a slow spell of a shared machine moves less than
+    it moves ratios of medians taken minutes apart."""
     bed_path = bed(cache, progress)
     results: list[Result] = []
     for n in (48, 230):
@@ -255,19 +259,27 @@ def run_all(cache: Path, with_lammps: bool = False, repeats: int = 3, steps: int
         results.append(timed(f"B3 {n} disks", "crushsim", small_simulation(n), 20_000))
     builders = {"B1 dense bed": lambda th: from_state(bed_path, th),
                 "B2 crushed bed": lambda th: b2_simulation(bed_path, th)}
+    rounds: dict[str, list[dict[str, float]]] = {}
     for case, make in builders.items():
-        for threads in (1, 2):
-            runs, lmp = [], []
-            for _ in range(repeats):
+        runs: dict[tuple[str, int], list[Result]] = {}
+        rounds[case] = []
+        for _ in range(repeats):
+            this = {}
+            for threads in (1, 2):
                 progress(f"{case}: crushsim, {threads} thread(s)")
-                sim = make(threads)
-                runs.append(timed(case, "crushsim", sim, steps))
+                r = timed(case, "crushsim", make(threads), steps)
+                runs.setdefault(("crushsim", threads), []).append(r)
+                this[f"crushsim {threads}"] = r.particle_steps_per_second / 1e6
                 if with_lammps:
                     progress(f"{case}: LAMMPS, {threads} rank(s)")
-                    lmp.append(lammps_case(case, make(1), steps, threads, cache / "lammps" / case[:2]))
-            results.append(_median(runs))
-            if lmp:
-                results.append(_median(lmp))
+                    r = lammps_case(case, make(1), steps, threads, cache / "lammps" / case[:2])
+                    runs.setdefault(("LAMMPS", threads), []).append(r)
+                    this[f"LAMMPS {threads}"] = r.particle_steps_per_second / 1e6
+            rounds[case].append(this)
+        for threads in (1, 2):
+            for code in ("crushsim", "LAMMPS"):
+                if (code, threads) in runs:
+                    results.append(_median(runs[(code, threads)]))
     with competitor():
         for threads in (1, 2, 0):
             progress(f"B5: B1 beside a competing process, {threads or 'auto'} thread(s)")
@@ -275,9 +287,26 @@ def run_all(cache: Path, with_lammps: bool = False, repeats: int = 3, steps: int
             r = timed("B5 busy B1" + (" auto" if threads == 0 else ""), "crushsim", sim,
                       5 * steps)
             results.append(r)
-    extra = {"peak_memory_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
+    extra = {"peak_memory_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+             "rounds": rounds}
     extra.update(compile_times())
     return results, extra
+
+
+def round_ratios(rounds: dict[str, list[dict[str, float]]]) -> list[str]:
+    """The ratios within each round of ``run_all``, round by round and their median: two
+    threads over one, and crushsim over LAMMPS on as many threads as ranks where LAMMPS ran."""
+    out = []
+    pairs = [("crushsim 2", "crushsim 1", "2 threads / 1 thread"),
+             ("crushsim 1", "LAMMPS 1", "crushsim / LAMMPS, 1 thread / 1 rank"),
+             ("crushsim 2", "LAMMPS 2", "crushsim / LAMMPS, 2 threads / 2 ranks")]
+    for case, runs in rounds.items():
+        for top, bottom, label in pairs:
+            if runs and all(top in r and bottom in r for r in runs):
+                each = [r[top] / r[bottom] for r in runs]
+                out.append(f"{case}, {label}, by round: {' '.join(f'{x:.2f}' for x in each)} "
+                           f"(median {float(np.median(each)):.2f})")
+    return out
 
 
 @contextmanager
@@ -310,7 +339,7 @@ def table(results: list[Result]) -> str:
 
 
 def ratios(results: list[Result]) -> list[str]:
-    """crushsim over LAMMPS, per case and thread/rank count."""
+    """crushsim over LAMMPS, per case and thread/rank count, of the medians."""
     out = []
     for r in results:
         if r.code != "crushsim":
@@ -318,7 +347,8 @@ def ratios(results: list[Result]) -> list[str]:
         for o in results:
             if o.code == "LAMMPS" and o.case == r.case and o.threads == r.threads:
                 out.append(f"{r.case}, {r.threads} thread(s)/rank(s): crushsim / LAMMPS = "
-                           f"{r.particle_steps_per_second / o.particle_steps_per_second:.2f}")
+                           f"{r.particle_steps_per_second / o.particle_steps_per_second:.2f} "
+                           f"(medians)")
     return out
 
 

@@ -545,7 +545,9 @@ def version() -> None:
 def bench(
     lammps: Annotated[bool, typer.Option("--lammps", help="run the same cases in LAMMPS")] = False,
     json_out: Annotated[Path | None, typer.Option("--json", help="also write the results as JSON")] = None,
-    repeats: Annotated[int, typer.Option(min=1, help="runs of each case; medians are shown")] = 3,
+    repeats: Annotated[int, typer.Option(min=1, help="rounds of B1 and B2 (each: one thread, "
+                                         "two threads, and LAMMPS beside them); medians are "
+                                         "shown, and the ratios within each round")] = 3,
     steps: Annotated[int, typer.Option(min=100, help="timed steps of B1 and B2")] = 2000,
     cache: Annotated[Path, typer.Option(help="where the settled bed and LAMMPS files live")] = Path(
         "results/bench"),
@@ -562,7 +564,7 @@ def bench(
     results, extra = cases.run_all(cache, with_lammps=lammps, repeats=repeats, steps=steps,
                                    progress=_echo(quiet))
     typer.echo(cases.table(results))
-    for line in cases.ratios(results):
+    for line in cases.ratios(results) + cases.round_ratios(extra["rounds"]):
         typer.echo(line)
     typer.echo(f"peak memory {extra['peak_memory_mb']:.0f} MB; first step of a fresh process: "
                f"{extra['cached_start_seconds']:.2f} s with the compile cache, "

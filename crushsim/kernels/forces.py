@@ -146,13 +146,14 @@ def _at(field, t):
     return _U(field) * _U(TILE) + t
 
 
-@jit
-def tile_law(m, tile, dt, beta_n, rolling, mu_r, k_roll, max_overlap):
+@jit_inline
+def _law_loop(m, tile, dt, beta_n, rolling, mu_r, k_roll, max_overlap, every_field):
     """The contact law of the first m pairs of a tile, from the geometry and history gathered
     into it: ``touch`` where the disks overlap, ``separate`` where they do not (forces,
-    moments, torques and the contact count then zero). No branch and one array: LLVM evaluates
-    it four pairs at a time. Bonded pairs are evaluated too; ``_hold_tile`` then overrides
-    them."""
+    moments, torques and the contact count then zero), with no branch. It stores what every
+    scene reads, and with ``every_field`` also the geometry the bond law reads again and what
+    the dashpot and the rolling spring add. Inlined into its two callers with ``every_field``
+    a constant, so that each loop is compiled for its case."""
     for tt in range(m):
         t = _U(tt)
         dx = tile[_at(T_DX, t)]
@@ -188,27 +189,56 @@ def tile_law(m, tile, dt, beta_n, rolling, mu_r, k_roll, max_overlap):
         fs = fs if touching else 0.0
         m_roll = m_roll if touching else 0.0
         fn = fn if touching else 0.0
-        tile[_at(T_NX, t)] = nx
-        tile[_at(T_NY, t)] = ny
-        tile[_at(T_OV, t)] = overlap
-        tile[_at(T_VT, t)] = vt
-        tile[_at(T_AI, t)] = arm_i
-        tile[_at(T_AJ, t)] = arm_j
         tile[_at(T_FX, t)] = -fn * nx + fs * tx
         tile[_at(T_FY, t)] = -fn * ny + fs * ty
         tile[_at(T_TI, t)] = arm_i * fs + m_roll
         tile[_at(T_TJ, t)] = arm_j * fs - m_roll
         tile[_at(T_FNEL, t)] = fn_el
-        tile[_at(T_FN, t)] = fn
         tile[_at(T_FSN, t)] = fs
-        tile[_at(T_MRN, t)] = m_roll
-        tile[_at(T_KR, t)] = k_r
         tile[_at(T_LOSS, t)] = loss if touching else lost
-        tile[_at(T_VISC, t)] = visc if touching else 0.0
-        tile[_at(T_RLOSS, t)] = loss_r if touching else lost_r
         too_big = touching and overlap > max_overlap * min(r_i, r_j)
         tile[_at(T_STATE, t)] = BAD if dist == 0.0 or too_big else (
             TOUCHING if touching else OPEN)
+        if every_field:
+            tile[_at(T_NX, t)] = nx
+            tile[_at(T_NY, t)] = ny
+            tile[_at(T_OV, t)] = overlap
+            tile[_at(T_VT, t)] = vt
+            tile[_at(T_AI, t)] = arm_i
+            tile[_at(T_AJ, t)] = arm_j
+            tile[_at(T_FN, t)] = fn
+            tile[_at(T_MRN, t)] = m_roll
+            tile[_at(T_KR, t)] = k_r
+            tile[_at(T_VISC, t)] = visc if touching else 0.0
+            tile[_at(T_RLOSS, t)] = loss_r if touching else lost_r
+
+
+@jit
+def _plain_law(m, tile, dt, max_overlap):
+    """``_law_loop`` for a scene with neither dashpot, rolling spring nor bonds: 8 fields
+    stored a pair, where ``_full_law`` stores 19."""
+    _law_loop(m, tile, dt, 0.0, False, 0.0, 0.0, max_overlap, False)
+
+
+@jit
+def _full_law(m, tile, dt, beta_n, rolling, mu_r, k_roll, max_overlap):
+    """``_law_loop`` storing every field, for a scene with a dashpot, a rolling spring or
+    bonds."""
+    _law_loop(m, tile, dt, beta_n, rolling, mu_r, k_roll, max_overlap, True)
+
+
+@jit
+def tile_law(m, tile, dt, beta_n, rolling, bonds, mu_r, k_roll, max_overlap):
+    """The contact law of the first m pairs of a tile (``_law_loop``), with no branch in its
+    loop and one array: LLVM evaluates it four pairs at a time. Bonded pairs are evaluated
+    too; ``_hold_tile`` then overrides them. A scene without the dashpot, the rolling spring
+    and bonds takes a loop that stores only what it reads (``_plain_law``). A test of the
+    flags inside one loop would not do: LLVM turns the stores it guards into masked stores,
+    slower than storing everything (docs/performance.md, session 11)."""
+    if beta_n > 0.0 or rolling or bonds:
+        _full_law(m, tile, dt, beta_n, rolling, mu_r, k_roll, max_overlap)
+    else:
+        _plain_law(m, tile, dt, max_overlap)
 
 
 @jit
@@ -328,7 +358,7 @@ def pair_forces(lo, hi, split, d, p, halo, scratch, acc, sample, params, iparams
                 tile[_at(T_MR, t)] = hist[uk, L.H_MR]
             if beta_n > 0.0:
                 tile[_at(T_ME, t)] = m_in[ui] * m_in[uj] / (m_in[ui] + m_in[uj])
-        tile_law(m, tile, dt, beta_n, rolling, params[L.MU_ROLL], params[L.K_ROLL],
+        tile_law(m, tile, dt, beta_n, rolling, bonds, params[L.MU_ROLL], params[L.K_ROLL],
                  params[L.MAX_OVERLAP])
         if bonds:  # the bonded pairs' own law, over what tile_law left, up to a bad pair
             for tt in range(m):
@@ -348,8 +378,10 @@ def pair_forces(lo, hi, split, d, p, halo, scratch, acc, sample, params, iparams
                 bad = r
                 break
             friction += tile[_at(T_LOSS, t)]
-            viscous += tile[_at(T_VISC, t)]
-            roll_loss += tile[_at(T_RLOSS, t)]
+            if beta_n > 0.0:
+                viscous += tile[_at(T_VISC, t)]
+            if rolling:
+                roll_loss += tile[_at(T_RLOSS, t)]
             fn_el = tile[_at(T_FNEL, t)]
             fs = tile[_at(T_FSN, t)]
             hist[uk, L.H_FS] = fs
@@ -383,8 +415,10 @@ def pair_forces(lo, hi, split, d, p, halo, scratch, acc, sample, params, iparams
                 if track:
                     _raise_largest(hpmax, h, fn_el)
             if last and state == TOUCHING:
-                _sample_contact(sample, fn_el, tile[_at(T_FN, t)], fs, mat[uk, L.M_KN],
-                                mat[uk, L.M_KS], tile[_at(T_MRN, t)], tile[_at(T_KR, t)])
+                _sample_contact(sample, fn_el, tile[_at(T_FN, t)] if beta_n > 0.0 else fn_el,
+                                fs, mat[uk, L.M_KN], mat[uk, L.M_KS],
+                                tile[_at(T_MRN, t)] if rolling else 0.0,
+                                tile[_at(T_KR, t)] if rolling else 0.0)
         if bad >= 0:
             break
     acc[L.D_FRICTION] += friction

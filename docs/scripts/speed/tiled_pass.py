@@ -29,7 +29,7 @@ def before_module():
     return importlib.import_module("forces_before"), folder
 
 
-LAW = """        tile_law(m, tile, dt, beta_n, rolling, params[L.MU_ROLL], params[L.K_ROLL],
+LAW = """        tile_law(m, tile, dt, beta_n, rolling, bonds, params[L.MU_ROLL], params[L.K_ROLL],
                  params[L.MAX_OVERLAP])
 """
 SCATTER = "        for tt in range(m):  # scatter\n"
@@ -118,15 +118,23 @@ def main(rounds=25, calls=8):
 
 
 def vector_instructions():
-    """Counts of packed and scalar square roots and divisions in ``tile_law`` as compiled here
-    (after a call: numba compiles on the first). numba keeps no assembly of a function it loaded
-    from its cache: run with an empty ``NUMBA_CACHE_DIR`` to see them."""
-    asm = "".join(forces.tile_law.inspect_asm().values())
-    if not asm:
-        return "no assembly: tile_law came from the compile cache"
-    return {op: len(re.findall(op, asm)) for op in ("vsqrtpd", "vdivpd", "vsqrtsd", "vdivsd")}
+    """Counts of packed and scalar square roots and divisions in the law's two loops as
+    compiled here (``_plain_law`` for a scene without dashpot, rolling spring or bonds, as the
+    bench beds; ``_full_law`` otherwise), packed masked stores included. numba keeps no
+    assembly of a function it loaded from its cache: run with an empty ``NUMBA_CACHE_DIR``
+    to see them."""
+    tile = np.zeros(forces.N_TILE * forces.TILE)
+    forces.tile_law(8, tile, 1e-6, 0.1, True, True, 0.1, 0.5, 1.0)  # compiles _full_law too
+    out = {}
+    for fn in (forces._plain_law, forces._full_law):
+        asm = "".join(fn.inspect_asm().values())
+        if not asm:
+            return "no assembly: the law came from the compile cache"
+        out[fn.py_func.__name__] = {op: len(re.findall(op, asm)) for op in (
+            "vsqrtpd", "vdivpd", "vsqrtsd", "vdivsd", "vmaskmovpd")}
+    return out
 
 
 if __name__ == "__main__":
     main()
-    print("tile_law:", vector_instructions())
+    print("the law:", vector_instructions())

@@ -1,0 +1,34 @@
+"""The bench's ratios within a round (crushsim.bench.round_ratios): each round's own quotient,
+and their median, never a quotient of medians taken from different rounds."""
+import pytest
+
+from crushsim.bench import round_ratios
+
+
+def test_ratios_are_taken_within_each_round():
+    # a slow spell in round 2 slows both runs of that round, a disturbed two-thread run in
+    # round 3 only that run: the quotient of the medians (13 / 10 = 1.30) is not what two
+    # threads give in any round, the median of the rounds' quotients is (1.80)
+    rounds = {"B1 dense bed": [
+        {"crushsim 1": 10.0, "crushsim 2": 18.0, "LAMMPS 1": 5.0, "LAMMPS 2": 9.0},
+        {"crushsim 1": 5.0, "crushsim 2": 9.5, "LAMMPS 1": 2.5, "LAMMPS 2": 4.0},
+        {"crushsim 1": 12.0, "crushsim 2": 13.0, "LAMMPS 1": 6.0, "LAMMPS 2": 10.0},
+    ]}
+    threads, one, two = round_ratios(rounds)
+    assert threads == ("B1 dense bed, 2 threads / 1 thread, by round: 1.80 1.90 1.08 "
+                       "(median 1.80)")
+    assert one == ("B1 dense bed, crushsim / LAMMPS, 1 thread / 1 rank, by round: "
+                   "2.00 2.00 2.00 (median 2.00)")
+    assert two == ("B1 dense bed, crushsim / LAMMPS, 2 threads / 2 ranks, by round: "
+                   "2.00 2.38 1.30 (median 2.00)")
+
+
+def test_without_lammps_only_the_thread_ratio():
+    rounds = {"B2 crushed bed": [{"crushsim 1": 10.0, "crushsim 2": 15.0}]}
+    assert round_ratios(rounds) == [
+        "B2 crushed bed, 2 threads / 1 thread, by round: 1.50 (median 1.50)"]
+
+
+@pytest.mark.parametrize("rounds", [{}, {"B1 dense bed": []}])
+def test_no_rounds_no_lines(rounds):
+    assert round_ratios(rounds) == []
