@@ -291,10 +291,11 @@ def pair_forces(lo, hi, split, d, p, halo, scratch, acc, sample, params, iparams
 
     The pairs go in tiles of TILE (``scratch = (tile, rows, pairs, row_of)``, one block's
     share of ``new_scratch``), four loops each: *select* the pairs that touch or keep a history
-    (a branch-free compaction of their list indices: the others are open with nothing to
-    release, their normal force set to 0 here); *gather* their geometry, velocities, history
-    and materials into the tile; *law* (``tile_law``), without a branch, which LLVM
-    vectorises; *scatter* the results into the history, the disks and the books, pair by pair
+    (a branch-free compaction: each pair's list index, row, separation, radii and shear force,
+    which the select reads anyway, go into the next slot of the tile, and the slot counter
+    moves on for a kept pair only; the others are open with nothing to release, their normal
+    force set to 0 here); *gather* the kept pairs' velocities, spins and materials into the
+    tile; *law* (``tile_law``), without a branch, which LLVM vectorises; *scatter* the results into the history, the disks and the books, pair by pair
     in list order, so that every sum is added in the order of a pass that takes one pair at a
     time (the same results bit for bit). Bonded pairs get their own law between the last two.
     """
@@ -323,34 +324,39 @@ def pair_forces(lo, hi, split, d, p, halo, scratch, acc, sample, params, iparams
             uj = _U(col[uk])
             dx = min_image(pos[uj, 0] - pos[ui, 0], period)
             dy = pos[uj, 1] - pos[ui, 1]
+            r_i = radius[ui]
+            r_j = radius[uj]
+            fs_old = hist[uk, L.H_FS]
             # touching, by the squared distance with a margin: every pair the law finds in
             # contact and a few more at a hair's breadth, which it finds open, as if left out
-            reach = radius[ui] + radius[uj]
-            keep = (dx * dx + dy * dy < reach * reach * (1.0 + 1e-12)) | (hist[uk, L.H_FS] != 0.0)
+            reach = r_i + r_j
+            keep = (dx * dx + dy * dy < reach * reach * (1.0 + 1e-12)) | (fs_old != 0.0)
             if rolling:
                 keep = keep | (hist[uk, L.H_MR] != 0.0)
             if bonds:
                 keep = keep | (hist[uk, L.H_BN] > 0.0)
             hist[uk, L.H_FN] = 0.0  # what an open pair keeps; the scatter writes the others'
-            pairs[_U(m)] = k
-            m += 1 if keep else 0  # a pair left out is overwritten by the next
+            # into the next slot, with what the select has read: a pair left out is
+            # overwritten by the next
+            um = _U(m)
+            pairs[um] = k
+            rows[um] = row_of[uk]
+            tile[_at(T_DX, um)] = dx
+            tile[_at(T_DY, um)] = dy
+            tile[_at(T_RI, um)] = r_i
+            tile[_at(T_RJ, um)] = r_j
+            tile[_at(T_FS, um)] = fs_old
+            m += 1 if keep else 0
             k += 1
-        for tt in range(m):  # gather them
+        for tt in range(m):  # gather the rest of the kept pairs' inputs
             t = _U(tt)
             uk = _U(pairs[t])
-            i = row_of[uk]
-            ui = _U(i)
+            ui = _U(rows[t])
             uj = _U(col[uk])
-            rows[t] = i
-            tile[_at(T_DX, t)] = min_image(pos[uj, 0] - pos[ui, 0], period)
-            tile[_at(T_DY, t)] = pos[uj, 1] - pos[ui, 1]
-            tile[_at(T_RI, t)] = radius[ui]
-            tile[_at(T_RJ, t)] = radius[uj]
             tile[_at(T_DVX, t)] = vel[ui, 0] - vel[uj, 0]
             tile[_at(T_DVY, t)] = vel[ui, 1] - vel[uj, 1]
             tile[_at(T_WI, t)] = spin[ui]
             tile[_at(T_WJ, t)] = spin[uj]
-            tile[_at(T_FS, t)] = hist[uk, L.H_FS]
             tile[_at(T_KN, t)] = mat[uk, L.M_KN]
             tile[_at(T_KS, t)] = mat[uk, L.M_KS]
             tile[_at(T_MU, t)] = mat[uk, L.M_MU]
