@@ -39,6 +39,27 @@ def balance(n, chunks, rowptr, coord, bounds):
 
 
 @jit
+def halo_widths(chunks, bounds, rowptr, col, width):
+    """``width[c]``: how many disks past block c's last one its pairs reach (its halo, the
+    partners j >= hi its pass writes into its own buffers). It changes only with the list and
+    the blocks, so it is found where they change (``split_blocks``), not every step."""
+    for c in range(chunks):
+        lo = bounds[c]
+        hi = bounds[c + 1]
+        top = hi
+        for k in range(rowptr[lo], rowptr[hi]):
+            top = max(top, col[k] + 1)
+        width[c] = top - hi
+
+
+@jit
+def split_blocks(n, chunks, rowptr, col, coord, bounds, width):
+    """The blocks of the parallel passes (``balance``) and their halos (``halo_widths``)."""
+    balance(n, chunks, rowptr, coord, bounds)
+    halo_widths(chunks, bounds, rowptr, col, width)
+
+
+@jit
 def _clear(lo, hi, d):
     """Zero what the contact pass accumulates for disks lo..hi-1."""
     d.force[lo:hi] = 0.0
@@ -59,15 +80,12 @@ def serial_contact_forces(n, d, p, energy, sample, params, iparams, last, track,
 
 @jit
 def _chunk_forces(c, bounds, d, p, bufs, scratch, width, params, iparams, last, track):
-    """Chunk c of the parallel contact pass: zero its block and its halo, then its pairs."""
+    """Chunk c of the parallel contact pass: zero its block and its halo (``width[c]`` disks
+    past it), then its pairs."""
     fbuf, tbuf, cbuf, pbuf, abuf, sbuf = bufs
     lo = bounds[c]
     hi = bounds[c + 1]
     _clear(lo, hi, d)
-    top = hi
-    for k in range(p.rowptr[lo], p.rowptr[hi]):
-        top = max(top, p.col[k] + 1)
-    width[c] = top - hi
     fbuf[c, : width[c]] = 0.0
     tbuf[c, : width[c]] = 0.0
     cbuf[c, : width[c]] = 0
@@ -81,19 +99,18 @@ def _chunk_forces(c, bounds, d, p, bufs, scratch, width, params, iparams, last, 
 
 
 @jit_parallel
-def parallel_contact_forces(n, chunks, bounds, d, p, energy, sample, params, iparams, last,
-                            track, bufs, scratch):
+def parallel_contact_forces(n, chunks, bounds, width, d, p, energy, sample, params, iparams,
+                            last, track, bufs, scratch):
     """``pair_forces`` on ``chunks`` threads without races. Chunk c takes the contiguous block
     of CSR rows [lo, hi) holding about 1/chunks of the pairs; it alone writes the global arrays
     of disks lo..hi-1 (it zeroes them first), and its partners j >= hi go to its own halo
     buffers (``bufs`` = force, torque, coord, pmax, energy and sample buffers, first axis
-    the chunk), added in afterwards. As rows hold j > i, no chunk ever writes below its own
-    block. With the disks sorted spatially the halos span a few hundred disks. Same results as
+    the chunk, ``width[c]`` disks wide: ``split_blocks``), added in afterwards. As rows hold
+    j > i, no chunk ever writes below its own block. With the disks sorted spatially the halos span a few hundred disks. Same results as
     the serial pass within round-off (sums grouped by chunk). The parallel loop only calls
     ``_chunk_forces``: numba's parfor pass rewrites array statements in its body, and through
     a named tuple's fields it got a slice assignment wrong."""
     bad = np.full(chunks, -1, np.int64)
-    width = np.zeros(chunks, np.int64)
     for c in prange(chunks):
         bad[c] = _chunk_forces(c, bounds, d, p, bufs, scratch, width, params, iparams, last,
                                track)
@@ -102,12 +119,11 @@ def parallel_contact_forces(n, chunks, bounds, d, p, energy, sample, params, ipa
 
 
 @jit
-def blocked_contact_forces(n, chunks, bounds, d, p, energy, sample, params, iparams, last,
-                           track, bufs, scratch):
+def blocked_contact_forces(n, chunks, bounds, width, d, p, energy, sample, params, iparams,
+                           last, track, bufs, scratch):
     """``parallel_contact_forces`` on the calling thread alone: the same blocks and the same
     sums, so the same results bit for bit, without the threading layer's cost."""
     bad = -1
-    width = np.zeros(chunks, np.int64)
     for c in range(chunks):
         bad = max(bad, _chunk_forces(c, bounds, d, p, bufs, scratch, width, params, iparams,
                                      last, track))

@@ -36,9 +36,9 @@ from crushsim.kernels.forces import (largest_force_directions, new_scratch, pair
                                      wall_forces)
 from crushsim.kernels.motion import (boundary_work, cycle_loading, integrate, move_walls,
                                      new_motion_tiles, servo)
-from crushsim.kernels.parallel import (balance, blocked_contact_forces, blocked_integrate,
+from crushsim.kernels.parallel import (blocked_contact_forces, blocked_integrate,
                                        parallel_contact_forces, parallel_integrate,
-                                       serial_contact_forces)
+                                       serial_contact_forces, split_blocks)
 from crushsim.kernels.neighbours import (
     build_pairs,
     build_wall_pairs,
@@ -163,6 +163,7 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
             np.zeros((chunks, size), np.int64), np.zeros((chunks, size)),
             np.zeros((chunks, L.N_ENERGY)), np.zeros((chunks, L.N_SAMPLE)))
     bounds = np.zeros(chunks + 1, np.int64)
+    width = np.zeros(chunks, np.int64)  # the blocks' halos
     scratch = new_scratch(chunks, n, p)  # a tile of the pair pass per block
     utiles = new_motion_tiles(chunks)  # and of the update pass
     kbody = np.zeros(w.vel.shape[0])  # the walls' contact stiffness per body, each step
@@ -180,19 +181,19 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
             pair_rows(n, p.rowptr, scratch[3])
             moved2 = 0.0
             if chunks > 1:
-                balance(n, chunks, p.rowptr, d.coord, bounds)
+                split_blocks(n, chunks, p.rowptr, p.col, d.coord, bounds, width)
         w.force[:n_walls] = 0.0
         if last:
             sample[:] = 0.0
         if chunks > 1:
             if step % 100 == 0:  # and after each rebuild
-                balance(n, chunks, p.rowptr, d.coord, bounds)
+                split_blocks(n, chunks, p.rowptr, p.col, d.coord, bounds, width)
             if threaded:
-                bad = parallel_contact_forces(n, chunks, bounds, d, p, energy, sample, params,
-                                              iparams, last, track, bufs, scratch)
+                bad = parallel_contact_forces(n, chunks, bounds, width, d, p, energy, sample,
+                                              params, iparams, last, track, bufs, scratch)
             else:
-                bad = blocked_contact_forces(n, chunks, bounds, d, p, energy, sample, params,
-                                             iparams, last, track, bufs, scratch)
+                bad = blocked_contact_forces(n, chunks, bounds, width, d, p, energy, sample,
+                                             params, iparams, last, track, bufs, scratch)
         else:
             bad = serial_contact_forces(n, d, p, energy, sample, params, iparams, last, track,
                                         scratch)

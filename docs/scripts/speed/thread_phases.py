@@ -18,9 +18,9 @@ from crushsim.kernels.forces import new_scratch, wall_forces
 from crushsim.kernels.motion import new_motion_tiles
 from crushsim.kernels.neighbours import (build_pairs, build_wall_pairs, carry_pair_history,
                                          pair_materials)
-from crushsim.kernels.parallel import (_chunk_forces, balance, blocked_contact_forces,
+from crushsim.kernels.parallel import (_chunk_forces, blocked_contact_forces,
                                        blocked_integrate, parallel_contact_forces,
-                                       parallel_integrate)
+                                       parallel_integrate, split_blocks)
 
 
 def best(f, blocks=7, calls=30, reset=lambda: None, scale=1e6):
@@ -43,7 +43,8 @@ def main():
         d, w, p = sim._bundles(); n = sim.disks.n; chunks = 4
         P, I = sim.params, sim.iparams
         bounds = np.zeros(chunks + 1, np.int64)
-        balance(n, chunks, p.rowptr, d.coord, bounds)
+        width = np.zeros(chunks, np.int64)
+        split_blocks(n, chunks, p.rowptr, p.col, d.coord, bounds, width)
         bufs = (np.zeros((chunks, n, 2)), np.zeros((chunks, n)), np.zeros((chunks, n), np.int64),
                 np.zeros((chunks, n)), np.zeros((chunks, L.N_ENERGY)),
                 np.zeros((chunks, L.N_SAMPLE)))
@@ -66,11 +67,11 @@ def main():
             contacts = blocked_contact_forces if threads == 1 else parallel_contact_forces
             update = blocked_integrate if threads == 1 else parallel_integrate
             r[f"contacts, {threads}"] = best(lambda: contacts(
-                n, chunks, bounds, d, p, e, s, P, I, False, True, bufs, sc), reset=history)
+                n, chunks, bounds, width, d, p, e, s, P, I, False, True, bufs, sc),
+                reset=history)
             r[f"update, {threads}"] = best(lambda: update(
                 n, chunks, d, P, I, e, s, False, bufs[4], bufs[5], ut), reset=state)
         numba.set_num_threads(1)
-        width = np.zeros(chunks, np.int64)
         blocks = [best(lambda c=c: _chunk_forces(c, bounds, d, p, bufs, sc, width, P, I, False,
                                                  True), reset=history) for c in range(chunks)]
         kb = np.zeros(w.vel.shape[0])
