@@ -102,3 +102,25 @@ def test_a_fresh_process_with_a_set_thread_count_runs(tmp_path, threads):
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     assert "step limit reached: 2000 steps" in done.stdout
+
+
+@pytest.mark.kernels
+def test_halo_widths_reach_the_farthest_partner_of_each_block():
+    """A block's halo is the disks past it that its pairs reach: the farthest partner of the
+    block's rows, less the block's end; none for a block whose partners all lie inside it."""
+    from crushsim.kernels.parallel import halo_widths
+    rng = np.random.default_rng(3)
+    n = 40
+    rows = [np.sort(rng.choice(np.arange(i + 1, min(n, i + 9)), size=min(3, n - i - 1),
+                               replace=False)) if i < n - 1 else np.array([], np.int64)
+            for i in range(n)]
+    rowptr = np.concatenate([[0], np.cumsum([len(r) for r in rows])]).astype(np.int64)
+    col = np.concatenate(rows).astype(np.int64)
+    bounds = np.array([0, 7, 19, 30, n], np.int64)
+    width = np.full(4, -1, np.int64)
+    halo_widths(4, bounds, rowptr, col, width)
+    for c in range(4):
+        lo, hi = bounds[c], bounds[c + 1]
+        partners = col[rowptr[lo]:rowptr[hi]]
+        assert width[c] == max(0, partners.max() + 1 - hi), c
+    assert width[3] == 0 and width[:3].min() > 0
