@@ -122,13 +122,25 @@ def output_file(path: Path) -> Path:
 FAILURES = (InputError, RunFailure, RunInterrupted)
 
 
+def _in_finalizer(frame) -> bool:
+    """Whether the interrupted ``frame`` is an object's finalizer (``__del__``) or a weak
+    reference's callback: Python swallows an exception raised there, printing it."""
+    if frame is None:
+        return False
+    code = frame.f_code
+    return code.co_name == "__del__" or Path(code.co_filename).name == "weakref.py"
+
+
 def _ask_to_stop(signum, frame):
     """The first SIGINT or SIGTERM asks the run to stop at its next chunk boundary (a handler that
     raised would do so anywhere, even inside a finalizer that swallows it); a second one raises
-    KeyboardInterrupt at once."""
+    KeyboardInterrupt at once, unless it lands in a finalizer, where the raise would be lost
+    (and printed): the stop the first one asked for is still pending then."""
     name = signal.Signals(signum).name
     _signalled.set()
     if stop_pending():
+        if _in_finalizer(frame):
+            return
         raise KeyboardInterrupt(name)
     request_stop(name)
 

@@ -3,6 +3,7 @@ calls it (a test process, a Dask worker) keeps its own; the command line turns t
 or SIGTERM into a clean stop (tests/studies/test_robust_runs.py runs that through a process)."""
 
 import signal
+from pathlib import Path
 
 import pytest
 
@@ -48,3 +49,36 @@ def test_the_command_line_turns_a_signal_into_a_stop_request_and_restores_the_ha
         with pytest.raises(KeyboardInterrupt):  # the second does not wait
             signal.raise_signal(signal.SIGTERM)
     assert signal.getsignal(signal.SIGTERM) is before and not stop_pending()
+
+
+def test_a_second_signal_inside_a_finalizer_leaves_the_pending_stop_to_end_the_run():
+    """Raised inside a finalizer (``__del__``, a weak reference's callback in the stdlib's
+    weakref.py), KeyboardInterrupt would be swallowed and printed; there the second signal
+    leaves the first one's stop to end the run, anywhere else it raises at once."""
+    import sys
+
+    from crushsim.cli import _ask_to_stop, stop_on_signals
+    from crushsim.stops import stop_pending
+
+    frames = {}
+
+    class Held:
+        def __del__(self):
+            frames["__del__"] = sys._getframe()
+
+    Held().__del__()
+    space = {}  # a function compiled as if it were weakref.py's own (its callbacks' file)
+    exec(compile("import sys\ndef remove():\n    return sys._getframe()\n",
+                 str(Path(sys.modules["weakref"].__file__)), "exec"), space)
+    frames["weakref.py"] = space["remove"]()
+    with stop_on_signals():
+        signal.raise_signal(signal.SIGTERM)  # the first asks the run to stop
+        for where, frame in frames.items():
+            try:
+                _ask_to_stop(signal.SIGTERM, frame)  # no raise there
+            except KeyboardInterrupt:
+                pytest.fail(f"the second signal raised inside {where}")
+            assert stop_pending(), where
+        with pytest.raises(KeyboardInterrupt):
+            _ask_to_stop(signal.SIGTERM, sys._getframe())  # this test's own frame
+    assert not stop_pending()
