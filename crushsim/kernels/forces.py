@@ -295,9 +295,10 @@ def pair_forces(lo, hi, split, d, p, halo, scratch, acc, sample, params, iparams
     which the select reads anyway, go into the next slot of the tile, and the slot counter
     moves on for a kept pair only; the others are open with nothing to release, their normal
     force set to 0 here); *gather* the kept pairs' velocities, spins and materials into the
-    tile; *law* (``tile_law``), without a branch, which LLVM vectorises; *scatter* the results into the history, the disks and the books, pair by pair
-    in list order, so that every sum is added in the order of a pass that takes one pair at a
-    time (the same results bit for bit). Bonded pairs get their own law between the last two.
+    tile; *law* (``tile_law``), without a branch, which LLVM vectorises; *scatter* the results
+    into the history, the disks and the books, pair by pair in list order, so that every sum is
+    added in the order of a pass that takes one pair at a time (the same results bit for bit).
+    Bonded pairs get their own law between the last two.
     """
     pos, vel, spin, radius, m_in = d.pos, d.vel, d.spin, d.radius, d.inertial_mass
     force, torque, coord, pmax = d.force, d.torque, d.coord, d.pmax

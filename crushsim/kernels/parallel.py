@@ -106,8 +106,9 @@ def parallel_contact_forces(n, chunks, bounds, width, d, p, energy, sample, para
     of disks lo..hi-1 (it zeroes them first), and its partners j >= hi go to its own halo
     buffers (``bufs`` = force, torque, coord, pmax, energy and sample buffers, first axis
     the chunk, ``width[c]`` disks wide: ``split_blocks``), added in afterwards. As rows hold
-    j > i, no chunk ever writes below its own block. With the disks sorted spatially the halos span a few hundred disks. Same results as
-    the serial pass within round-off (sums grouped by chunk). The parallel loop only calls
+    j > i, no chunk ever writes below its own block. With the disks sorted spatially the halos
+    span a few hundred disks. Same results as the serial pass within round-off (sums grouped by
+    chunk). The parallel loop only calls
     ``_chunk_forces``: numba's parfor pass rewrites array statements in its body, and through
     a named tuple's fields it got a slice assignment wrong."""
     bad = np.full(chunks, -1, np.int64)

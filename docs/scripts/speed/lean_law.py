@@ -46,9 +46,9 @@ def main(rounds=int(os.environ.get("ROUNDS", 15)), calls=8):
         for k in timed:
             same = all(np.array_equal(a, b) for a, b in zip(outs["9c93406"], outs[k]))
             ratio = np.median(np.array(res[k]) / np.array(base))
-            parts.append(f"{k} {np.median(res[k]):.0f} us ({np.median(res[k]) / p.rowptr[n] * 1e3:.1f}"
-                         f" ns/pair, {ratio:.2f} of 9c93406 by round"
-                         f"{'' if same else ', DIFFERENT results'})")
+            us = np.median(res[k])
+            parts.append(f"{k} {us:.0f} us ({us / p.rowptr[n] * 1e3:.1f} ns/pair, {ratio:.2f} of "
+                         f"9c93406 by round{'' if same else ', DIFFERENT results'})")
         print(f"{case}: " + "; ".join(parts), flush=True)
     print("the law:", vector_instructions())
 
