@@ -10,7 +10,9 @@ B3 small systems: 48 and 230 disks settled in a box, wall-clock time per step.
 B4 scaling: B1 and B2 on 1 and 2 threads.
 B5 a busy machine: B1 beside one competing CPU-bound process (a Python busy loop), on 1 and 2
    threads and on the automatic choice (``threads = 0``: each kernel call on the count that has
-   measured faster, crushsim.threads), for five times B1's steps.
+   measured faster, crushsim.threads), for five times B1's steps, in as many rounds as B1
+   (each round one thread, two, automatic), so that "the automatic choice is never slower than
+   one thread" is judged round by round.
 
 Each case reports particle-steps per second (disks x steps / seconds of the timed run), the
 coordination number, neighbour-list rebuilds per 1000 steps, the cost of one rebuild per disk,
@@ -40,6 +42,8 @@ from crushsim.output.states import load_state, save_state
 from crushsim.scenario import Breakage, loads
 from crushsim.state import disks_from_arrays, make_disks, make_walls
 
+BUSY = "B5 busy B1"
+THREAD_LABELS = {1: "1", 2: "2", 0: "auto"}  # the keys of a round's rates: "crushsim 1" ...
 WIDTH = 0.6  # m
 SKIN = 0.0015  # m: the default skin, half the mean radius
 SCENARIO = """
@@ -251,7 +255,8 @@ def run_all(cache: Path, with_lammps: bool = False, repeats: int = 3, steps: int
     rank,) two threads (and LAMMPS on two ranks), seconds apart: the results keep each one's
     median, and ``extra["rounds"]`` every round's rates (M particle-steps/s), for ratios taken
     within a round (``round_ratios``), which a slow spell of a shared machine moves less than
-    it moves ratios of medians taken minutes apart."""
+    it moves ratios of medians taken minutes apart. B5 goes in as many rounds, each one
+    thread, two and the automatic choice beside the same competing process."""
     bed_path = bed(cache, progress)
     results: list[Result] = []
     for n in (48, 230):
@@ -280,13 +285,20 @@ def run_all(cache: Path, with_lammps: bool = False, repeats: int = 3, steps: int
             for code in ("crushsim", "LAMMPS"):
                 if (code, threads) in runs:
                     results.append(_median(runs[(code, threads)]))
+    busy: dict[int, list[Result]] = {}
+    rounds[BUSY] = []
     with competitor():
-        for threads in (1, 2, 0):
-            progress(f"B5: B1 beside a competing process, {threads or 'auto'} thread(s)")
-            sim = from_state(bed_path, threads, every=500)
-            r = timed("B5 busy B1" + (" auto" if threads == 0 else ""), "crushsim", sim,
-                      5 * steps)
-            results.append(r)
+        for _ in range(repeats):
+            this = {}
+            for threads in (1, 2, 0):
+                label = THREAD_LABELS[threads]
+                progress(f"B5: B1 beside a competing process, crushsim {label}")
+                sim = from_state(bed_path, threads, every=500)
+                r = timed(BUSY + (" auto" if threads == 0 else ""), "crushsim", sim, 5 * steps)
+                busy.setdefault(threads, []).append(r)
+                this[f"crushsim {label}"] = r.particle_steps_per_second / 1e6
+            rounds[BUSY].append(this)
+    results.extend(_median(busy[threads]) for threads in (1, 2, 0))
     extra = {"peak_memory_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
              "rounds": rounds}
     extra.update(compile_times())
@@ -298,6 +310,7 @@ def round_ratios(rounds: dict[str, list[dict[str, float]]]) -> list[str]:
     threads over one, and crushsim over LAMMPS on as many threads as ranks where LAMMPS ran."""
     out = []
     pairs = [("crushsim 2", "crushsim 1", "2 threads / 1 thread"),
+             ("crushsim auto", "crushsim 1", "automatic choice / 1 thread"),
              ("crushsim 1", "LAMMPS 1", "crushsim / LAMMPS, 1 thread / 1 rank"),
              ("crushsim 2", "LAMMPS 2", "crushsim / LAMMPS, 2 threads / 2 ranks")]
     for case, runs in rounds.items():

@@ -4,13 +4,21 @@ The parallel passes are split into a fixed number of blocks (parameters.PARALLEL
 thread count changes the speed of a run, never its results. ``ThreadChoice`` keeps the count
 fixed where the scenario names one; with ``[numerics] threads = 0`` it measures the throughput
 of every kernel call (seconds per particle-step) and runs the next on the count that has been
-faster, trying the other again every PROBE_SECONDS of kernel time: a second thread that does
+faster, trying the other again after PROBE_SECONDS of kernel time: a second thread that does
 not pay (another process holds a core) is dropped, and taken back once it pays again.
+
+Each trial costs one call on the losing count, which beside a competing process runs at about
+half speed, so a trial every 15 s of 0.5 s calls would cost about 2 % for as long as the
+competitor stays. Each trial that loses therefore doubles the wait before the next one, up to
+PROBE_MAX_SECONDS (one trial in two minutes: under 0.5 % of such a run); a trial that wins
+brings the wait back to PROBE_SECONDS. On an idle machine the trials of one thread lose in the
+same way, and a competitor that arrives later is noticed within PROBE_MAX_SECONDS.
 """
 
 from __future__ import annotations
 
 PROBE_SECONDS = 15.0  # kernel time between trials of the count not in use
+PROBE_MAX_SECONDS = 120.0  # the longest wait, after trials that lost in a row
 MIN_WORK = 1_000_000  # particle-steps: shorter calls are not measured (start-up dominates)
 AGE = 0.5  # weight of the newest measurement in the running mean of a count
 
@@ -26,6 +34,7 @@ class ThreadChoice:
         self.current = self.wanted
         self.rate: dict[int, float] = {}  # seconds per particle-step, a running mean per count
         self.since_probe = 0.0
+        self.wait = PROBE_SECONDS  # kernel time from one trial to the next
         self.probing = False
         self.switches = 0
 
@@ -40,9 +49,13 @@ class ThreadChoice:
         self.rate[k] = r if fresh else AGE * r + (1.0 - AGE) * self.rate[k]
         self.since_probe += seconds
         other = 1 if k != 1 else self.wanted
-        if not self.probing and (other not in self.rate or self.since_probe >= PROBE_SECONDS):
+        if not self.probing and (other not in self.rate or self.since_probe >= self.wait):
             choice, self.probing, self.since_probe = other, True, 0.0
         else:
-            choice, self.probing = min(self.rate, key=self.rate.get), False
+            choice = min(self.rate, key=self.rate.get)
+            if self.probing:  # the trial just measured: wait longer after each one that lost
+                lost = choice != k
+                self.wait = min(2.0 * self.wait, PROBE_MAX_SECONDS) if lost else PROBE_SECONDS
+            self.probing = False
         self.switches += choice != k
         self.current = choice

@@ -32,3 +32,15 @@ def test_without_lammps_only_the_thread_ratio():
 @pytest.mark.parametrize("rounds", [{}, {"B1 dense bed": []}])
 def test_no_rounds_no_lines(rounds):
     assert round_ratios(rounds) == []
+
+
+def test_the_busy_case_compares_the_automatic_choice_with_one_thread_by_round():
+    # B5's rounds: one thread, two fixed threads and the automatic choice beside a busy loop
+    rounds = {"B5 busy B1": [
+        {"crushsim 1": 10.0, "crushsim 2": 5.0, "crushsim auto": 9.9},
+        {"crushsim 1": 8.0, "crushsim 2": 4.4, "crushsim auto": 8.4},
+        {"crushsim 1": 12.0, "crushsim 2": 6.6, "crushsim auto": 12.6},
+    ]}
+    assert round_ratios(rounds) == [
+        "B5 busy B1, 2 threads / 1 thread, by round: 0.50 0.55 0.55 (median 0.55)",
+        "B5 busy B1, automatic choice / 1 thread, by round: 0.99 1.05 1.05 (median 1.05)"]
