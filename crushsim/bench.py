@@ -11,8 +11,8 @@ B4 scaling: B1 and B2 on 1 and 2 threads.
 B5 a busy machine: B1 beside one competing CPU-bound process (a Python busy loop), on 1 and 2
    threads and on the automatic choice (``threads = 0``: each kernel call on the count that has
    measured faster, crushsim.threads), for five times B1's steps, in as many rounds as B1
-   (each round one thread, two, automatic), so that "the automatic choice is never slower than
-   one thread" is judged round by round.
+   (each round one thread and the automatic choice, in turn first, then two threads), so that
+   "the automatic choice is never slower than one thread" is judged round by round.
 
 Each case reports particle-steps per second (disks x steps / seconds of the timed run), the
 coordination number, neighbour-list rebuilds per 1000 steps, the cost of one rebuild per disk,
@@ -256,7 +256,8 @@ def run_all(cache: Path, with_lammps: bool = False, repeats: int = 3, steps: int
     median, and ``extra["rounds"]`` every round's rates (M particle-steps/s), for ratios taken
     within a round (``round_ratios``), which a slow spell of a shared machine moves less than
     it moves ratios of medians taken minutes apart. B5 goes in as many rounds, each one
-    thread, two and the automatic choice beside the same competing process."""
+    thread and the automatic choice (in turn first) and two threads, beside the same competing
+    process."""
     bed_path = bed(cache, progress)
     results: list[Result] = []
     for n in (48, 230):
@@ -288,9 +289,10 @@ def run_all(cache: Path, with_lammps: bool = False, repeats: int = 3, steps: int
     busy: dict[int, list[Result]] = {}
     rounds[BUSY] = []
     with competitor():
-        for _ in range(repeats):
+        for k in range(repeats):
             this = {}
-            for threads in (1, 2, 0):
+            # one thread and the automatic choice side by side, first one then the other
+            for threads in ((1, 0, 2) if k % 2 == 0 else (0, 1, 2)):
                 label = THREAD_LABELS[threads]
                 progress(f"B5: B1 beside a competing process, crushsim {label}")
                 sim = from_state(bed_path, threads, every=500)

@@ -17,8 +17,9 @@ its fields are declared by the study (crushsim.study: the registry).
     [damping]   alpha in [0, 1) = 0.7 (local non-viscous damping, F -= alpha*|F|*sign(v))
     [viscous]   beta_n in [0, 1) = 0.05 (normal dashpot, fraction of critical damping)
     [contact]   one sub-model per mode: normal = "linear"; tangential = "coulomb"; damping =
-                "viscous" | "none" (default: "viscous" with a [viscous] table); rolling = "none"
-                | "spring" (rolling_friction = 0.1, rolling_stiffness = 1.0: k_r = 1.0 k_s r^2);
+                "viscous" | "none" (default: "viscous" with a [viscous] table, which "viscous"
+                needs and "none" refuses); rolling = "none" | "spring" (rolling_friction =
+                0.1, rolling_stiffness = 1.0: k_r = 1.0 k_s r^2);
                 bonds = "contact" | "none" (the pavement's asphalt bonds)
     [breakage]  sigma_ref = 3e6 [Pa], r_ref = 1e-3 [m], size_exponent = 1, weibull_modulus (optional),
                 max_coordination = 3, count_walls = true, check_every = 1, fragment_delay = 100
@@ -536,6 +537,10 @@ def _check(sc: Scenario) -> None:
     if sc.contact.damping == "none" and sc.viscous is not None:
         raise _Problem("[contact] damping = 'none' but the file has a [viscous] table (a normal "
                        "dashpot); remove [viscous] or set [contact] damping = 'viscous'")
+    if sc.contact.damping == "viscous" and sc.viscous is None:
+        raise _Problem("[contact] damping = 'viscous' but the file has no [viscous] table, so "
+                       "the dashpot would have beta_n = 0 and damp nothing; add [viscous] "
+                       "(beta_n = 0.05 when left out) or set [contact] damping = 'none'")
     check = getattr(sc.study, "check", None)
     if check is not None:
         try:

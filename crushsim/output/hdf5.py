@@ -124,18 +124,29 @@ def _take_lock(path: Path):
     """An exclusive lock on ``<file>.lock`` beside the run file, held while the returned file
     object stays open. It is taken before the run file is opened: HDF5 truncates a file opened
     for writing before it takes its own lock (and takes none where file locking is off), so a
-    second run refused by HDF5 alone would already have emptied the first run's file."""
+    second run refused by HDF5 alone would already have emptied the first run's file.
+
+    The holder removes the lock file as it lets go (``_release_lock``), so a lock taken on a
+    file opened just before that removal guards nothing (a third run would create and lock a
+    new one): a lock is kept only while the name still leads to the file it is on."""
     lock_path = path.with_name(path.name + ".lock")
-    lock = open(lock_path, "a")
-    try:
-        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
-        lock.close()
-        raise RunFileBusy(f"{path} is being written by another crushsim run (it holds "
-                          f"{lock_path}); wait for that run to end, or pick another --output")
-    except OSError:  # a file system without locks: the run goes on unguarded, as before
-        pass
-    return lock
+    while True:
+        lock = open(lock_path, "a")
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            lock.close()
+            raise RunFileBusy(f"{path} is being written by another crushsim run (it holds "
+                              f"{lock_path}); wait for that run to end, or pick another "
+                              "--output")
+        except OSError:  # a file system without locks: the run goes on unguarded, as before
+            return lock
+        try:
+            if os.stat(lock_path).st_ino == os.fstat(lock.fileno()).st_ino:
+                return lock
+        except FileNotFoundError:
+            pass
+        lock.close()  # its holder removed it as we took it: take the one there now
 
 
 def check_not_busy(path: Path) -> None:

@@ -549,6 +549,15 @@ def plot_run(h5_path: Path, out_dir: Path) -> list[Path]:
     written: list[Path] = []
     history = read_history(h5_path)
     attrs = read_attrs(h5_path, "scenario")
+    steps = history.get("step")
+    partial = partial_label(_run_attrs(h5_path),
+                            int(steps[-1]) if steps is not None and len(steps) else None)
+
+    def save(fig: Figure, path: Path) -> Path:
+        if partial:
+            mark_partial(fig, partial)
+        return save_figure(fig, path)
+
     try:
         protocol = tomllib.loads(attrs.get("toml", "")).get("run", {}).get("protocol")
     except tomllib.TOMLDecodeError:
@@ -557,20 +566,53 @@ def plot_run(h5_path: Path, out_dir: Path) -> list[Path]:
     if study is not None:
         scenario = _scenario(attrs.get("toml", "")) if study.derived else None
         for suffix, fig in study_figures(study, history, scenario):
-            written.append(save_figure(fig, out_dir / f"{stem}_{suffix}.png"))
+            written.append(save(fig, out_dir / f"{stem}_{suffix}.png"))
     if snapshot_count(h5_path) > 0:
         snap = read_snapshot(h5_path, -1)
         name = attrs.get("name", stem)
         title = f"{name}: step {int(snap['step'])}, t = {snap['t']:.4g} s"
-        written.append(save_figure(snapshot_figure(snap, title), out_dir / f"{stem}_snapshot.png"))
+        written.append(save(snapshot_figure(snap, title), out_dir / f"{stem}_snapshot.png"))
         if "vx" in snap and "vy" in snap:
-            written.append(save_figure(velocity_figure(snap, title), out_dir / f"{stem}_velocity.png"))
+            written.append(save(velocity_figure(snap, title), out_dir / f"{stem}_velocity.png"))
         if "n_broken" in history:  # a crushable run: how the grading changed
             first = read_snapshot(h5_path, 0)
             labels = [f"step {int(first['step'])}", f"step {int(snap['step'])}"]
-            written.append(save_figure(size_distribution_figure([first, snap], labels),
-                                       out_dir / f"{stem}_size_distribution.png"))
+            written.append(save(size_distribution_figure([first, snap], labels),
+                                out_dir / f"{stem}_size_distribution.png"))
     return written
+
+
+def _run_attrs(h5_path: Path) -> dict:
+    try:
+        return read_attrs(h5_path, "run")
+    except KeyError:
+        return {}
+
+
+def partial_label(run: dict, last_step: int | None) -> str:
+    """What a run's figures must say of it when it did not run to its end (``run``: its
+    ``/run`` attrs; ``last_step``: the history's last step): "" for a completed run, or a file
+    without a status."""
+    status = run.get("status", "completed")
+    where = f" at step {last_step:,}" if last_step is not None else ""
+    if status == "unstable":
+        return f"unstable{where}: the run stopped there, and its curves end early"
+    if status == "step limit reached":
+        return f"step limit reached{where}: a partial run"
+    return ""
+
+
+def mark_partial(fig: Figure, label: str) -> None:
+    """Write ``label`` in red above everything ``fig`` holds, so that a figure of a run that
+    stopped early is never taken for one of a whole run (the figure is saved in its tight box,
+    which then takes the line in)."""
+    from matplotlib.transforms import blended_transform_factory
+
+    fig.draw_without_rendering()
+    top = fig.get_tightbbox(fig._get_renderer()).y1  # inches
+    fig.text(0.5, top + 0.05, label, ha="center", va="bottom", color="#b2182b",
+             fontweight="bold", fontsize="small",
+             transform=blended_transform_factory(fig.transFigure, fig.dpi_scale_trans))
 
 
 def figure_names(protocol: str | None, stem: str) -> list[str]:

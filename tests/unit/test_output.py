@@ -1,5 +1,6 @@
 """Tests of crushsim.output: HDF5 writer and readers, XDMF sidecar, figures."""
 
+import os
 import subprocess
 import sys
 import textwrap
@@ -114,6 +115,37 @@ def test_overwrite_refused(run_file):
         w.append_history({"t": 0.0})
     assert read_attrs(run_file, "scenario")["seed"] == 9
     assert snapshot_count(run_file) == 0
+
+
+def test_a_lock_taken_on_a_lock_file_its_holder_just_removed_is_taken_again(tmp_path,
+                                                                          monkeypatch):
+    # the holder lets go (removes the lock file, then closes it) between this run's open and
+    # its flock: that flock succeeds on a file no other run can see, so it must not be kept
+    import fcntl
+
+    from crushsim.output import hdf5
+
+    original = fcntl.flock
+
+    path = tmp_path / "race.h5"
+    lock_path = tmp_path / "race.h5.lock"
+    taken = []
+
+    def flock(f, how):
+        if not taken:
+            lock_path.unlink()  # the holder's release, at the worst moment
+        taken.append(os.fstat(f.fileno()).st_ino)
+        return original(f, how)
+
+    monkeypatch.setattr(hdf5.fcntl, "flock", flock)
+    lock = hdf5._take_lock(path)
+    try:
+        assert len(taken) == 2  # the first lock, on the removed file, was given up
+        assert os.stat(lock_path).st_ino == os.fstat(lock.fileno()).st_ino == taken[1]
+    finally:
+        monkeypatch.undo()
+        hdf5._release_lock(lock)
+    assert not lock_path.exists()
 
 
 def test_a_run_file_being_written_is_not_touched_by_a_second_writer(tmp_path):
@@ -248,3 +280,33 @@ def test_plot_run_without_force_history(tmp_path):
         w.append_history({"t": 0.0})
         w.write_snapshot(0, 0.0, three_disk_snapshot())
     assert [p.name for p in plot_run(path, tmp_path)] == ["nf_snapshot.png", "nf_velocity.png"]
+
+
+@pytest.mark.parametrize("status, label", [
+    ("unstable", "unstable at step 400: the run stopped there, and its curves end early"),
+    ("step limit reached", "step limit reached at step 400: a partial run"),
+    ("completed", None)])
+def test_the_figures_of_a_run_that_stopped_early_say_so(tmp_path, monkeypatch, status, label):
+    from helpers import tiny_text
+
+    from crushsim.output import plots
+
+    path = tmp_path / "early.h5"
+    with RunWriter(path, tiny_text(), {"name": "early"}) as w:
+        for k in range(5):
+            w.append_history({"t": 0.1 * k, "step": 100 * k, "top_force": 100.0 * k,
+                              "void_ratio": 0.3 - 0.01 * k})
+        w.write_snapshot(400, 0.4, three_disk_snapshot())
+        w.set_attrs("run", status=status)
+    feet = {}
+
+    def keep(fig, where):
+        feet[where.name] = [t.get_text() for t in fig.texts]
+        return where
+
+    monkeypatch.setattr(plots, "save_figure", keep)
+    names = [p.name for p in plots.plot_run(path, tmp_path)]
+    assert names == ["early_compression.png", "early_snapshot.png", "early_velocity.png"]
+    for name in names:
+        marks = [t for t in feet[name] if "partial run" in t or "stopped there" in t]
+        assert marks == ([label] if label else [])

@@ -1,4 +1,13 @@
-"""Time the two-thread contact pass alone on B1 and B2 (best of 7 blocks of 50 calls)."""
+"""Time the two-thread contact pass alone on B1 and B2 (best of 7 blocks of 50 calls): the
+renovation's record in docs/performance.md (session 4), the code before it against the code
+after it, each run from its own checkout of the commit:
+
+    PYTHONPATH=<checkout of c0fda37> python contact_pass_threads.py base
+    PYTHONPATH=<checkout of cc947ca> python contact_pass_threads.py after
+
+It calls the contact pass as those two commits wrote it; the pass has taken other arguments
+since (the blocks' halo widths, the tiles), so it does not run on later code.
+"""
 import os
 import sys, time
 from pathlib import Path
