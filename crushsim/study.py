@@ -128,11 +128,6 @@ class Study:
     def protocol(self) -> str:
         return self.name
 
-    def stages(self, sc, from_sample: bool = False) -> list:
-        """The stages of a run of ``sc``: prepare's and load's, or (a run from a recorded
-        sample) load's alone."""
-        return self.load(sc) if from_sample else self.prepare(sc) + self.load(sc)
-
 
 _REGISTRY: dict[str, Study] = {}
 

@@ -7,11 +7,11 @@ of every kernel call (seconds per particle-step) and runs the next on the count 
 faster, trying the other again after PROBE_SECONDS of kernel time: a second thread that does
 not pay (another process holds a core) is dropped, and taken back once it pays again.
 
-Each trial costs one call on the losing count, which beside a competing process runs at about
-half speed, so a trial every 15 s of 0.5 s calls would cost about 2 % for as long as the
-competitor stays. Each trial that loses therefore doubles the wait before the next one, up to
-PROBE_MAX_SECONDS (one trial in two minutes: under 0.5 % of such a run); a trial that wins
-brings the wait back to PROBE_SECONDS. On an idle machine the trials of one thread lose in the
+Each trial costs one call on the losing count. Beside a competing process two threads run at
+0.42 of one thread's speed (bench B5), so a trial of a call one thread does in 0.5 s takes
+1.19 s: one every 15 s would cost 4 % for as long as the competitor stays. Each trial that
+loses therefore doubles the wait before the next one, up to PROBE_MAX_SECONDS (one trial in
+two minutes: 0.6 %); a trial that wins brings the wait back to PROBE_SECONDS. On an idle machine the trials of one thread lose in the
 same way, and a competitor that arrives later is noticed within PROBE_MAX_SECONDS.
 """
 
