@@ -171,10 +171,7 @@ def open_run(path) -> RunFile:
                              f"newer crushsim (this one reads up to {schema.FORMAT_VERSION}); "
                              "upgrade crushsim")
     attrs = hdf5.read_attrs(path, "scenario")
-    try:
-        run = hdf5.read_attrs(path, "run")
-    except KeyError:  # a run still going, or killed: it has no /run attrs yet
-        run = {}
+    run = hdf5.read_run_attrs(path)
     history = hdf5.read_history(path)
     damaged = _damage(history)
     if damaged:

@@ -519,6 +519,15 @@ def read_attrs(path: Path, group: str) -> dict:
         return {key: _python_value(value) for key, value in f[group].attrs.items()}
 
 
+def read_run_attrs(path: Path) -> dict:
+    """The ``/run`` attributes of a run file, {} while it has none (a run still going, or
+    killed: they are written when it ends)."""
+    try:
+        return read_attrs(path, "run")
+    except KeyError:
+        return {}
+
+
 def read_stages(path: Path) -> list[tuple[int, str]]:
     """(stage code, protocol stage name) of the history's ``stage`` column, in the order the
     stages ran ([] where the run has none, or was written before they were kept)."""

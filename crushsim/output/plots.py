@@ -23,7 +23,8 @@ from matplotlib.patches import Patch
 
 from crushsim.measures import strength
 from crushsim.output import style
-from crushsim.output.hdf5 import read_attrs, read_history, read_snapshot, snapshot_count
+from crushsim.output.hdf5 import (read_attrs, read_history, read_run_attrs, read_snapshot,
+                                  snapshot_count)
 from crushsim.output.style import GENERATION_COLOURS, SOFTWARE  # noqa: F401  (re-exported)
 from crushsim.study import FigureSpec, Panel, registry
 
@@ -550,7 +551,7 @@ def plot_run(h5_path: Path, out_dir: Path) -> list[Path]:
     history = read_history(h5_path)
     attrs = read_attrs(h5_path, "scenario")
     steps = history.get("step")
-    partial = partial_label(_run_attrs(h5_path),
+    partial = partial_label(read_run_attrs(h5_path),
                             int(steps[-1]) if steps is not None and len(steps) else None)
 
     def save(fig: Figure, path: Path) -> Path:
@@ -580,13 +581,6 @@ def plot_run(h5_path: Path, out_dir: Path) -> list[Path]:
             written.append(save(size_distribution_figure([first, snap], labels),
                                 out_dir / f"{stem}_size_distribution.png"))
     return written
-
-
-def _run_attrs(h5_path: Path) -> dict:
-    try:
-        return read_attrs(h5_path, "run")
-    except KeyError:
-        return {}
 
 
 def partial_label(run: dict, last_step: int | None) -> str:
