@@ -25,6 +25,7 @@ import numpy as np
 
 from crushsim.measures import strength
 from crushsim.measures import geometry, grading
+from crushsim.measures.grading import material_radii
 from crushsim.study import registry
 from crushsim.output.hdf5 import read_snapshot, read_table
 from crushsim.output.plots import plot_run, save_figure
@@ -52,12 +53,6 @@ def json_safe(value):
 
 
 # --- measures of one run ----------------------------------------------------------------------
-def material_radii(snap: dict) -> np.ndarray:
-    """Radii of the crushable material: the wheel and the asphalt of a pavement are left out."""
-    r = snap["r"]
-    return r[snap["crushable"] == 1] if "crushable" in snap else r
-
-
 def grading_summary(rf: RunFile, cutoff: float) -> dict:
     """Fractal fit of every snapshot; Hardin, B10, Einav from the first to the last."""
     fits = []

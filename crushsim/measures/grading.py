@@ -56,6 +56,13 @@ def _fraction_finer(radii, d, by: str = "mass") -> np.ndarray:
 # -- grading curves --------------------------------------------------------------------------
 
 
+def material_radii(snap: dict) -> np.ndarray:
+    """The radii of a snapshot's crushable material, the disks a grading is made of: a
+    pavement's wheel and asphalt (``crushable`` 0) are left out."""
+    r = snap["r"]
+    return r[snap["crushable"] == 1] if "crushable" in snap else r
+
+
 def size_distribution(radii, by: str = "count") -> tuple[np.ndarray, np.ndarray]:
     """Grading curve ``(d, finer)``: the distinct diameters ``d = 2 r`` [m] ascending and the
     percentage [%] of the disks, by ``"count"`` or by ``"mass"`` (area ``pi r^2``), with

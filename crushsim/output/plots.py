@@ -22,6 +22,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from crushsim.measures import strength
+from crushsim.measures.grading import material_radii, size_distribution
 from crushsim.output import style
 from crushsim.output.hdf5 import (read_attrs, read_history, read_run_attrs, read_snapshot,
                                   snapshot_count)
@@ -302,18 +303,21 @@ def save_figure(fig: Figure, path: Path) -> Path:
 
 @style.styled
 def size_distribution_figure(snaps: list[dict], labels: list[str]) -> Figure:
-    """Grain size distribution by mass (disk area, unit thickness): percent of the mass in
-    disks smaller than d, against the diameter d on a log axis, one curve per snapshot."""
+    """Grain size distribution by mass (disk area, unit thickness) of the crushable material
+    (``grading.material_radii``: a pavement's wheel and asphalt left out): percent of the mass
+    in disks of diameter <= d, against d on a log axis, one curve per snapshot."""
     fig = style.figure(4.5, 3.2)
     ax = fig.add_subplot()
     low, high = np.inf, 0.0
     for k, (snap, label) in enumerate(zip(snaps, labels)):
-        d = np.sort(2.0 * np.asarray(snap["r"]))
-        area = d**2
-        finer = 100.0 * np.cumsum(area) / area.sum()
-        ax.step(d * 1e3, finer, where="post", label=label, linestyle=("-", "--", ":", "-.")[k % 4])
-        if d.size:
-            low, high = min(low, d[0] * 1e3), max(high, d[-1] * 1e3)
+        r = material_radii(snap)
+        if r.size == 0:
+            continue
+        d, finer = size_distribution(r, by="mass")
+        d_mm = np.concatenate(([d[0]], d)) * 1e3  # from 0 % below the smallest size
+        ax.step(d_mm, np.concatenate(([0.0], finer)), where="post", label=label,
+                linestyle=("-", "--", ":", "-.")[k % 4])
+        low, high = min(low, d_mm[0]), max(high, d_mm[-1])
     ax.set_xscale("log")
     if np.isfinite(low) and high > 0:
         ax.set_xlim(low / 1.3, high * 1.3)

@@ -9,7 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from crushsim.analysis.report import material_radii, read_snapshot
+from crushsim.measures.grading import material_radii
+from crushsim.output.hdf5 import read_snapshot
 from crushsim.measures import grading
 
 rows = []

@@ -310,3 +310,20 @@ def test_the_figures_of_a_run_that_stopped_early_say_so(tmp_path, monkeypatch, s
     for name in names:
         marks = [t for t in feet[name] if "partial run" in t or "stopped there" in t]
         assert marks == ([label] if label else [])
+
+
+def test_the_size_distribution_is_the_crushable_materials():
+    # a pavement's wheel (radius 10, "crushable" 0) would hold 96 % of the mass: the curve
+    # is the grains' alone, mass finer than d from the grading's own rule
+    from crushsim.measures import grading
+    from crushsim.output.plots import size_distribution_figure
+
+    snap = three_disk_snapshot()
+    snap["r"] = np.array([1.0, 0.5, 10.0])
+    snap["crushable"] = np.array([1, 1, 0], dtype=np.int8)
+    fig = size_distribution_figure([snap], ["last"])
+    line = fig.axes[0].get_lines()[0]
+    d, finer = grading.size_distribution(np.array([1.0, 0.5]), by="mass")
+    np.testing.assert_allclose(line.get_xdata(), np.concatenate(([d[0]], d)) * 1e3)
+    np.testing.assert_allclose(line.get_ydata(), [0.0, 20.0, 100.0])  # 0.25 of 1.25 is 20 %
+    assert max(line.get_xdata()) == 2000.0  # mm: the largest grain, not the wheel
