@@ -11,8 +11,9 @@ Each trial costs one call on the losing count. Beside a competing process two th
 0.42 of one thread's speed (bench B5), so a trial of a call one thread does in 0.5 s takes
 1.19 s: one every 15 s would cost 4 % for as long as the competitor stays. Each trial that
 loses therefore doubles the wait before the next one, up to PROBE_MAX_SECONDS (one trial in
-two minutes: 0.6 %); a trial that wins brings the wait back to PROBE_SECONDS. On an idle machine the trials of one thread lose in the
-same way, and a competitor that arrives later is noticed within PROBE_MAX_SECONDS.
+two minutes: 0.6 %); a trial that wins brings the wait back to PROBE_SECONDS. On an idle
+machine the trials of one thread lose in the same way, and a competitor that arrives later is
+noticed within PROBE_MAX_SECONDS.
 """
 
 from __future__ import annotations
