@@ -61,9 +61,15 @@ browser:  ## Chromium from Debian, for the report page's browser test
 RESULTS ?= results/all
 # numba threads per run: -j jobs times THREADS should not exceed the cores
 THREADS ?= 1
-# the longest crushable twins first (measured, docs/studies.md)
-LONGEST := pile ring_shear_150kN footing ring_shear pavement ballast
-STUDIES := $(LONGEST) $(filter-out $(LONGEST),$(basename $(notdir $(wildcard scenarios/*.toml))))
+STUDIES := $(basename $(notdir $(wildcard scenarios/*.toml)))
+# The twins by their measured run time, longest first (docs/studies.md, session 13's batch):
+# make -j starts them in this order as job slots free, so that the short ones fill the end. A
+# twin not named here (a new scenario's) starts after these.
+LONGEST := pile.crushable ring_shear_150kN.crushable ring_shear.crushable footing.crushable \
+	ballast.crushable pile.unbreakable biaxial_1000kPa.crushable pavement.crushable \
+	biaxial_500kPa.crushable footing.unbreakable pavement.unbreakable ballast.unbreakable \
+	simple_shear.crushable oedometer.crushable
+TWINS := $(foreach s,$(STUDIES),$(s).crushable $(s).unbreakable)
 # a scenario that starts from another's sample (its file says so)
 SAMPLE_OF_ring_shear_150kN := ring_shear
 SAMPLE_OF = $(or $(SAMPLE_OF_$(1)),$(1))
@@ -81,14 +87,12 @@ resume_or_run = $(CRUSHSIM) run $(1) --quiet --resume; s=$$?; \
 # free, but reaches a target whose prerequisite was still running only on its next pass over
 # the goals: in one pass, a long twin would wait for every other study's sample to be started.
 # With the samples recorded, every twin is ready and they start longest first.
-DONE = $(foreach s,$(2),$(RESULTS)/.done/$(s).$(1))
 .PHONY: samples twins
 all: | $(STAMP)
 	+@$(MAKE) --no-print-directory samples
 	+@$(MAKE) --no-print-directory twins
-samples: $(foreach s,footing pile $(STUDIES),$(RESULTS)/$(call SAMPLE_OF,$(s))_sample.h5)
-twins: $(call DONE,crushable,$(LONGEST)) $(call DONE,unbreakable,$(LONGEST)) \
-	$(foreach s,$(filter-out $(LONGEST),$(STUDIES)),$(call DONE,crushable,$(s)) $(call DONE,unbreakable,$(s)))
+samples: $(foreach s,footing pile pavement ballast $(STUDIES),$(RESULTS)/$(call SAMPLE_OF,$(s))_sample.h5)
+twins: $(addprefix $(RESULTS)/.done/,$(LONGEST) $(filter-out $(LONGEST),$(TWINS)))
 
 $(RESULTS)/%_sample.h5: scenarios/%.toml | $(STAMP)
 	$(CRUSHSIM) sample $< --output $@ --overwrite --quiet

@@ -140,9 +140,11 @@ def new_scratch(count, n, p):
             np.empty((count, TILE), np.int64), row_of)
 
 
-@jit
+@jit_inline
 def _at(field, t):
-    """Index of entry t of a tile field (unsigned: no wrap-around test for numba to add)."""
+    """Index of entry t of a tile field (unsigned: no wrap-around test for numba to add).
+    Inlined: called with each field as a constant, a compiled function would be compiled once
+    a field."""
     return _U(field) * _U(TILE) + t
 
 

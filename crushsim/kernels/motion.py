@@ -26,9 +26,11 @@ def new_motion_tiles(count):
     return np.empty((count, N_U * DTILE))
 
 
-@jit
+@jit_inline
 def _at(field, t):
-    """Index of entry t of a tile field (unsigned: no wrap-around test for numba to add)."""
+    """Index of entry t of a tile field (unsigned: no wrap-around test for numba to add).
+    Inlined: called with each field as a constant, a compiled function would be compiled once
+    a field."""
     return _U(field) * _U(DTILE) + t
 
 

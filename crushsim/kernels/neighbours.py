@@ -74,11 +74,26 @@ min_image_of = numba.vectorize(["float64(float64, float64)"], cache=True)(
 
 
 @jit
+def _percentile(ordered, q):
+    """The ``q`` th percentile of sorted values, interpolated linearly between the closest
+    ranks as ``np.percentile`` does (its numba form takes seconds to compile)."""
+    n = ordered.shape[0]
+    if n == 1:
+        return ordered[0]
+    rank = 1.0 + (n - 1) * (q / 100.0)  # from 1, as numba's np.percentile counts (0 < q < 100)
+    f = math.floor(rank)
+    m = rank - f
+    k = int(f)
+    return ordered[k - 1] * (1.0 - m) + ordered[k] * m
+
+
+@jit
 def _bulk(x, lo, hi, cell):
     """The span of the bulk of coordinates ``x`` within [lo, hi]: the 1st to the 99th
     percentile, widened by half that range and a cell on either side."""
-    q_lo = np.percentile(x, 1.0)
-    q_hi = np.percentile(x, 99.0)
+    ordered = np.sort(x)
+    q_lo = _percentile(ordered, 1.0)
+    q_hi = _percentile(ordered, 99.0)
     pad = 0.5 * (q_hi - q_lo) + cell
     return max(lo, q_lo - pad), min(hi, q_hi + pad)
 
@@ -206,7 +221,7 @@ def build_pairs(n, pos, radius, skin, rowptr, col, period, chunks, threaded):
     capacity = col.shape[0]
     counts = np.empty(n, np.int64)
     if chunks == 1:
-        total = _search(0, n, pos, radius, skin, period, grid, col, counts)
+        total = _search(np.int64(0), n, pos, radius, skin, period, grid, col, counts)
     else:
         outs = np.empty((chunks, capacity), np.int64)
         found = np.zeros(chunks, np.int64)

@@ -71,11 +71,11 @@ def _clear(lo, hi, d):
 
 @jit
 def serial_contact_forces(n, d, p, energy, sample, params, iparams, last, track, scratch):
-    _clear(0, n, d)
+    _clear(np.int64(0), n, d)
     halo = (d.force, d.torque, d.coord, d.pmax)  # never written: every j < split = n
     tiles, rows, pairs, row_of = scratch
-    return pair_forces(0, n, n, d, p, halo, (tiles[0], rows[0], pairs[0], row_of), energy,
-                       sample, params, iparams, last, track)
+    return pair_forces(np.int64(0), n, n, d, p, halo, (tiles[0], rows[0], pairs[0], row_of),
+                       energy, sample, params, iparams, last, track)
 
 
 @jit
@@ -113,8 +113,8 @@ def parallel_contact_forces(n, chunks, bounds, width, d, p, energy, sample, para
     a named tuple's fields it got a slice assignment wrong."""
     bad = np.full(chunks, -1, np.int64)
     for c in prange(chunks):
-        bad[c] = _chunk_forces(c, bounds, d, p, bufs, scratch, width, params, iparams, last,
-                               track)
+        bad[c] = _chunk_forces(np.int64(c), bounds, d, p, bufs, scratch, width, params,
+                               iparams, last, track)  # the blocked pass's int64: one compile
     _add_halos(chunks, bounds, width, d, bufs, energy, sample)
     return bad.max()
 

@@ -232,7 +232,8 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
                 bad, moved2 = blocked_integrate(n, chunks, d, params, iparams, energy, sample,
                                                 last, bufs[4], bufs[5], utiles)
         else:
-            bad, moved2 = integrate(0, n, d, params, iparams, energy, sample, last, utiles[0])
+            bad, moved2 = integrate(np.int64(0), n, d, params, iparams, energy, sample, last,
+                                    utiles[0])
         if bad >= 0:
             return step, L.UNSTABLE_NAN, bad
         move_walls(n_walls, w.seg, w.body, w.vel, w.disp, dt)

@@ -9,12 +9,27 @@ m^2 (per unit thickness in 2D). Array arguments broadcast against each other wit
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
 
 # -- areas of disks cut by lines and rectangles ---------------------------------------------
+# Scalar laws, lifted over arrays by numba's ufuncs (numpy broadcasting, compiled and cached):
+# a protocol measures its regions at every history row, where numpy's per-call cost on a few
+# hundred disks was a fifth of a small scene's run time.
 
 
-def _segment_area(s, r):
+def _jit(fn):
+    return numba.njit(cache=True, nogil=True)(fn)
+
+
+def _ufunc(n_args: int):
+    return numba.vectorize([f"float64({', '.join(['float64'] * n_args)})"], cache=True)
+
+
+@_jit
+def _segment(s, r):
     """Area of a disk of radius ``r`` lying in ``{x' < s}``, ``s`` measured from the centre.
 
     With ``u = clip(s / r, -1, 1)``::
@@ -23,10 +38,47 @@ def _segment_area(s, r):
 
     so ``A(-r) = 0``, ``A(0) = pi r^2 / 2``, ``A(r) = pi r^2``. A zero radius gives 0.
     """
-    s, r = np.broadcast_arrays(np.asarray(s, dtype=float), np.asarray(r, dtype=float))
-    u = np.divide(s, r, out=np.where(s > 0, 1.0, -1.0), where=r > 0)
-    u = np.clip(u, -1.0, 1.0)
-    return r * r * (u * np.sqrt(1.0 - u * u) + np.arcsin(u) + 0.5 * np.pi)
+    if r <= 0.0:
+        return 0.0
+    u = min(max(s / r, -1.0), 1.0)
+    return r * r * (u * math.sqrt(1.0 - u * u) + math.asin(u) + 0.5 * math.pi)
+
+
+@_jit
+def _quadrant(a, b, r):
+    """Area of a centred disk of radius ``r`` inside the quadrant ``{x < a, y < b}``.
+
+    ``G(a, b) = integral_{-r}^{a'} L(x) dx`` with ``a' = clip(a, -r, r)`` and the chord length
+    below ``y = b`` at abscissa ``x``, ``L(x) = w + clip(b, -w, w)``, ``w = sqrt(r^2 - x^2)``.
+    The clip equals ``b`` where ``|x| < c = sqrt(r^2 - b'^2)`` (``b' = clip(b, -r, r)``) and
+    ``sign(b) w`` elsewhere, which integrates in closed form with ``S(s) = A(s) / 2``
+    (``A`` from :func:`_segment`, ``S(s) = integral_{-r}^{s} w dx``)::
+
+        G = S(a') + sign(b) [S(min(a', -c)) + S(max(a', c)) - S(c)] + b' (clip(a', -c, c) + c)
+    """
+    a = min(max(a, -r), r)
+    b = min(max(b, -r), r)
+    c = math.sqrt(max(r * r - b * b, 0.0))
+    outer = 0.5 * (_segment(min(a, -c), r) + _segment(max(a, c), r) - _segment(c, r))
+    sign = 1.0 if b > 0.0 else (-1.0 if b < 0.0 else 0.0)
+    return 0.5 * _segment(a, r) + sign * outer + b * (min(max(a, -c), c) + c)
+
+
+@_ufunc(3)
+def _below(y_c, r, y_line):
+    return _segment(y_line - y_c, r)
+
+
+@_ufunc(7)
+def _in_rect(x_c, y_c, r, x0, x1, y0, y1):
+    if x_c - r >= x0 and x_c + r <= x1 and y_c - r >= y0 and y_c + r <= y1:
+        return math.pi * r * r  # the whole disk: no corner to cut
+    if x_c + r <= x0 or x_c - r >= x1 or y_c + r <= y0 or y_c - r >= y1:
+        return 0.0
+    ax0, ax1, by0, by1 = x0 - x_c, x1 - x_c, y0 - y_c, y1 - y_c
+    area = (_quadrant(ax1, by1, r) - _quadrant(ax0, by1, r) - _quadrant(ax1, by0, r)
+            + _quadrant(ax0, by0, r))
+    return max(area, 0.0)
 
 
 def disk_area_below(y_c, r, y_line):
@@ -36,7 +88,7 @@ def disk_area_below(y_c, r, y_line):
     ``A = r^2 (u sqrt(1 - u^2) + asin(u) + pi/2)``: 0 for a disk entirely above the line,
     ``pi r^2`` for one entirely below.
     """
-    return _segment_area(np.asarray(y_line, dtype=float) - np.asarray(y_c, dtype=float), r)
+    return _below(y_c, r, y_line)
 
 
 def disk_area_in_band(y_c, r, y0, y1):
@@ -44,51 +96,19 @@ def disk_area_in_band(y_c, r, y0, y1):
     return disk_area_below(y_c, r, y1) - disk_area_below(y_c, r, y0)
 
 
-def _quadrant_area(a, b, r):
-    """Area of a centred disk of radius ``r`` inside the quadrant ``{x < a, y < b}``.
-
-    ``G(a, b) = integral_{-r}^{a'} L(x) dx`` with ``a' = clip(a, -r, r)`` and the chord length
-    below ``y = b`` at abscissa ``x``, ``L(x) = w + clip(b, -w, w)``, ``w = sqrt(r^2 - x^2)``.
-    The clip equals ``b`` where ``|x| < c = sqrt(r^2 - b'^2)`` (``b' = clip(b, -r, r)``) and
-    ``sign(b) w`` elsewhere, which integrates in closed form with ``S(s) = A(s) / 2``
-    (``A`` from :func:`_segment_area`, ``S(s) = integral_{-r}^{s} w dx``)::
-
-        G = S(a') + sign(b) [S(min(a', -c)) + S(max(a', c)) - S(c)] + b' (clip(a', -c, c) + c)
-    """
-    a, b, r = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (a, b, r)))
-    a = np.clip(a, -r, r)
-    b = np.clip(b, -r, r)
-    c = np.sqrt(np.maximum(r * r - b * b, 0.0))
-
-    def half(s):
-        return 0.5 * _segment_area(s, r)
-
-    outer = half(np.minimum(a, -c)) + half(np.maximum(a, c)) - half(c)
-    return half(a) + np.sign(b) * outer + b * (np.clip(a, -c, c) + c)
-
-
 def disk_area_in_rect(x_c, y_c, r, x0, x1, y0, y1):
     """Exact area [m^2] of each disk intersected with the rectangle ``[x0, x1] x [y0, y1]``.
 
-    Inclusion-exclusion of the four corner quadrants (see :func:`_quadrant_area`), in
-    coordinates relative to each disk centre::
+    ``pi r^2`` for a disk wholly inside, 0 for one wholly outside; for a disk the rectangle
+    cuts, inclusion-exclusion of the four corner quadrants (see :func:`_quadrant`), in
+    coordinates relative to its centre::
 
         A = G(x1, y1) - G(x0, y1) - G(x1, y0) + G(x0, y0)
 
     Infinite bounds are allowed (``x0 = -inf, x1 = inf`` gives :func:`disk_area_in_band`).
     The result is clipped at 0 against round-off; it needs ``x0 <= x1`` and ``y0 <= y1``.
     """
-    x_c = np.asarray(x_c, dtype=float)
-    y_c = np.asarray(y_c, dtype=float)
-    ax0, ax1 = np.asarray(x0, dtype=float) - x_c, np.asarray(x1, dtype=float) - x_c
-    by0, by1 = np.asarray(y0, dtype=float) - y_c, np.asarray(y1, dtype=float) - y_c
-    area = (
-        _quadrant_area(ax1, by1, r)
-        - _quadrant_area(ax0, by1, r)
-        - _quadrant_area(ax1, by0, r)
-        + _quadrant_area(ax0, by0, r)
-    )
-    return np.maximum(area, 0.0)
+    return _in_rect(x_c, y_c, r, x0, x1, y0, y1)
 
 
 # -- packing measures ------------------------------------------------------------------------

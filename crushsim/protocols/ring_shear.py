@@ -103,6 +103,19 @@ def build(sc: Scenario) -> tuple:
     return disks, make_walls(bodies, sc.walls.kn, sc.walls.ks, sc.walls.mu)
 
 
+def fractal_dimension(sim: Simulation) -> float:
+    """The fractal dimension of the disks' sizes now (``grading.fractal_fit``), kept while the
+    radii stay the same: they change only where disks break or are added or removed, and the
+    fit sorts every radius at each history row."""
+    d = sim.disks
+    r = d.radius[: d.n]
+    key = (d.n, float(r.sum()))
+    cached = sim.derived.get("fractal_dimension")
+    if cached is None or cached[0] != key:
+        cached = sim.derived["fractal_dimension"] = (key, grading.fractal_fit(r).D)
+    return cached[1]
+
+
 def observe(strip: Strip, sim: Simulation) -> dict[str, float]:
     d, walls = sim.disks, sim.walls
     n = d.n
@@ -111,7 +124,7 @@ def observe(strip: Strip, sim: Simulation) -> dict[str, float]:
     shear = float(-walls.body_force("top")[0])
     y, r = d.pos[:n, 1], d.radius[:n]
     solid = geometry.disk_area_in_band(y, r, 0.0, top_mid).sum()
-    dim = grading.fractal_fit(r).D
+    dim = fractal_dimension(sim)
     return {"stage": float(strip.stage),
             "shear_displacement": float(walls.disp[walls.body_index("top"), 0]),
             "normal_force": normal, "shear_force": shear,

@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 from systems import disks_in_box
 
 from crushsim import books
-from crushsim.kernels.neighbours import brute_force_pairs, build_pairs
+from crushsim.kernels.neighbours import _percentile, brute_force_pairs, build_pairs
 from crushsim.protocols.settle import settle
 
 
@@ -32,6 +32,16 @@ def test_pair_list_equals_brute_force(n, seed, ratio, skin, size, blocks):
     expected = brute_force_pairs(n, pos, radius, skin)
     np.testing.assert_array_equal(pairs, expected)
 
+
+
+@settings(max_examples=60, deadline=None)
+@given(values=st.lists(st.floats(-1e6, 1e6), min_size=1, max_size=300),
+       q=st.sampled_from([1.0, 99.0, 0.5, 50.0, 37.3]))
+@pytest.mark.kernels
+def test_percentile_is_numpys(values, q):
+    """The runaway grid's percentile (``_bulk``) is np.percentile's linear interpolation."""
+    x = np.sort(np.array(values))
+    assert _percentile(x, q) == pytest.approx(np.percentile(x, q), rel=1e-12, abs=1e-9)
 
 
 @settings(max_examples=30, deadline=None)
