@@ -91,11 +91,11 @@ def _echo(quiet: bool):
 
 def _say_if_compiling(report, quiet: bool) -> None:
     """On a cold compile cache the first run compiles every kernel before its first step: say
-    so, on the terminal and in the log, rather than sit silent for half a minute."""
+    so, on the terminal and in the log, rather than sit silent for a minute or more."""
     from crushsim.kernels._jit import cache_is_warm
 
     if not cache_is_warm():
-        line = ("compiling the kernels: about half a minute, once for this version of crushsim "
+        line = ("compiling the kernels: a minute or two, once for this version of crushsim "
                 "(numba keeps them in its cache, NUMBA_CACHE_DIR)")
         report.write(line)
         if not quiet:

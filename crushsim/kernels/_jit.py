@@ -49,7 +49,7 @@ _use_cache_folder()
 
 def cache_is_warm() -> bool:
     """Whether the compiled step loop of these kernel sources is in the cache already: if not,
-    the first run compiles every kernel first (about half a minute with nothing to show)."""
+    the first run compiles every kernel first (a minute or two with nothing to show)."""
     folder = Path(numba.config.CACHE_DIR)
     return folder.is_dir() and any(folder.rglob("step.advance-*.nbi"))
 
