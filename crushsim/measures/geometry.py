@@ -25,6 +25,8 @@ def _jit(fn):
 
 
 def _ufunc(n_args: int):
+    if numba.config.DISABLE_JIT:  # interpreted (coverage): numpy's loop over the plain law
+        return lambda fn: np.vectorize(fn, otypes=[np.float64])
     return numba.vectorize([f"float64({', '.join(['float64'] * n_args)})"], cache=True)
 
 

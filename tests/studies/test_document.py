@@ -37,8 +37,15 @@ def test_make_all_has_both_twins_of_every_scenario_as_separate_targets(tmp_path)
     assert re.findall(r"sample scenarios/(\w+)\.toml", samples)[:2] == ["footing", "pile"]
     runs = re.findall(r"^\S* ?\S*crushsim run scenarios/(\w+)\.toml (--unbreakable )?", twins,
                       re.MULTILINE)
-    assert [name for name, _ in runs[:3]] == ["pile", "ring_shear_150kN", "footing"]
-    assert not any(unbreakable for _, unbreakable in runs[:6])
+    # the twins the Makefile's LONGEST names (by measured run time) start first, in its order
+    longest = re.search(r"^LONGEST := ((?:.*\\\n)*.*)$", (ROOT / "Makefile").read_text(),
+                        re.MULTILINE).group(1).replace("\\\n", " ").split()
+    started = [f"{name}.{'unbreakable' if unbreakable else 'crushable'}"
+               for name, unbreakable in runs]
+    assert longest[:4] == ["pile.crushable", "ring_shear_150kN.crushable", "ring_shear.crushable",
+                           "footing.crushable"]
+    assert started[: len(longest)] == longest
+    assert len(started) == 2 * len(list((ROOT / "scenarios").glob("*.toml")))
 
 
 @pytest.mark.parametrize("status, stamped", [(3, True), (1, False)])

@@ -185,3 +185,25 @@ def test_the_grading_figure_draws_the_percent_finer_as_measured():
     finer = fig.axes[0].get_lines()[0].get_ydata()
     assert finer[0] == 0.0 and finer[-1] == 100.0
     assert finer[1] == pytest.approx(100.0 * 10 * 1.5**2 / (90 * 3**2 + 10 * 1.5**2))
+
+
+def test_the_ring_shears_fractal_dimension_is_kept_until_the_radii_change(monkeypatch):
+    """``ring_shear.fractal_dimension`` fits once for the same radii and again when they change."""
+    from types import SimpleNamespace
+
+    from crushsim.measures import grading
+    from crushsim.protocols import ring_shear
+
+    rng = np.random.default_rng(3)
+    radius = np.concatenate([rng.choice([0.003, 0.0015, 0.001, 0.0005], 400), np.zeros(100)])
+    sim = SimpleNamespace(disks=SimpleNamespace(n=400, radius=radius), derived={})
+    fits = []
+    real = grading.fractal_fit
+    monkeypatch.setattr(ring_shear.grading, "fractal_fit", lambda r: fits.append(1) or real(r))
+    first = ring_shear.fractal_dimension(sim)
+    assert first == real(radius[:400]).D
+    assert ring_shear.fractal_dimension(sim) == first and len(fits) == 1  # the next row
+    sim.disks.radius[400:408] = 0.00025  # a break: eight fragments more
+    sim.disks.n = 408
+    assert ring_shear.fractal_dimension(sim) == real(radius[:408]).D != first
+    assert len(fits) == 2
