@@ -25,9 +25,25 @@ def _jit(fn):
 
 
 def _ufunc(n_args: int):
-    if numba.config.DISABLE_JIT:  # interpreted (coverage): numpy's loop over the plain law
-        return lambda fn: np.vectorize(fn, otypes=[np.float64])
-    return numba.vectorize([f"float64({', '.join(['float64'] * n_args)})"], cache=True)
+    """The scalar law lifted over float64 arrays, built at its first call (a process that
+    measures no region, a field study's, does not load it)."""
+    def lift(fn):
+        built = None
+
+        def ufunc(*args):
+            nonlocal built
+            if built is None:
+                if numba.config.DISABLE_JIT:  # interpreted (coverage): numpy's loop over it
+                    built = np.vectorize(fn, otypes=[np.float64])
+                else:
+                    built = numba.vectorize([f"float64({', '.join(['float64'] * n_args)})"],
+                                            cache=True)(fn)
+            return built(*args)
+
+        ufunc.__doc__ = fn.__doc__
+        return ufunc
+
+    return lift
 
 
 @_jit
