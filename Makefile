@@ -62,7 +62,7 @@ RESULTS ?= results/all
 # numba threads per run: -j jobs times THREADS should not exceed the cores
 THREADS ?= 1
 STUDIES := $(basename $(notdir $(wildcard scenarios/*.toml)))
-# The twins by their measured run time, longest first (docs/studies.md, session 13's batch):
+# The twins by their measured run time, longest first (docs/studies.md, session 12's batch):
 # make -j starts them in this order as job slots free, so that the short ones fill the end. A
 # twin not named here (a new scenario's) starts after these.
 LONGEST := pile.crushable ring_shear_150kN.crushable ring_shear.crushable footing.crushable \
@@ -91,7 +91,8 @@ resume_or_run = $(CRUSHSIM) run $(1) --quiet --resume; s=$$?; \
 all: | $(STAMP)
 	+@$(MAKE) --no-print-directory samples
 	+@$(MAKE) --no-print-directory twins
-samples: $(foreach s,footing pile pavement ballast $(STUDIES),$(RESULTS)/$(call SAMPLE_OF,$(s))_sample.h5)
+samples: $(foreach s,footing pile pavement ballast $(STUDIES),\
+	$(RESULTS)/$(call SAMPLE_OF,$(s))_sample.h5)
 twins: $(addprefix $(RESULTS)/.done/,$(LONGEST) $(filter-out $(LONGEST),$(TWINS)))
 
 $(RESULTS)/%_sample.h5: scenarios/%.toml | $(STAMP)

@@ -10,11 +10,12 @@ in the cache. The cache therefore lives in a folder named by a hash of every ker
 file: under ``NUMBA_CACHE_DIR`` when set (the Makefile sets ``.numba_cache``), else under
 ``~/.cache/crushsim``. An edit to any kernel starts a fresh folder.
 
-Compiling costs time on a fresh cache (about 90 s for the step loop on one core), so two habits
-keep it to one compile a function: a constant passed to a compiled function is written
-``np.int64(0)``, not ``0``, for numba compiles a literal argument as a version of its own (the
-literal 0 once, any other value again); and a short function called with constants, such as a
-tile's field, is ``jit_inline``, so that it is not compiled once a constant.
+Compiling costs time on a fresh cache (74 to 85 s for the step loop on one core of the 2-core
+AMD EPYC of docs/performance.md, session 13), so two habits keep it to one compile a function:
+a constant passed to a compiled function is written ``np.int64(0)``, not ``0``, for numba
+compiles a literal argument as a version of its own (the literal 0 once, any other value
+again); and a short function called with constants, such as a tile's field, is
+``jit_inline``, so that it is not compiled once a constant.
 """
 
 import hashlib

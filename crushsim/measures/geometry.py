@@ -14,14 +14,12 @@ import math
 import numba
 import numpy as np
 
+from crushsim.kernels._jit import jit
+
 # -- areas of disks cut by lines and rectangles ---------------------------------------------
 # Scalar laws, lifted over arrays by numba's ufuncs (numpy broadcasting, compiled and cached):
 # a protocol measures its regions at every history row, where numpy's per-call cost on a few
 # hundred disks was a fifth of a small scene's run time.
-
-
-def _jit(fn):
-    return numba.njit(cache=True, nogil=True)(fn)
 
 
 def _ufunc(n_args: int):
@@ -46,7 +44,7 @@ def _ufunc(n_args: int):
     return lift
 
 
-@_jit
+@jit
 def _segment(s, r):
     """Area of a disk of radius ``r`` lying in ``{x' < s}``, ``s`` measured from the centre.
 
@@ -62,7 +60,7 @@ def _segment(s, r):
     return r * r * (u * math.sqrt(1.0 - u * u) + math.asin(u) + 0.5 * math.pi)
 
 
-@_jit
+@jit
 def _quadrant(a, b, r):
     """Area of a centred disk of radius ``r`` inside the quadrant ``{x < a, y < b}``.
 
