@@ -14,12 +14,15 @@ import math
 import numba
 import numpy as np
 
-from crushsim.kernels._jit import jit
-
 # -- areas of disks cut by lines and rectangles ---------------------------------------------
 # Scalar laws, lifted over arrays by numba's ufuncs (numpy broadcasting, compiled and cached):
 # a protocol measures its regions at every history row, where numpy's per-call cost on a few
 # hundred disks was a fifth of a small scene's run time.
+
+
+def _jit(fn):
+    """numba's njit, cached: the measures layer does not import the kernels' decorator."""
+    return numba.njit(cache=True, nogil=True)(fn)
 
 
 def _ufunc(n_args: int):
@@ -44,7 +47,7 @@ def _ufunc(n_args: int):
     return lift
 
 
-@jit
+@_jit
 def _segment(s, r):
     """Area of a disk of radius ``r`` lying in ``{x' < s}``, ``s`` measured from the centre.
 
@@ -60,7 +63,7 @@ def _segment(s, r):
     return r * r * (u * math.sqrt(1.0 - u * u) + math.asin(u) + 0.5 * math.pi)
 
 
-@jit
+@_jit
 def _quadrant(a, b, r):
     """Area of a centred disk of radius ``r`` inside the quadrant ``{x < a, y < b}``.
 
