@@ -108,10 +108,7 @@ def run_scenario(sc: Scenario, path: Path, overwrite: bool = False, plots: bool 
     else:
         attrs = {**twin_attrs(sc, sample, path), **(attrs or {})}
         disks, walls, contacts, saved = read_sample(sample)
-        start_state = dict(contacts=contacts, step=int(saved["step"]), t=float(saved["t"]),
-                      dt0=float(saved["dt0"]), energy=saved["energy"], e0=float(saved["e0"]),
-                      d_edits=float(saved["d_edits"]), notes=saved["notes"],
-                      dt_crit0=saved["dt_crit0"])
+        start_state = sample_state(contacts, saved)
         stages, n_prep = protocol.load(sc), 0
         sim = Simulation(sc, disks, walls, **start_state)
     check_timestep(sim)
@@ -263,6 +260,15 @@ def read_sample(sample: Path):
     except (OSError, KeyError, ValueError, TypeError) as exc:
         raise SampleRefused(f"--sample {sample}: cannot read the recorded state ({exc}); record "
                             "it again with `crushsim sample <scenario>`") from None
+
+
+def sample_state(contacts, saved: dict) -> dict:
+    """What ``Simulation`` takes besides the disks and walls to go on from a recorded sample
+    (``read_sample``'s contacts and saved figures)."""
+    return dict(contacts=contacts, step=int(saved["step"]), t=float(saved["t"]),
+                dt0=float(saved["dt0"]), energy=saved["energy"], e0=float(saved["e0"]),
+                d_edits=float(saved["d_edits"]), notes=saved["notes"],
+                dt_crit0=saved["dt_crit0"])
 
 
 def _no_checkpoint(path: Path, sc: Scenario) -> str:

@@ -24,10 +24,7 @@ def simulation(name: str, samples: Path) -> Simulation:
     sc = load(ROOT / "scenarios" / f"{name}.toml")
     sample = samples / f"{SAMPLE_OF.get(name, name)}_sample.h5"
     disks, walls, contacts, saved = runner.read_sample(sample)
-    sim = Simulation(sc, disks, walls, contacts=contacts, step=int(saved["step"]),
-                     t=float(saved["t"]), dt0=float(saved["dt0"]), energy=saved["energy"],
-                     e0=float(saved["e0"]), d_edits=float(saved["d_edits"]),
-                     notes=saved["notes"], dt_crit0=saved["dt_crit0"])
+    sim = Simulation(sc, disks, walls, **runner.sample_state(contacts, saved))
     first = registry()[sc.run.protocol].load(sc)[0]
     sim.observe = first.observe
     first.begin(sim)
