@@ -23,6 +23,7 @@ import numpy as np
 
 from crushsim import __version__
 from crushsim.errors import InputError
+from crushsim.kernels import layout as L
 from crushsim.output.checkpoints import read_meta, read_state, write_state
 from crushsim.stages import saved, set_saved
 from crushsim.state import Contacts, Disks, Walls
@@ -167,6 +168,8 @@ def restore(sim, state: dict) -> None:
         for name, value in values.items():
             setattr(obj, name, value)
     for name, value in state["arrays"].items():
+        if name == "iparams" and len(value) < L.N_IPARAMS:  # an older crushsim's checkpoint:
+            value = np.concatenate([value, np.zeros(L.N_IPARAMS - len(value), np.int64)])  # off
         setattr(sim, name, value)
     sc = dict(state["scalars"])
     e0 = float(sc.pop("e0"))

@@ -28,7 +28,7 @@ from crushsim.scenario import Scenario
 from crushsim.stages import Stage
 from crushsim.state import (Contacts, Disks, Walls, grow_pairs, grow_wall_pairs, make_contacts,
                             permute_disks)
-from crushsim.threads import ThreadChoice
+from crushsim.threads import ThreadChoice, Trial
 from crushsim.stops import Interrupted, StepLimit, _stop_requests
 from crushsim.timestep import critical_timestep
 
@@ -47,6 +47,12 @@ class Every:
 
     def due(self, step: int) -> bool:
         return step % self.interval == 0
+
+
+def _trial(iparams, work: int) -> Trial:
+    """The windows of a kernel call's trial of the other thread count (kernels.step)."""
+    other, base = iparams[L.TRIAL_NS_OTHER], iparams[L.TRIAL_NS_BASE]
+    return Trial(other * 1e-9 if other >= 0 else None, base * 1e-9 if base >= 0 else None, work)
 
 
 class Simulation(Editing):
@@ -187,8 +193,13 @@ class Simulation(Editing):
         while remaining > 0:
             if self.driven_id is not None:  # its row changes as disks are sorted or break
                 self.iparams[L.DRIVEN] = int(np.flatnonzero(d.ids[: d.n] == self.driven_id)[0])
-            numba.set_num_threads(self.threads.current)
-            self.iparams[L.THREADED] = int(self.threads.current > 1)
+            choice = self.threads
+            # the parallel passes on ``wanted`` threads; on one, the blocked passes run instead
+            numba.set_num_threads(choice.wanted)
+            self.iparams[L.THREADED] = int(choice.current > 1)
+            trial = choice.trial_steps(d.n, remaining)
+            self.iparams[L.TRIAL_STEPS] = trial
+            self.iparams[L.CLOCK] = time.CLOCK_MONOTONIC
             self.iparams[L.STEP0] = self.step
             if not self._warm:  # a call of no steps compiles (or loads) it, timed apart
                 t0 = time.perf_counter()
@@ -201,7 +212,8 @@ class Simulation(Editing):
                                        self.iparams, self.energy, self.sample)
             seconds = time.perf_counter() - t0
             self.kernel_seconds += seconds
-            self.threads.measured(seconds, done * d.n)
+            choice.measured(seconds, done * d.n, choice.wanted if self.iparams[L.THREADED] else 1,
+                            _trial(self.iparams, trial * d.n) if trial else None)
             self.particle_steps += done * d.n
             self.step += done
             self.t += done * self.dt

@@ -2,26 +2,44 @@
 
 The parallel passes are split into a fixed number of blocks (parameters.PARALLEL_BLOCKS), so the
 thread count changes the speed of a run, never its results. ``ThreadChoice`` keeps the count
-fixed where the scenario names one; with ``[numerics] threads = 0`` it measures the throughput
-of every kernel call (seconds per particle-step) and runs the next on the count that has been
-faster, trying the other again after PROBE_SECONDS of kernel time: a second thread that does
-not pay (another process holds a core) is dropped, and taken back once it pays again.
+fixed where the scenario names one. With ``[numerics] threads = 0`` the choice is measured, by
+trials within a kernel call: the call runs TRIAL_WORK particle-steps on the other count (one
+thread, or all of them), as many on the count it began on, each window timed by the compiled
+loop itself, and goes on with the faster (``kernels.step.advance``). A second thread that does
+not pay (another process holds a core) is dropped within the first call, and taken back once a
+later trial finds that it pays again.
 
-Each trial costs one call on the losing count. Beside a competing process two threads run at
-0.42 of one thread's speed (bench B5), so a trial of a call one thread does in 0.5 s takes
-1.19 s: one every 15 s would cost 4 % for as long as the competitor stays. Each trial that
-loses therefore doubles the wait before the next one, up to PROBE_MAX_SECONDS (one trial in
-two minutes: 0.6 %); a trial that wins brings the wait back to PROBE_SECONDS. On an idle
-machine the trials of one thread lose in the same way, and a competitor that arrives later is
-noticed within PROBE_MAX_SECONDS.
+A trial costs one window on the losing count. Beside a competing process two threads run at
+0.44 of one thread's speed (bench B5), so a window of two threads costs about 1.3 windows of
+one; on the 15,000 disks of B1 a window is 34 steps, about 30 ms. Trials come after
+PROBE_SECONDS of kernel time, each one that loses doubling the wait before the next, up to
+PROBE_MAX_SECONDS; one that wins brings the wait back to PROBE_SECONDS. A call that runs
+SLOWDOWN times slower per particle-step than its count did in the last trial (a competitor has
+come) has the next call hold a trial at once.
 """
 
 from __future__ import annotations
 
-PROBE_SECONDS = 15.0  # kernel time between trials of the count not in use
+import math
+from dataclasses import dataclass
+
+TRIAL_WORK = 500_000  # particle-steps in each window of a trial
+MIN_TRIAL_STEPS = 4  # the shortest window, steps
+PROBE_SECONDS = 15.0  # kernel time between trials
 PROBE_MAX_SECONDS = 120.0  # the longest wait, after trials that lost in a row
-MIN_WORK = 1_000_000  # particle-steps: shorter calls are not measured (start-up dominates)
-AGE = 0.5  # weight of the newest measurement in the running mean of a count
+SLOWDOWN = 1.3  # a call this much slower than its count's trial brings the next trial forward
+MIN_WORK = 1_000_000  # particle-steps: shorter calls are not compared (start-up dominates)
+
+
+@dataclass
+class Trial:
+    """What a kernel call's trial measured: seconds of the window on the other count and of the
+    window on the count the call began on, ``work`` particle-steps each (None: the call ended
+    before both windows were over)."""
+
+    other_seconds: float | None
+    base_seconds: float | None
+    work: int
 
 
 class ThreadChoice:
@@ -33,30 +51,57 @@ class ThreadChoice:
         self.auto = adaptive
         self.adaptive = adaptive and self.wanted > 1
         self.current = self.wanted
-        self.rate: dict[int, float] = {}  # seconds per particle-step, a running mean per count
-        self.since_probe = 0.0
+        self.rate: dict[int, float] = {}  # seconds per particle-step of each count's last trial
+        self.since_probe = 0.0  # kernel time since the last trial
         self.wait = PROBE_SECONDS  # kernel time from one trial to the next
-        self.probing = False
+        self.due = self.adaptive  # the next call long enough holds a trial
+        self.trials = 0
         self.switches = 0
 
-    def measured(self, seconds: float, particle_steps: int) -> None:
-        """A kernel call on ``current`` threads took ``seconds`` for ``particle_steps``."""
-        if not self.adaptive or particle_steps < MIN_WORK:
+    @property
+    def other(self) -> int:
+        """The count a trial tries: one thread from ``wanted``, ``wanted`` from one."""
+        return 1 if self.current != 1 else self.wanted
+
+    def trial_steps(self, disks: int, steps: int) -> int:
+        """Steps of each window of a trial in a call of up to ``steps`` steps of ``disks``
+        disks: 0 where none is due or the call is too short for one (a step first, then the
+        two windows)."""
+        if not self.due:
+            return 0
+        window = max(math.ceil(TRIAL_WORK / max(disks, 1)), MIN_TRIAL_STEPS)
+        return window if 1 + 2 * window <= steps else 0
+
+    def measured(self, seconds: float, particle_steps: int, ended_on: int,
+                 trial: Trial | None = None) -> None:
+        """A kernel call that began on ``current`` threads took ``seconds`` for
+        ``particle_steps`` and ended on ``ended_on`` threads; ``trial`` if it held one."""
+        if not self.adaptive:
             return
-        k = self.current
-        r = seconds / particle_steps
-        # a trial replaces what the count measured before: that is out of date
-        fresh = k not in self.rate or self.probing
-        self.rate[k] = r if fresh else AGE * r + (1.0 - AGE) * self.rate[k]
+        began = self.current
+        if trial is not None:
+            ended_on = self._trial(began, ended_on, trial)
+        elif (particle_steps >= MIN_WORK and began in self.rate
+              and seconds / particle_steps > SLOWDOWN * self.rate[began]):
+            self.due = True  # slower than its trial measured: try the other count again
         self.since_probe += seconds
-        other = 1 if k != 1 else self.wanted
-        if not self.probing and (other not in self.rate or self.since_probe >= self.wait):
-            choice, self.probing, self.since_probe = other, True, 0.0
-        else:
-            choice = min(self.rate, key=self.rate.get)
-            if self.probing:  # the trial just measured: wait longer after each one that lost
-                lost = choice != k
-                self.wait = min(2.0 * self.wait, PROBE_MAX_SECONDS) if lost else PROBE_SECONDS
-            self.probing = False
-        self.switches += choice != k
-        self.current = choice
+        if self.since_probe >= self.wait:
+            self.due = True
+        self.switches += ended_on != began
+        self.current = ended_on
+
+    def _trial(self, began: int, ended_on: int, trial: Trial) -> int:
+        """Take in a trial's windows; returns the count to go on with (the one the call
+        began on where the trial was cut short)."""
+        self.trials += 1
+        self.due = False
+        self.since_probe = 0.0
+        complete = trial.other_seconds is not None and trial.base_seconds is not None
+        if complete:
+            other = 1 if began != 1 else self.wanted
+            self.rate[other] = trial.other_seconds / trial.work
+            self.rate[began] = trial.base_seconds / trial.work
+        # one that lost, or that the call cut short (a break, a full list): wait longer
+        won = complete and ended_on != began
+        self.wait = PROBE_SECONDS if won else min(2.0 * self.wait, PROBE_MAX_SECONDS)
+        return ended_on if complete else began

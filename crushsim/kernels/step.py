@@ -17,7 +17,8 @@ and a halo buffer for partners beyond it (``parallel_contact_forces``), so there
 no shared force array; walls, rebuilds and breakage checks stay serial. The blocks run on as
 many of numba's threads as are set (``numba.set_num_threads``; ``iparams[THREADED] = 0``: on
 the calling thread, ``blocked_*``): the sums are grouped by block, never by thread, so the
-results are the same bit for bit on any number of threads.
+results are the same bit for bit on any number of threads. A call can therefore try the other
+setting for a few steps and go on with the faster (``iparams[TRIAL_STEPS]``, ``_trial_turn``).
 
 Energy integrals are kept as the step goes (layout.W_*, layout.D_*); the sample at the last step
 of a call gives kinetic and strain energy at integer time so that their sum with the integrals is
@@ -31,6 +32,7 @@ import numpy as np
 
 from crushsim.kernels import layout as L
 from crushsim.kernels._jit import jit
+from crushsim.kernels.clock import monotonic_ns
 from crushsim.kernels.disks import counted_contacts, tensile_stress
 from crushsim.kernels.forces import (largest_force_directions, new_scratch, pair_rows,
                                      wall_forces)
@@ -141,6 +143,26 @@ def breakage_check(n, radius, coord, wcoord, pmax, strength, born, util, step, i
 
 
 @jit
+def _trial_turn(step, trial, mark, iparams):
+    """A trial of the other thread setting: the ``trial`` steps from step 1 run on the other
+    setting (``iparams[THREADED]``, whose blocks give the same results), the next ``trial`` on
+    the one the call began on, each window timed (``iparams[TRIAL_NS_*]``), and the call goes
+    on with the faster. Step 0 runs before the windows, for it pays the call's first touch of
+    its buffers. Called at the windows' bounds; returns the clock's reading there, ns."""
+    now = monotonic_ns(iparams[L.CLOCK])
+    if step == 1:
+        iparams[L.THREADED] = 1 - iparams[L.THREADED]
+    elif step == 1 + trial:
+        iparams[L.TRIAL_NS_OTHER] = now - mark
+        iparams[L.THREADED] = 1 - iparams[L.THREADED]
+    else:
+        iparams[L.TRIAL_NS_BASE] = now - mark
+        if iparams[L.TRIAL_NS_OTHER] < iparams[L.TRIAL_NS_BASE]:
+            iparams[L.THREADED] = 1 - iparams[L.THREADED]
+    return now
+
+
+@jit
 def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
     """Advance up to ``n_steps`` steps of the ``n`` live disks of ``d`` (DiskArrays) among the
     walls ``w`` (WallArrays) with the pair lists ``p`` (PairArrays). Returns (steps_done, code,
@@ -157,7 +179,12 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
     skin = params[L.SKIN]
     n_walls = w.seg.shape[0]
     chunks = iparams[L.BLOCKS]
-    threaded = iparams[L.THREADED] == 1  # else the same blocks on this thread alone
+    # a trial of the other thread setting (_trial_turn) where the call is long enough for it
+    trial = iparams[L.TRIAL_STEPS]
+    trial = trial if chunks > 1 and 1 + 2 * trial <= n_steps else 0
+    iparams[L.TRIAL_NS_OTHER] = -1
+    iparams[L.TRIAL_NS_BASE] = -1
+    mark = 0
     size = n if chunks > 1 else 1  # the per-thread buffers, allocated once a call
     bufs = (np.zeros((chunks, size, 2)), np.zeros((chunks, size)),
             np.zeros((chunks, size), np.int64), np.zeros((chunks, size)),
@@ -169,6 +196,9 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
     kbody = np.zeros(w.vel.shape[0])  # the walls' contact stiffness per body, each step
     moved2 = _largest_move2(0, n, d.pos, d.pos_ref)  # then kept up to date by the update
     for step in range(n_steps):
+        if trial > 0 and (step == 1 or step == 1 + trial or step == 1 + 2 * trial):
+            mark = _trial_turn(step, trial, mark, iparams)
+        threaded = iparams[L.THREADED] == 1  # else the same blocks on this thread alone
         last = step == n_steps - 1
         now = iparams[L.STEP0] + step
         check = iparams[L.BREAK_ON] == 1 and now % iparams[L.CHECK_EVERY] == 0

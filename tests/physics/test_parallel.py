@@ -11,6 +11,7 @@ from systems import disks_in_box
 from crushsim.engine import Simulation
 from crushsim.kernels import layout as L
 from crushsim.output.states import load_state, save_state
+from crushsim import threads as choice_module
 from crushsim.threads import ThreadChoice
 
 R = 0.003
@@ -56,6 +57,29 @@ def test_blocked_passes_give_the_same_results_on_one_and_two_threads_bit_for_bit
         assert np.array_equal(getattr(one.disks, name), getattr(two.disks, name)), name
     assert np.array_equal(one.walls.force, two.walls.force)
     assert np.array_equal(one.energy, two.energy)
+
+
+@pytest.mark.kernels
+def test_trials_that_switch_threads_within_a_call_give_the_same_results_bit_for_bit(settled,
+                                                                                   monkeypatch):
+    """The automatic choice's trials (crushsim.threads) run a call's first steps on the other
+    setting and the rest on the faster: a trial in every call, switching between the blocked
+    passes on this thread and the parallel ones on two, changes nothing."""
+    monkeypatch.setattr(choice_module, "TRIAL_WORK", 300)  # windows of 5 steps of the 60 disks
+    monkeypatch.setattr(choice_module, "PROBE_SECONDS", 0.0)  # and a trial in every call
+    monkeypatch.setattr(choice_module, "PROBE_MAX_SECONDS", 0.0)
+    one, auto = resume(settled, 1, blocks=4), resume(settled, 2, blocks=4)
+    auto.threads = ThreadChoice(2, adaptive=True)
+    for _ in range(10):
+        one.run(50)
+        auto.run(50)
+        windows = auto.iparams[L.TRIAL_NS_OTHER], auto.iparams[L.TRIAL_NS_BASE]
+        assert min(windows) > 0  # both windows ran, and were timed
+    assert auto.threads.trials >= 10 and set(auto.threads.rate) == {1, 2}
+    for name in ("pos", "vel", "spin", "force", "torque", "pmax"):
+        assert np.array_equal(getattr(one.disks, name), getattr(auto.disks, name)), name
+    assert np.array_equal(one.walls.force, auto.walls.force)
+    assert np.array_equal(one.energy, auto.energy)
 
 
 @pytest.mark.kernels

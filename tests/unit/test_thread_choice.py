@@ -1,64 +1,90 @@
-"""The thread choice of each kernel call (crushsim.threads), on made-up timings."""
+"""The thread choice of each kernel call (crushsim.threads), on made-up timings: ``call`` plays
+the step loop's part, a trial's two windows and the faster count for the rest of the call."""
 
-from crushsim.threads import MIN_WORK, PROBE_MAX_SECONDS, PROBE_SECONDS, ThreadChoice
+from crushsim.threads import (PROBE_MAX_SECONDS, PROBE_SECONDS, SLOWDOWN, TRIAL_WORK,
+                              ThreadChoice, Trial)
 
-WORK = 10 * MIN_WORK
-
-
-def calls(choice: ThreadChoice, seconds_per_call: dict, n: int) -> list[int]:
-    """The counts ``n`` calls ran on, each taking ``seconds_per_call[count]``."""
-    used = []
-    for _ in range(n):
-        used.append(choice.current)
-        choice.measured(seconds_per_call[choice.current], WORK)
-    return used
+DISKS = 15_000
+STEPS = 500
+BUSY = {2: 3e-7, 1: 1e-7}  # seconds a particle-step: another process holds a core
+IDLE = {2: 0.55e-7, 1: 1e-7}
 
 
-def test_a_second_thread_that_does_not_pay_is_dropped_and_tried_again_later():
+def call(choice: ThreadChoice, cost: dict, steps: int = STEPS) -> tuple[int, int, float]:
+    """One kernel call of ``steps`` steps at ``cost[k]`` seconds a particle-step on k threads,
+    as ``kernels.step.advance`` runs it: (the count it began on, the one it ended on, its
+    seconds)."""
+    began = choice.current
+    window = choice.trial_steps(DISKS, steps)
+    trial, ended = None, began
+    seconds = cost[began] * steps * DISKS
+    if window:
+        t_other = cost[choice.other] * window * DISKS
+        t_base = cost[began] * window * DISKS
+        ended = choice.other if t_other < t_base else began
+        trial = Trial(t_other, t_base, window * DISKS)
+        seconds = t_other + t_base + cost[ended] * (steps - 2 * window) * DISKS
+    choice.measured(seconds, steps * DISKS, ended, trial)
+    return began, ended, seconds
+
+
+def test_the_first_call_tries_one_thread_and_drops_a_second_that_does_not_pay():
     choice = ThreadChoice(2, adaptive=True)
-    busy = {2: 3.0, 1: 1.0}  # another process holds a core: two threads are slower
-    used = calls(choice, busy, 6)
-    assert used[:2] == [2, 1]  # starts on two, tries one at once
-    assert used[2:] == [1, 1, 1, 1]
-    probes = calls(choice, busy, int(PROBE_SECONDS / 1.0) + 2)
-    assert 2 in probes and probes.count(2) == 1  # one trial of two, then back to one
-    idle = {2: 0.55, 1: 1.0}  # the other process ended
-    later = calls(choice, idle, 3 * int(PROBE_SECONDS) + 4)
-    assert later[-1] == 2 and later[-3:] == [2, 2, 2]
-
-
-def test_short_calls_are_not_measured_and_a_named_count_is_kept():
-    choice = ThreadChoice(2, adaptive=True)
-    choice.measured(1.0, MIN_WORK - 1)
-    assert choice.current == 2 and not choice.rate
-    pinned = ThreadChoice(2, adaptive=False)
-    assert calls(pinned, {2: 5.0, 1: 1.0}, 5) == [2] * 5
-    single = ThreadChoice(1, adaptive=True)
-    assert calls(single, {1: 1.0}, 3) == [1, 1, 1]
+    assert choice.trial_steps(DISKS, STEPS) == -(-TRIAL_WORK // DISKS)  # 34 steps a window
+    assert call(choice, BUSY)[:2] == (2, 1)  # within the first call
+    assert choice.rate == {1: BUSY[1], 2: BUSY[2]} and choice.current == 1
+    # no trial until PROBE_SECONDS of kernel time have passed; then one of two threads, lost
+    ended = [call(choice, BUSY)[1] for _ in range(int(PROBE_SECONDS / 0.75) + 2)]
+    assert ended == [1] * len(ended) and choice.trials == 2 and choice.wait == 2 * PROBE_SECONDS
 
 
 def test_trials_that_keep_losing_come_ever_more_rarely_and_a_winning_one_resets_the_wait():
     choice = ThreadChoice(2, adaptive=True)
-    busy = {2: 2.0, 1: 1.0}
     clock, trials = 0.0, []
-    for _ in range(600):
-        if choice.current == 2:
+    for _ in range(1500):
+        if choice.trial_steps(DISKS, STEPS):
             trials.append(clock)
-        clock += busy[choice.current]
-        choice.measured(busy[choice.current], WORK)
-    # the first call (2 s) and the first trial of one thread, 15 s of one thread; then each
-    # trial of two that loses doubles the wait (counted from the trial's start): 30, 60, 120 s
+        clock += call(choice, BUSY)[2]
     gaps = [b - a for a, b in zip(trials, trials[1:])]
-    assert gaps[:6] == [2.0 + PROBE_SECONDS, 2 * PROBE_SECONDS, 4 * PROBE_SECONDS,
-                        PROBE_MAX_SECONDS, PROBE_MAX_SECONDS, PROBE_MAX_SECONDS]
-    assert choice.wait == PROBE_MAX_SECONDS
-    # the competitor leaves: the next trial wins, and the wait is back to its start
-    idle = {2: 0.55, 1: 1.0}
-    for _ in range(int(PROBE_MAX_SECONDS) + 1):
-        choice.measured(idle[choice.current], WORK)
-        if choice.current == 2 and not choice.probing:
+    # kernel time from a trial's call to the next trial: 15, 30, 60, 120 s, 120 s ..., each
+    # to within a call (0.75 s, and the trial's window of two threads, 0.1 s)
+    waits = [PROBE_SECONDS, 2 * PROBE_SECONDS, 4 * PROBE_SECONDS] + [PROBE_MAX_SECONDS] * 5
+    assert len(gaps) >= len(waits) and choice.current == 1
+    assert all(w <= g < w + 0.86 for g, w in zip(gaps, waits)), gaps
+    for _ in range(int(PROBE_MAX_SECONDS / 0.75) + 1):  # the competitor leaves
+        if call(choice, IDLE)[1] == 2:
             break
-    assert choice.current == 2 and choice.wait == PROBE_SECONDS  # kept after a winning trial
-    # and on two threads the trials of one thread, which lose, back off in their turn
-    calls(choice, idle, int(PROBE_SECONDS / 0.55) + 4)
+    assert choice.current == 2 and choice.wait == PROBE_SECONDS  # the trial won
+    for _ in range(int(PROBE_SECONDS / 0.4) + 2):  # on two threads, a trial of one, lost
+        call(choice, IDLE)
     assert choice.current == 2 and choice.wait == 2 * PROBE_SECONDS
+
+
+def test_a_call_much_slower_than_its_trial_brings_the_next_trial_forward():
+    choice = ThreadChoice(2, adaptive=True)
+    call(choice, IDLE)
+    assert choice.current == 2 and not choice.due
+    slower = {2: IDLE[2] * 0.99 * SLOWDOWN, 1: IDLE[1]}
+    call(choice, slower)
+    assert not choice.due  # within SLOWDOWN of its trial: no trial yet
+    call(choice, BUSY)  # a competitor has come
+    assert choice.due
+    assert call(choice, BUSY)[:2] == (2, 1)
+
+
+def test_a_trial_cut_short_keeps_the_count_and_waits_longer():
+    choice = ThreadChoice(2, adaptive=True)
+    window = choice.trial_steps(DISKS, STEPS)
+    choice.measured(0.01, 5 * DISKS, 1, Trial(None, None, window * DISKS))  # a break at step 5
+    assert choice.current == 2 and choice.wait == 2 * PROBE_SECONDS and not choice.rate
+
+
+def test_short_calls_hold_no_trial_and_a_named_count_is_kept():
+    choice = ThreadChoice(2, adaptive=True)
+    window = choice.trial_steps(DISKS, STEPS)
+    assert choice.trial_steps(DISKS, 2 * window) == 0 and choice.trial_steps(DISKS, 2 * window + 1)
+    assert choice.trial_steps(10, STEPS) == 0  # 50,000 steps a window: longer than the call
+    pinned = ThreadChoice(2, adaptive=False)
+    assert [call(pinned, BUSY)[1] for _ in range(5)] == [2] * 5 and pinned.trials == 0
+    single = ThreadChoice(1, adaptive=True)
+    assert [call(single, BUSY)[1] for _ in range(3)] == [1, 1, 1] and single.trials == 0

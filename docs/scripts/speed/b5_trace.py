@@ -17,9 +17,9 @@ log = []
 _measured = T.ThreadChoice.measured
 
 
-def measured(self, seconds, particle_steps):
+def measured(self, seconds, particle_steps, ended_on, trial=None):
     log.append((self.current, seconds, particle_steps))
-    return _measured(self, seconds, particle_steps)
+    return _measured(self, seconds, particle_steps, ended_on, trial)
 
 
 def main():
