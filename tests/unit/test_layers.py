@@ -30,6 +30,8 @@ def test_layer_rules(path):
             allowed |= {"hashlib", "os", "pathlib"}
         if rel == "kernels/layout.py":  # the array bundles are named tuples
             allowed |= {"collections"}
+        if rel == "kernels/clock.py":  # the C library's clock as numba lowers a call (Python's
+            allowed |= {"llvmlite", "numba.core", "numba.extending", "time"}  # interpreted)
         assert found <= allowed, found - allowed
     if rel == "errors.py":
         assert not found, f"the error kinds import nothing: {found}"
