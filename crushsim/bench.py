@@ -9,10 +9,11 @@ B2 crushed bed: B1's bed less its 3,000 highest disks, with 400 disks broken int
 B3 small systems: 48 and 230 disks settled in a box, wall-clock time per step.
 B4 scaling: B1 and B2 on 1 and 2 threads.
 B5 a busy machine: B1 beside one competing CPU-bound process (a Python busy loop), on 1 and 2
-   threads and on the automatic choice (``threads = 0``: each kernel call on the count that has
-   measured faster, crushsim.threads), for five times B1's steps, in as many rounds as B1
-   (each round one thread and the automatic choice, in turn first, then two threads), so that
-   "the automatic choice is never slower than one thread" is judged round by round.
+   threads and on the automatic choice (``threads = 0``: trials within the kernel calls, on the
+   faster of one thread and two, crushsim.threads), for five times B1's steps, in as many
+   rounds as B1 (each round one thread and the automatic choice, in turn first, then two
+   threads), so that "the automatic choice is never slower than one thread" is judged round by
+   round.
 
 Each case reports particle-steps per second (disks x steps / seconds of the timed run), the
 coordination number, neighbour-list rebuilds per 1000 steps, the cost of one rebuild per disk,

@@ -56,7 +56,7 @@ def contact_models(sim) -> None:
 def set_threads(sim) -> None:
     """Below PARALLEL_MIN_DISKS disks the serial passes, where thread start-up costs more than
     it saves; from there on the passes in PARALLEL_BLOCKS blocks, run on [numerics] threads of
-    numba's (0: all of them, each kernel call on the count that has measured faster,
+    numba's (0: all of them, or one where a trial within a kernel call finds one faster,
     crushsim.threads). The blocks depend on the system alone, so the results do not depend on
     the thread count."""
     # asked always: it also starts numba's threading layer, which the compiled step loop

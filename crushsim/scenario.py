@@ -30,8 +30,8 @@ its fields are declared by the study (crushsim.study: the registry).
     [numerics]  safety in (0, 1] = 0.2 (dt = safety*dt_crit); dt [s] (fixed; default automatic);
                 skin_over_radius = 0.5 [mean radii]; max_overlap_over_radius in (0, 1] = 1.0
                 (of the smaller radius); max_energy_error = 0.05 (relative budget closure error);
-                threads = 0 (above PARALLEL_MIN_DISKS disks; 0: numba's, each kernel call on the
-                count measured faster; the results do not depend on it)
+                threads = 0 (above PARALLEL_MIN_DISKS disks; 0: numba's, or one thread where a
+                trial within the kernel call finds it faster; the results do not depend on it)
     [settle]    ratio = 1e-3 (mean unbalanced / mean contact force at quiescence);
                 max_steps = 5000000, check_every = 1000 [steps]; beta_n in [0, 1) = 0 (a normal
                 dashpot while settling only); alpha in [0, 1) (local damping while settling
@@ -249,8 +249,8 @@ class Numerics:
     max_energy_error: float = _key(
         "relative energy-budget closure error that stops the run", 0.05, gt=0.0)
     threads: int = _key("threads for the contact and update passes of systems large enough to "
-                        "gain from them (0: numba's, each kernel call on the count that has "
-                        "measured faster); results do not depend on it", 0, ge=0)
+                        "gain from them (0: numba's, or one where a trial within the kernel call "
+                        "finds one faster); results do not depend on it", 0, ge=0)
 
 
 @dataclass(frozen=True)

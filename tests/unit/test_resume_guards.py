@@ -181,3 +181,22 @@ def test_a_resume_on_another_thread_count_says_so_and_the_file_records_both(tiny
     with h5py.File(path, "r") as f:
         assert f["run"].attrs["threads_at_checkpoint"] == 7
         assert f["run"].attrs["threads"] != 7
+
+
+def test_an_older_checkpoint_with_fewer_step_loop_switches_restores_them_off():
+    """A checkpoint written before the thread trials (16 ``iparams``) restores to the full
+    layout, the slots it lacks zero (no trial), the rest as written."""
+    import numpy as np
+    from systems import disks_in_box
+
+    from crushsim.checkpoints import restore, state_dict
+    from crushsim.kernels import layout as L
+
+    sim = disks_in_box(12, 0.03, 0.03, seed=2)
+    sim.iparams[L.TRIAL_STEPS] = 9
+    state = state_dict(sim)
+    written = state["arrays"]["iparams"].copy()
+    state["arrays"]["iparams"] = written[:16]
+    restore(sim, state)
+    assert len(sim.iparams) == L.N_IPARAMS and sim.iparams.dtype == np.int64
+    assert np.array_equal(sim.iparams[:16], written[:16]) and not sim.iparams[16:].any()
