@@ -28,7 +28,8 @@ from crushsim.measures import geometry, grading
 from crushsim.measures.grading import material_radii
 from crushsim.study import registry
 from crushsim.output.hdf5 import read_snapshot, read_table
-from crushsim.output.plots import plot_run, save_figure
+from crushsim.output.plots import mark_partial, partial_label, plot_run
+from crushsim.output.plots import save_figure as _save_figure
 from crushsim.output.report_figures import (twin_compression_figure, twin_figure,
                                             write_animation)
 from crushsim.runfile import RunFile, open_run  # noqa: F401 (the reader; callers import it here)
@@ -284,8 +285,9 @@ def run_figures(rf: RunFile, summary: dict, out: Path) -> list[Path]:
     broke) is not made; ``summary["figures_not_made"]`` says which and why."""
     from crushsim.output import figures_run
 
-    written = list(plot_run(rf.path, out))
+    written = list(plot_run(rf.path, out))  # marked there where the run stopped early
     stem = rf.path.stem
+    save_figure = _marked(_partial(rf))
     not_made = summary.setdefault("figures_not_made", {})
     events = rf.table("events/breakage")
     n_events = len(events.get("step", ()))
@@ -442,6 +444,8 @@ def _analyze(paths: list[Path], out: Path, cutoff: float) -> list[Path]:
         (folder / "summary.json").write_text(json.dumps({"crushable": sa, "unbreakable": sb},
                                                         indent=1))
         (folder / "summary.md").write_text(side_by_side(sa, sb))
+        save_figure = _marked("; ".join(f"{rf.run['twin']} twin: {_partial(rf)}" for rf in (a, b)
+                                        if _partial(rf)))
         fig = twin_figure([main_curve(a), main_curve(b)], [a.run["twin"], b.run["twin"]],
                           registry()[a.protocol].deformation.label,
                           registry()[a.protocol].main_curve.label)
@@ -459,6 +463,24 @@ def _analyze(paths: list[Path], out: Path, cutoff: float) -> list[Path]:
         (out / "mohr_coulomb.json").write_text(json.dumps(json_safe(envelope), indent=1))
         written.append(out / "mohr_coulomb.json")
     return written
+
+
+def _partial(rf: RunFile) -> str:
+    """What the figures of a run that stopped early must say (``plots.partial_label``), ""
+    for a whole one."""
+    steps = rf.history.get("step")
+    return partial_label(rf.run, int(steps[-1]) if steps is not None and len(steps) else None)
+
+
+def _marked(label: str):
+    """``save_figure``, writing ``label`` above each figure first where it is not "" (so that
+    a figure of a run that stopped early is never taken for one of a whole run)."""
+    def save(fig, path: Path) -> Path:
+        if label:
+            mark_partial(fig, label)
+        return _save_figure(fig, path)
+
+    return save
 
 
 def twin_pairs(runs: list[RunFile]) -> list[tuple[RunFile, RunFile]]:

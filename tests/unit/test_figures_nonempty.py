@@ -201,3 +201,38 @@ def test_every_figure_of_every_field_study_shows_something(tmp_path_factory):
     folder = tmp_path_factory.mktemp("figures_field")
     runs = twins(folder, FIELD)
     check_folder(analysed(folder, runs), runs)
+
+
+def test_analyzes_figures_of_a_twin_that_stopped_early_say_so(tiny, tmp_path, monkeypatch):
+    """Every figure ``analyze`` draws of a run that did not reach its end carries the line
+    ``plot_run``'s carry (a step limit here), and the twins' figures name the twin."""
+    import shutil
+
+    import h5py
+
+    from crushsim.analysis import report
+
+    early = tmp_path / "tiny.h5"
+    shutil.copy(tiny.crushable, early)
+    shutil.copy(tiny.unbreakable, tmp_path / "tiny_unbreakable.h5")
+    with h5py.File(early, "r+") as f:
+        f["run"].attrs["status"] = "step limit reached"
+        last = int(f["history/step"][-1])
+    texts = {}
+
+    def keep(fig, path):
+        texts[path.name] = [t.get_text() for t in fig.texts]
+        return path
+
+    monkeypatch.setattr(report, "_save_figure", keep)
+    monkeypatch.setattr("crushsim.output.plots.save_figure", keep)
+    report.analyze([early, tmp_path / "tiny_unbreakable.h5"], tmp_path / "out")
+    label = f"step limit reached at step {last:,}: a partial run"
+    ours = {n for n in texts if n.startswith("tiny_") and not n.startswith("tiny_unbreakable")}
+    assert {"tiny_grading.png", "tiny_energy.png", "tiny_twins.png"} <= ours
+    for name in ours - {"tiny_twins.png", "tiny_twins_compression.png"}:
+        assert label in texts[name], name
+    for name in ("tiny_twins.png", "tiny_twins_compression.png"):
+        assert f"crushable twin: {label}" in texts[name], name
+    whole = [n for n in texts if n.startswith("tiny_unbreakable")]
+    assert whole and not any("partial" in t for n in whole for t in texts[n])
