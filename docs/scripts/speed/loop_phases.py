@@ -89,7 +89,8 @@ def main():
     with tempfile.TemporaryDirectory(prefix="crushsim-phases-") as tmp:
         folder = instrumented_copy(Path(tmp))
         env = {**os.environ, "PYTHONPATH": str(folder), "NUMBA_CACHE_DIR": str(folder / "cache")}
-        subprocess.run([sys.executable, "-c", MEASURE, bed, ",".join(PHASES)], env=env, check=True)
+        subprocess.run([sys.executable, "-c", MEASURE, bed, ",".join(PHASES)], env=env, check=True,
+                       cwd=folder)  # the copy, not a checkout in the working folder
 
 
 if __name__ == "__main__":
