@@ -144,18 +144,19 @@ def breakage_check(n, radius, coord, wcoord, pmax, strength, born, util, step, i
 
 @jit
 def _trial_turn(step, trial, mark, iparams):
-    """A trial of the other thread setting: the ``trial`` steps from step 1 run on the other
-    setting (``iparams[THREADED]``, whose blocks give the same results), the next ``trial`` on
-    the one the call began on, each window timed (``iparams[TRIAL_NS_*]``), and the call goes
-    on with the faster. Step 0 runs before the windows, for it pays the call's first touch of
-    its buffers. Called at the windows' bounds; returns the clock's reading there, ns."""
+    """A trial of the other thread setting: from step 1, 2 ``trial`` steps on the other setting
+    (``iparams[THREADED]``, whose blocks give the same results), then 2 ``trial`` on the one the
+    call began on; the second ``trial`` steps of each window are timed (``iparams[TRIAL_NS_*]``),
+    and the call goes on with the faster. The first ones let the setting settle: a thread woken
+    beside a busy process runs ahead of it for a few milliseconds, and caches warm. Step 0 runs
+    before the windows, for it pays the call's first touch of its buffers. Called at steps 1,
+    1 + t, 1 + 2t, 1 + 3t and 1 + 4t (t = ``trial``); returns the clock's reading, ns."""
     now = monotonic_ns(iparams[L.CLOCK])
-    if step == 1:
+    if step == 1 or step == 1 + 2 * trial:
+        if step > 1:
+            iparams[L.TRIAL_NS_OTHER] = now - mark
         iparams[L.THREADED] = 1 - iparams[L.THREADED]
-    elif step == 1 + trial:
-        iparams[L.TRIAL_NS_OTHER] = now - mark
-        iparams[L.THREADED] = 1 - iparams[L.THREADED]
-    else:
+    elif step == 1 + 4 * trial:
         iparams[L.TRIAL_NS_BASE] = now - mark
         if iparams[L.TRIAL_NS_OTHER] < iparams[L.TRIAL_NS_BASE]:
             iparams[L.THREADED] = 1 - iparams[L.THREADED]
@@ -181,7 +182,7 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
     chunks = iparams[L.BLOCKS]
     # a trial of the other thread setting (_trial_turn) where the call is long enough for it
     trial = iparams[L.TRIAL_STEPS]
-    trial = trial if chunks > 1 and 1 + 2 * trial <= n_steps else 0
+    trial = trial if chunks > 1 and 1 + 4 * trial <= n_steps else 0
     iparams[L.TRIAL_NS_OTHER] = -1
     iparams[L.TRIAL_NS_BASE] = -1
     mark = 0
@@ -196,7 +197,7 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
     kbody = np.zeros(w.vel.shape[0])  # the walls' contact stiffness per body, each step
     moved2 = _largest_move2(0, n, d.pos, d.pos_ref)  # then kept up to date by the update
     for step in range(n_steps):
-        if trial > 0 and (step == 1 or step == 1 + trial or step == 1 + 2 * trial):
+        if trial > 0 and step >= 1 and step <= 1 + 4 * trial and (step - 1) % trial == 0:
             mark = _trial_turn(step, trial, mark, iparams)
         threaded = iparams[L.THREADED] == 1  # else the same blocks on this thread alone
         last = step == n_steps - 1

@@ -10,20 +10,22 @@ BUSY = {2: 3e-7, 1: 1e-7}  # seconds a particle-step: another process holds a co
 IDLE = {2: 0.55e-7, 1: 1e-7}
 
 
-def call(choice: ThreadChoice, cost: dict, steps: int = STEPS) -> tuple[int, int, float]:
+def call(choice: ThreadChoice, cost: dict, steps: int = STEPS,
+         seen: dict | None = None) -> tuple[int, int, float]:
     """One kernel call of ``steps`` steps at ``cost[k]`` seconds a particle-step on k threads,
-    as ``kernels.step.advance`` runs it: (the count it began on, the one it ended on, its
-    seconds)."""
+    as ``kernels.step.advance`` runs it (a trial's windows timed as ``seen``, default ``cost``):
+    (the count it began on, the one it ended on, its seconds)."""
+    seen = seen or cost
     began = choice.current
-    window = choice.trial_steps(DISKS, steps)
+    timed = choice.trial_steps(DISKS, steps)
     trial, ended = None, began
     seconds = cost[began] * steps * DISKS
-    if window:
-        t_other = cost[choice.other] * window * DISKS
-        t_base = cost[began] * window * DISKS
-        ended = choice.other if t_other < t_base else began
-        trial = Trial(t_other, t_base, window * DISKS)
-        seconds = t_other + t_base + cost[ended] * (steps - 2 * window) * DISKS
+    if timed:  # two windows of 2 timed steps each, their second halves timed
+        other = choice.other
+        trial = Trial(seen[other] * timed * DISKS, seen[began] * timed * DISKS, timed * DISKS)
+        ended = other if seen[other] < seen[began] else began
+        seconds = ((cost[other] + cost[began]) * 2 * timed
+                   + cost[ended] * (steps - 4 * timed)) * DISKS
     choice.measured(seconds, steps * DISKS, ended, trial)
     return began, ended, seconds
 
@@ -47,10 +49,10 @@ def test_trials_that_keep_losing_come_ever_more_rarely_and_a_winning_one_resets_
         clock += call(choice, BUSY)[2]
     gaps = [b - a for a, b in zip(trials, trials[1:])]
     # kernel time from a trial's call to the next trial: 15, 30, 60, 120 s, 120 s ..., each
-    # to within a call (0.75 s, and the trial's window of two threads, 0.1 s)
+    # to within a call (0.75 s, and the trial's window of two threads, 0.2 s)
     waits = [PROBE_SECONDS, 2 * PROBE_SECONDS, 4 * PROBE_SECONDS] + [PROBE_MAX_SECONDS] * 5
     assert len(gaps) >= len(waits) and choice.current == 1
-    assert all(w <= g < w + 0.86 for g, w in zip(gaps, waits)), gaps
+    assert all(w <= g < w + 0.96 for g, w in zip(gaps, waits)), gaps
     for _ in range(int(PROBE_MAX_SECONDS / 0.75) + 1):  # the competitor leaves
         if call(choice, IDLE)[1] == 2:
             break
@@ -72,6 +74,17 @@ def test_a_call_much_slower_than_its_trial_brings_the_next_trial_forward():
     assert call(choice, BUSY)[:2] == (2, 1)
 
 
+def test_a_trial_that_misjudged_is_undone_by_the_calls_own_time():
+    """Beside a busy process a woken second thread can run ahead for a while and win its
+    window: the call then runs slower, all in, than one thread did in its window, and the next
+    call goes back to one thread."""
+    choice = ThreadChoice(2, adaptive=True)
+    assert call(choice, BUSY, seen={2: 0.8e-7, 1: 1e-7})[:2] == (2, 2)  # the trial kept two
+    assert choice.current == 1 and choice.wait == PROBE_SECONDS and choice.switches == 1
+    assert choice.rate[2] > BUSY[1]  # two threads' rate: the call's, all in
+    assert call(choice, BUSY)[:2] == (1, 1)
+
+
 def test_a_trial_cut_short_keeps_the_count_and_waits_longer():
     choice = ThreadChoice(2, adaptive=True)
     window = choice.trial_steps(DISKS, STEPS)
@@ -81,8 +94,8 @@ def test_a_trial_cut_short_keeps_the_count_and_waits_longer():
 
 def test_short_calls_hold_no_trial_and_a_named_count_is_kept():
     choice = ThreadChoice(2, adaptive=True)
-    window = choice.trial_steps(DISKS, STEPS)
-    assert choice.trial_steps(DISKS, 2 * window) == 0 and choice.trial_steps(DISKS, 2 * window + 1)
+    timed = choice.trial_steps(DISKS, STEPS)
+    assert choice.trial_steps(DISKS, 4 * timed) == 0 and choice.trial_steps(DISKS, 4 * timed + 1)
     assert choice.trial_steps(10, STEPS) == 0  # 50,000 steps a window: longer than the call
     pinned = ThreadChoice(2, adaptive=False)
     assert [call(pinned, BUSY)[1] for _ in range(5)] == [2] * 5 and pinned.trials == 0
