@@ -8,9 +8,9 @@ other count (one thread, or all of them), then one as long on the count it began
 second half of each window by the compiled loop itself (the first lets the count settle), and
 goes on with the faster (``kernels.step._trial_turn``). A second thread that does not pay
 (another process holds a core) is dropped within the first call, and taken back once a later
-trial finds that it pays again. A trial misjudges where a thread woken beside a busy process
-runs ahead of it at first; a call that ran slower, all in, than the count it dropped did in
-its window therefore goes back to that count.
+trial finds that it pays again. A trial can still misjudge (timed from its first step, one in
+five kept two threads beside a busy process, docs/performance.md, session 14); a call that ran
+slower, all in, than the count it dropped did in its window therefore goes back to that count.
 
 A trial costs one window on the losing count. Beside a competing process two threads run at
 0.44 to 0.47 of one thread's speed (bench B5), so a window on two threads takes as long as 2.2

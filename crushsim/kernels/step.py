@@ -147,8 +147,8 @@ def _trial_turn(step, trial, mark, iparams):
     """A trial of the other thread setting: from step 1, 2 ``trial`` steps on the other setting
     (``iparams[THREADED]``, whose blocks give the same results), then 2 ``trial`` on the one the
     call began on; the second ``trial`` steps of each window are timed (``iparams[TRIAL_NS_*]``),
-    and the call goes on with the faster. The first ones let the setting settle: a thread woken
-    beside a busy process runs ahead of it for a few milliseconds, and caches warm. Step 0 runs
+    and the call goes on with the faster. The first ones let the setting settle (caches warm; a
+    thread woken beside a busy process seems to run ahead of it at first). Step 0 runs
     before the windows, for it pays the call's first touch of its buffers. Called at steps 1,
     1 + t, 1 + 2t, 1 + 3t and 1 + 4t (t = ``trial``); returns the clock's reading, ns."""
     now = monotonic_ns(iparams[L.CLOCK])
