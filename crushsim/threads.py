@@ -9,8 +9,9 @@ second half of each window by the compiled loop itself (the first lets the count
 goes on with the faster (``kernels.step._trial_turn``). A second thread that does not pay
 (another process holds a core) is dropped within the first call, and taken back once a later
 trial finds that it pays again. A trial can still misjudge (timed from its first step, one in
-five kept two threads beside a busy process, docs/performance.md, session 14); a call that ran
-slower, all in, than the count it dropped did in its window therefore goes back to that count.
+five kept two threads beside a busy process, docs/performance.md, session 14); a call whose
+steps after the trial ran slower than the count it dropped did in its window therefore goes
+back to that count.
 
 A trial costs one window on the losing count. Beside a competing process two threads run at
 0.44 to 0.47 of one thread's speed (bench B5), so a window on two threads takes as long as 2.2
@@ -83,7 +84,7 @@ class ThreadChoice:
             return
         began = self.current
         if trial is not None:
-            ended_on = self._trial(began, ended_on, trial, seconds / max(particle_steps, 1))
+            ended_on = self._trial(began, ended_on, trial, seconds, particle_steps)
         elif (particle_steps >= MIN_WORK and began in self.rate
               and seconds / particle_steps > SLOWDOWN * self.rate[began]):
             self.due = True  # slower than its trial measured: try the other count again
@@ -93,11 +94,13 @@ class ThreadChoice:
         self.switches += ended_on != began
         self.current = ended_on
 
-    def _trial(self, began: int, ended_on: int, trial: Trial, call_rate: float) -> int:
-        """Take in a trial's windows (``call_rate``: the whole call's seconds a particle-step);
+    def _trial(self, began: int, ended_on: int, trial: Trial, seconds: float,
+               particle_steps: int) -> int:
+        """Take in a trial's windows (the call took ``seconds`` for ``particle_steps``);
         returns the count to go on with: the one the call began on where the trial was cut
-        short, and the one the trial dropped where the call, all in, ran slower than that
-        count did in its window (the trial misjudged)."""
+        short, and the one the trial dropped where the call's steps after the windows (each
+        window twice its timed part) ran slower than that count did in its window (the trial
+        misjudged)."""
         self.trials += 1
         self.due = False
         self.since_probe = 0.0
@@ -107,8 +110,10 @@ class ThreadChoice:
             self.rate[other] = trial.other_seconds / trial.work
             self.rate[began] = trial.base_seconds / trial.work
             dropped = other if ended_on == began else began
-            if call_rate > self.rate[dropped]:
-                self.rate[ended_on] = call_rate
+            rest = particle_steps - 4 * trial.work
+            rest_seconds = seconds - 2.0 * (trial.other_seconds + trial.base_seconds)
+            if rest >= 2 * trial.work and rest_seconds / rest > self.rate[dropped]:
+                self.rate[ended_on] = rest_seconds / rest
                 ended_on = dropped
         # one that lost, or that the call cut short (a break, a full list): wait longer
         won = complete and ended_on != began

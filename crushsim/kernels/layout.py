@@ -54,10 +54,10 @@ ROLLING_MODEL = 13  # rolling resistance sub-model: ROLLING_NONE or ROLLING_SPRI
 BONDS_MODEL = 14  # bond sub-model: BONDS_NONE or BONDS_CONTACT
 THREADED = 15  # 1: the blocks run on numba's threads; 0: on the calling thread (same results)
 # a trial of the other thread setting within a call (``step.advance``, crushsim.threads)
-TRIAL_STEPS = 16  # steps of each of the trial's two windows (0: no trial)
+TRIAL_STEPS = 16  # steps timed in each of the trial's two windows, twice as long (0: none)
 CLOCK = 17  # the clock the trial is timed by (time.CLOCK_MONOTONIC: its number is the system's)
-TRIAL_NS_OTHER = 18  # out: ns of the window on the other setting (-1: the call ended before)
-TRIAL_NS_BASE = 19  # out: ns of the window on the setting the call began on (-1: ended before)
+TRIAL_NS_OTHER = 18  # out: ns of the timed steps on the other setting (-1: the call ended first)
+TRIAL_NS_BASE = 19  # out: ns of the timed steps on the setting the call began on (-1: the same)
 N_IPARAMS = 20
 
 # sub-model codes, one dispatcher each in kernels.forces (the normal law is always linear and

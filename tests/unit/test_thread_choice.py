@@ -75,14 +75,16 @@ def test_a_call_much_slower_than_its_trial_brings_the_next_trial_forward():
 
 
 def test_a_trial_that_misjudged_is_undone_by_the_calls_own_time():
-    """Beside a busy process a woken second thread can run ahead for a while and win its
-    window: the call then runs slower, all in, than one thread did in its window, and the next
-    call goes back to one thread."""
+    """Beside a busy process a second thread can win its window and lose the call: the steps
+    after the trial run slower than one thread did in its window, and the next call goes back
+    to one thread. A right choice in a call too short to judge its rest is kept."""
     choice = ThreadChoice(2, adaptive=True)
     assert call(choice, BUSY, seen={2: 0.8e-7, 1: 1e-7})[:2] == (2, 2)  # the trial kept two
     assert choice.current == 1 and choice.wait == PROBE_SECONDS and choice.switches == 1
-    assert choice.rate[2] > BUSY[1]  # two threads' rate: the call's, all in
+    assert choice.rate[2] > BUSY[1]  # two threads' rate: the call's after the trial
     assert call(choice, BUSY)[:2] == (1, 1)
+    short = ThreadChoice(2, adaptive=True)
+    assert call(short, BUSY, steps=200)[:2] == (2, 1) and short.current == 1
 
 
 def test_a_trial_cut_short_keeps_the_count_and_waits_longer():
