@@ -106,7 +106,7 @@ class ThreadChoice:
         self.since_probe = 0.0
         complete = trial.other_seconds is not None and trial.base_seconds is not None
         if complete:
-            other = 1 if began != 1 else self.wanted
+            other = self.other  # of ``began``: ``current`` is not yet moved on
             self.rate[other] = trial.other_seconds / trial.work
             self.rate[began] = trial.base_seconds / trial.work
             dropped = other if ended_on == began else began
