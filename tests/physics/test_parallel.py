@@ -65,7 +65,7 @@ def test_trials_that_switch_threads_within_a_call_give_the_same_results_bit_for_
     """The automatic choice's trials (crushsim.threads) run a call's first steps on the other
     setting and the rest on the faster: a trial in every call, switching between the blocked
     passes on this thread and the parallel ones on two, changes nothing."""
-    monkeypatch.setattr(choice_module, "TRIAL_WORK", 300)  # windows of 5 steps of the 60 disks
+    monkeypatch.setattr(choice_module, "TRIAL_WORK", 300)  # 5 timed steps of the 60 disks a window
     monkeypatch.setattr(choice_module, "PROBE_SECONDS", 0.0)  # and a trial in every call
     monkeypatch.setattr(choice_module, "PROBE_MAX_SECONDS", 0.0)
     one, auto = resume(settled, 1, blocks=4), resume(settled, 2, blocks=4)

@@ -20,7 +20,7 @@ def call(choice: ThreadChoice, cost: dict, steps: int = STEPS,
     timed = choice.trial_steps(DISKS, steps)
     trial, ended = None, began
     seconds = cost[began] * steps * DISKS
-    if timed:  # two windows of 2 timed steps each, their second halves timed
+    if timed:  # two windows, each twice its timed steps, their second halves timed
         other = choice.other
         trial = Trial(seen[other] * timed * DISKS, seen[began] * timed * DISKS, timed * DISKS)
         ended = other if seen[other] < seen[began] else began
