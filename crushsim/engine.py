@@ -50,9 +50,12 @@ class Every:
 
 
 def _trial(iparams, work: int) -> Trial:
-    """The windows of a kernel call's trial of the other thread count (kernels.step)."""
-    other, base = iparams[L.TRIAL_NS_OTHER], iparams[L.TRIAL_NS_BASE]
-    return Trial(other * 1e-9 if other >= 0 else None, base * 1e-9 if base >= 0 else None, work)
+    """The windows of a kernel call's trial of the thread counts (kernels.step._trial_turn)."""
+    def seconds(slot):
+        return iparams[slot] * 1e-9 if iparams[slot] >= 0 else None
+
+    return Trial(seconds(L.TRIAL_NS_ONE), seconds(L.TRIAL_NS_MANY), work,
+                 seconds(L.TRIAL_NS_WATCH))
 
 
 class Simulation(Editing):

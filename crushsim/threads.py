@@ -3,23 +3,26 @@
 The parallel passes are split into a fixed number of blocks (parameters.PARALLEL_BLOCKS), so the
 thread count changes the speed of a run, never its results. ``ThreadChoice`` keeps the count
 fixed where the scenario names one. With ``[numerics] threads = 0`` the choice is measured, by
-trials within a kernel call: the call runs a window of 2 TRIAL_WORK particle-steps on the
-other count (one thread, or all of them), then one as long on the count it began on, times the
-second half of each window by the compiled loop itself (the first lets the count settle), and
-goes on with the faster (``kernels.step._trial_turn``). A second thread that does not pay
-(another process holds a core) is dropped within the first call, and taken back once a later
-trial finds that it pays again. A trial can still misjudge (timed from its first step, one in
-five kept two threads beside a busy process, docs/performance.md, session 14); a call whose
-steps after the trial ran slower than the count it dropped did in its window therefore goes
-back to that count.
+trials within a kernel call (``kernels.step._trial_turn``): the call runs a window of 2
+TRIAL_WORK particle-steps on one thread, then one as long on all of them, times the second half
+of each window by the compiled loop itself (the first lets the count settle), and goes on with
+the faster. A second thread that does not pay (another process holds a core) is dropped within
+the first call, and taken back once a later trial finds that it pays again.
 
-A trial costs one window on the losing count. Beside a competing process two threads run at
-0.44 to 0.47 of one thread's speed (bench B5), so a window on two threads takes as long as 2.2
-windows on one: 1.2 windows lost; on the 15,000 disks of B1 a window is 68 steps, about 60 ms.
-Trials come after PROBE_SECONDS of kernel time, each one that loses doubling the wait before
-the next, up to PROBE_MAX_SECONDS; one that wins brings the wait back to PROBE_SECONDS. A call
-that runs SLOWDOWN times slower per particle-step than its count did in the last trial (a
-competitor has come) has the next call hold a trial at once.
+Beside a busy process a window on two threads can run ten times slower than one thread (bench
+B5's first calls, docs/performance.md, session 15), so it stops once it has taken three times
+the one-thread window's timed steps. And a short window can flatter threads woken beside a busy
+process (session 14: one trial in five kept two threads there); so the call watches the count
+it chose, each TRIAL_WORK particle-steps against the dropped count's window, and after two
+slower in a row goes back to the dropped count for the rest of the call.
+
+A trial costs at most one window on the losing count. Beside a competing process two threads
+run at 0.44 to 0.48 of one thread's speed (bench B5), so a window on two threads takes as long
+as 2.2 windows on one; on the 15,000 disks of B1 a window is 68 steps, about 60 ms. Trials
+come after PROBE_SECONDS of kernel time, each one that loses doubling the wait before the next,
+up to PROBE_MAX_SECONDS; one that wins brings the wait back to PROBE_SECONDS. A call that runs
+SLOWDOWN times slower per particle-step than its count did in the last trial (a competitor has
+come) has the next call hold a trial at once.
 """
 
 from __future__ import annotations
@@ -37,13 +40,15 @@ MIN_WORK = 1_000_000  # particle-steps: shorter calls are not compared (start-up
 
 @dataclass
 class Trial:
-    """What a kernel call's trial measured: seconds of the timed part of the window on the other
-    count and of the window on the count the call began on, ``work`` particle-steps each (None:
-    the call ended before both windows were over)."""
+    """What a kernel call's trial measured: seconds of the timed part of the window on one
+    thread and of the window on ``wanted`` threads, ``work`` particle-steps each (None: the call
+    ended before both windows were over); ``watch_seconds``, the same for the watched windows
+    that sent the call back to the count the trial dropped (None: it kept the trial's choice)."""
 
-    other_seconds: float | None
-    base_seconds: float | None
+    one_seconds: float | None
+    many_seconds: float | None
     work: int
+    watch_seconds: float | None = None
 
 
 class ThreadChoice:
@@ -62,15 +67,10 @@ class ThreadChoice:
         self.trials = 0
         self.switches = 0
 
-    @property
-    def other(self) -> int:
-        """The count a trial tries: one thread from ``wanted``, ``wanted`` from one."""
-        return 1 if self.current != 1 else self.wanted
-
     def trial_steps(self, disks: int, steps: int) -> int:
         """Steps timed in each window of a trial in a call of up to ``steps`` steps of
         ``disks`` disks: 0 where none is due or the call is too short for one (a step first,
-        then the two windows, each twice the steps it times)."""
+        then the two windows, each twice the steps it times; the watch needs no more)."""
         if not self.due:
             return 0
         timed = max(math.ceil(TRIAL_WORK / max(disks, 1)), MIN_TRIAL_STEPS)
@@ -84,7 +84,7 @@ class ThreadChoice:
             return
         began = self.current
         if trial is not None:
-            ended_on = self._trial(began, ended_on, trial, seconds, particle_steps)
+            ended_on = self._trial(began, ended_on, trial)
         elif (particle_steps >= MIN_WORK and began in self.rate
               and seconds / particle_steps > SLOWDOWN * self.rate[began]):
             self.due = True  # slower than its trial measured: try the other count again
@@ -94,27 +94,19 @@ class ThreadChoice:
         self.switches += ended_on != began
         self.current = ended_on
 
-    def _trial(self, began: int, ended_on: int, trial: Trial, seconds: float,
-               particle_steps: int) -> int:
-        """Take in a trial's windows (the call took ``seconds`` for ``particle_steps``);
-        returns the count to go on with: the one the call began on where the trial was cut
-        short, and the one the trial dropped where the call's steps after the windows (each
-        window twice its timed part) ran slower than that count did in its window (the trial
-        misjudged)."""
+    def _trial(self, began: int, ended_on: int, trial: Trial) -> int:
+        """Take in a trial's windows; returns the count to go on with: the one the call ended
+        on, or the one it began on where the trial was cut short."""
         self.trials += 1
         self.due = False
         self.since_probe = 0.0
-        complete = trial.other_seconds is not None and trial.base_seconds is not None
+        complete = trial.one_seconds is not None and trial.many_seconds is not None
         if complete:
-            other = self.other  # of ``began``: ``current`` is not yet moved on
-            self.rate[other] = trial.other_seconds / trial.work
-            self.rate[began] = trial.base_seconds / trial.work
-            dropped = other if ended_on == began else began
-            rest = particle_steps - 4 * trial.work
-            rest_seconds = seconds - 2.0 * (trial.other_seconds + trial.base_seconds)
-            if rest >= 2 * trial.work and rest_seconds / rest > self.rate[dropped]:
-                self.rate[ended_on] = rest_seconds / rest
-                ended_on = dropped
+            self.rate[1] = trial.one_seconds / trial.work
+            self.rate[self.wanted] = trial.many_seconds / trial.work
+            if trial.watch_seconds is not None:  # the chosen count, watched, ran slower
+                chosen = self.wanted if ended_on == 1 else 1
+                self.rate[chosen] = trial.watch_seconds / trial.work
         # one that lost, or that the call cut short (a break, a full list): wait longer
         won = complete and ended_on != began
         self.wait = PROBE_SECONDS if won else min(2.0 * self.wait, PROBE_MAX_SECONDS)

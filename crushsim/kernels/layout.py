@@ -56,9 +56,21 @@ THREADED = 15  # 1: the blocks run on numba's threads; 0: on the calling thread 
 # a trial of the other thread setting within a call (``step.advance``, crushsim.threads)
 TRIAL_STEPS = 16  # steps timed in each of the trial's two windows, twice as long (0: none)
 CLOCK = 17  # the clock the trial is timed by (time.CLOCK_MONOTONIC: its number is the system's)
-TRIAL_NS_OTHER = 18  # out: ns of the timed steps on the other setting (-1: the call ended first)
-TRIAL_NS_BASE = 19  # out: ns of the timed steps on the setting the call began on (-1: the same)
-N_IPARAMS = 20
+TRIAL_NS_ONE = 18  # out: ns of the timed steps on the calling thread alone (-1: the call ended first)
+TRIAL_NS_MANY = 19  # out: the same on numba's threads (-1: the same; cut short: scaled to as many)
+TRIAL_BACK = 20  # out: the step of the call at which its watch went back (-1: it did not)
+TRIAL_NS_WATCH = 21  # out: ns of the watched windows that sent it back, per window (-1: none)
+N_IPARAMS = 22
+
+# the trial's own state within a call (``step._trial_turn``, an int64 array of N_TRIAL_STATE)
+T_PHASE = 0  # T_ONE, T_MANY, T_WATCH or T_OVER
+T_MARK = 1  # the clock at the start of the part being timed, ns
+T_START = 2  # the clock at the start of the window on numba's threads, ns
+T_DROPPED = 3  # ns of the timed steps of the setting the trial dropped
+T_SLOW = 4  # watched windows in a row slower than that
+T_SLOW_NS = 5  # their ns
+N_TRIAL_STATE = 6
+T_ONE, T_MANY, T_WATCH, T_OVER = 0, 1, 2, 3
 
 # sub-model codes, one dispatcher each in kernels.forces (the normal law is always linear and
 # the tangential law always Coulomb: they have no code yet)

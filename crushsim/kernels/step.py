@@ -17,8 +17,8 @@ and a halo buffer for partners beyond it (``parallel_contact_forces``), so there
 no shared force array; walls, rebuilds and breakage checks stay serial. The blocks run on as
 many of numba's threads as are set (``numba.set_num_threads``; ``iparams[THREADED] = 0``: on
 the calling thread, ``blocked_*``): the sums are grouped by block, never by thread, so the
-results are the same bit for bit on any number of threads. A call can therefore try the other
-setting for a few steps and go on with the faster (``iparams[TRIAL_STEPS]``, ``_trial_turn``).
+results are the same bit for bit on any number of threads. A call can therefore try both
+settings for a few steps and go on with the faster (``iparams[TRIAL_STEPS]``, ``_trial_turn``).
 
 Energy integrals are kept as the step goes (layout.W_*, layout.D_*); the sample at the last step
 of a call gives kinetic and strain energy at integer time so that their sum with the integrals is
@@ -143,24 +143,75 @@ def breakage_check(n, radius, coord, wcoord, pmax, strength, born, util, step, i
 
 
 @jit
-def _trial_turn(step, trial, mark, iparams):
-    """A trial of the other thread setting: from step 1, 2 ``trial`` steps on the other setting
-    (``iparams[THREADED]``, whose blocks give the same results), then 2 ``trial`` on the one the
-    call began on; the second ``trial`` steps of each window are timed (``iparams[TRIAL_NS_*]``),
-    and the call goes on with the faster. The first ones let the setting settle (caches warm; a
-    thread woken beside a busy process seems to run ahead of it at first). Step 0 runs
-    before the windows, for it pays the call's first touch of its buffers. Called at steps 1,
-    1 + t, 1 + 2t, 1 + 3t and 1 + 4t (t = ``trial``); returns the clock's reading, ns."""
+def _trial_turn(step, t, ts, iparams):
+    """A trial of the two thread settings (``iparams[THREADED]``, whose blocks give the same
+    results), from step 1 of the call (step 0 pays its first touch of the buffers), ``t`` steps
+    timed in each window, ``ts`` the trial's state (layout.T_*):
+
+    1. 2 ``t`` steps on the calling thread alone, the second ``t`` timed (``TRIAL_NS_ONE``);
+    2. 2 ``t`` on numba's threads, the second ``t`` timed (``TRIAL_NS_MANY``). Beside a busy
+       process this window can run ten times slower than one thread; it stops as soon as it has
+       taken 3 times the first window's timed steps (over 1.5 times slower), its time scaled
+       to ``t`` steps;
+    3. the call goes on with the faster and watches it: every ``t`` steps it compares the last
+       ``t`` steps with the dropped setting's window, and after two slower in a row it goes back
+       to the dropped setting, once (``TRIAL_BACK``, ``TRIAL_NS_WATCH``). A short window can
+       flatter threads woken beside a busy process; their steps after it do not.
+
+    The first ``t`` steps of each window let the setting settle (caches warm, threads woken).
+    Called at every step from step 1 while ``ts[T_PHASE]`` is not T_OVER; reads the clock only
+    at the windows' marks and, in window 2, at every step."""
+    s = step - 1
+    phase = ts[L.T_PHASE]
+    if phase == L.T_MANY:
+        now = monotonic_ns(iparams[L.CLOCK])
+        taken = now - ts[L.T_START]
+        if s < 4 * t and taken > 3 * iparams[L.TRIAL_NS_ONE]:
+            iparams[L.TRIAL_NS_MANY] = taken * t // (s - 2 * t)
+            iparams[L.THREADED] = 0
+            ts[L.T_PHASE] = L.T_OVER
+        elif s == 3 * t:
+            ts[L.T_MARK] = now
+        elif s == 4 * t:
+            many = now - ts[L.T_MARK]
+            iparams[L.TRIAL_NS_MANY] = many
+            if many < iparams[L.TRIAL_NS_ONE]:
+                ts[L.T_DROPPED] = iparams[L.TRIAL_NS_ONE]
+            else:
+                ts[L.T_DROPPED] = many
+                iparams[L.THREADED] = 0
+            ts[L.T_MARK] = now
+            ts[L.T_SLOW] = 0
+            ts[L.T_SLOW_NS] = 0
+            ts[L.T_PHASE] = L.T_WATCH
+        return
+    if s % t != 0:
+        return
     now = monotonic_ns(iparams[L.CLOCK])
-    if step == 1 or step == 1 + 2 * trial:
-        if step > 1:
-            iparams[L.TRIAL_NS_OTHER] = now - mark
-        iparams[L.THREADED] = 1 - iparams[L.THREADED]
-    elif step == 1 + 4 * trial:
-        iparams[L.TRIAL_NS_BASE] = now - mark
-        if iparams[L.TRIAL_NS_OTHER] < iparams[L.TRIAL_NS_BASE]:
+    if phase == L.T_ONE:
+        if s == 0:
+            iparams[L.THREADED] = 0
+        elif s == t:
+            ts[L.T_MARK] = now
+        else:
+            iparams[L.TRIAL_NS_ONE] = now - ts[L.T_MARK]
+            iparams[L.THREADED] = 1
+            ts[L.T_START] = now
+            ts[L.T_PHASE] = L.T_MANY
+    elif phase == L.T_WATCH:
+        took = now - ts[L.T_MARK]
+        ts[L.T_MARK] = now
+        if took > ts[L.T_DROPPED]:
+            ts[L.T_SLOW] += 1
+            ts[L.T_SLOW_NS] += took
+        else:
+            ts[L.T_SLOW] = 0
+            ts[L.T_SLOW_NS] = 0
+        if ts[L.T_SLOW] == 2:
             iparams[L.THREADED] = 1 - iparams[L.THREADED]
-    return now
+            iparams[L.TRIAL_BACK] = step
+            iparams[L.TRIAL_NS_WATCH] = ts[L.T_SLOW_NS] // 2
+            ts[L.T_PHASE] = L.T_OVER
 
 
 @jit
@@ -183,9 +234,11 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
     # a trial of the other thread setting (_trial_turn) where the call is long enough for it
     trial = iparams[L.TRIAL_STEPS]
     trial = trial if chunks > 1 and 1 + 4 * trial <= n_steps else 0
-    iparams[L.TRIAL_NS_OTHER] = -1
-    iparams[L.TRIAL_NS_BASE] = -1
-    mark = 0
+    iparams[L.TRIAL_NS_ONE] = -1
+    iparams[L.TRIAL_NS_MANY] = -1
+    iparams[L.TRIAL_BACK] = -1
+    iparams[L.TRIAL_NS_WATCH] = -1
+    ts = np.zeros(L.N_TRIAL_STATE, np.int64)  # T_ONE
     size = n if chunks > 1 else 1  # the per-thread buffers, allocated once a call
     bufs = (np.zeros((chunks, size, 2)), np.zeros((chunks, size)),
             np.zeros((chunks, size), np.int64), np.zeros((chunks, size)),
@@ -197,8 +250,8 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
     kbody = np.zeros(w.vel.shape[0])  # the walls' contact stiffness per body, each step
     moved2 = _largest_move2(0, n, d.pos, d.pos_ref)  # then kept up to date by the update
     for step in range(n_steps):
-        if trial > 0 and step >= 1 and step <= 1 + 4 * trial and (step - 1) % trial == 0:
-            mark = _trial_turn(step, trial, mark, iparams)
+        if trial > 0 and step >= 1 and ts[L.T_PHASE] != L.T_OVER:
+            _trial_turn(step, trial, ts, iparams)
         threaded = iparams[L.THREADED] == 1  # else the same blocks on this thread alone
         last = step == n_steps - 1
         now = iparams[L.STEP0] + step

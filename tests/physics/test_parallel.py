@@ -62,9 +62,9 @@ def test_blocked_passes_give_the_same_results_on_one_and_two_threads_bit_for_bit
 @pytest.mark.kernels
 def test_trials_that_switch_threads_within_a_call_give_the_same_results_bit_for_bit(settled,
                                                                                    monkeypatch):
-    """The automatic choice's trials (crushsim.threads) run a call's first steps on the other
-    setting and the rest on the faster: a trial in every call, switching between the blocked
-    passes on this thread and the parallel ones on two, changes nothing."""
+    """The automatic choice's trials (crushsim.threads) run a call's first steps on one
+    thread, then on two, and the rest on the faster: a trial in every call, switching between
+    the blocked passes on this thread and the parallel ones on two, changes nothing."""
     monkeypatch.setattr(choice_module, "TRIAL_WORK", 300)  # 5 timed steps of the 60 disks a window
     monkeypatch.setattr(choice_module, "PROBE_SECONDS", 0.0)  # and a trial in every call
     monkeypatch.setattr(choice_module, "PROBE_MAX_SECONDS", 0.0)
@@ -73,7 +73,7 @@ def test_trials_that_switch_threads_within_a_call_give_the_same_results_bit_for_
     for _ in range(10):
         one.run(50)
         auto.run(50)
-        windows = auto.iparams[L.TRIAL_NS_OTHER], auto.iparams[L.TRIAL_NS_BASE]
+        windows = auto.iparams[L.TRIAL_NS_ONE], auto.iparams[L.TRIAL_NS_MANY]
         assert min(windows) > 0  # both windows ran, and were timed
     assert auto.threads.trials >= 10 and set(auto.threads.rate) == {1, 2}
     for name in ("pos", "vel", "spin", "force", "torque", "pmax"):

@@ -1,31 +1,43 @@
 """The thread choice of each kernel call (crushsim.threads), on made-up timings: ``call`` plays
-the step loop's part, a trial's two windows and the faster count for the rest of the call."""
+the step loop's part (kernels.step._trial_turn): a trial's two windows, one thread then two, the
+second cut short once it is over 1.5 times slower, the faster count for the rest of the call,
+watched against the dropped count's window."""
 
 from crushsim.threads import (PROBE_MAX_SECONDS, PROBE_SECONDS, SLOWDOWN, TRIAL_WORK,
                               ThreadChoice, Trial)
 
 DISKS = 15_000
 STEPS = 500
-BUSY = {2: 3e-7, 1: 1e-7}  # seconds a particle-step: another process holds a core
+BUSY = {2: 2.2e-7, 1: 1e-7}  # seconds a particle-step: another process holds a core
 IDLE = {2: 0.55e-7, 1: 1e-7}
 
 
 def call(choice: ThreadChoice, cost: dict, steps: int = STEPS,
          seen: dict | None = None) -> tuple[int, int, float]:
-    """One kernel call of ``steps`` steps at ``cost[k]`` seconds a particle-step on k threads,
-    as ``kernels.step.advance`` runs it (a trial's windows timed as ``seen``, default ``cost``):
-    (the count it began on, the one it ended on, its seconds)."""
+    """One kernel call of ``steps`` steps at ``cost[k]`` seconds a particle-step on k threads
+    (a trial's windows timed as ``seen``, default ``cost``): (the count it began on, the one it
+    ended on, its seconds)."""
     seen = seen or cost
-    began = choice.current
+    began, many = choice.current, choice.wanted
     timed = choice.trial_steps(DISKS, steps)
     trial, ended = None, began
     seconds = cost[began] * steps * DISKS
-    if timed:  # two windows, each twice its timed steps, their second halves timed
-        other = choice.other
-        trial = Trial(seen[other] * timed * DISKS, seen[began] * timed * DISKS, timed * DISKS)
-        ended = other if seen[other] < seen[began] else began
-        seconds = ((cost[other] + cost[began]) * 2 * timed
-                   + cost[ended] * (steps - 4 * timed)) * DISKS
+    if timed:
+        work = timed * DISKS
+        one_s, many_s = seen[1] * work, seen[many] * work
+        watch = None
+        if 2 * many_s > 3 * one_s:  # window 2 stops at three times window 1's timed part
+            ended, spent = 1, 2 * one_s + 3 * one_s
+            seconds = spent + cost[1] * (steps - 2 * timed) * DISKS
+        else:
+            chosen = many if many_s < one_s else 1
+            dropped = 1 if chosen == many else many
+            ended, rest = chosen, cost[chosen] * (steps - 4 * timed) * DISKS
+            if cost[chosen] > seen[dropped]:  # the watch: two windows slower, then back
+                ended, watch = dropped, cost[chosen] * work
+                rest = (2 * cost[chosen] * timed + cost[dropped] * (steps - 6 * timed)) * DISKS
+            seconds = 2 * one_s + 2 * many_s + rest
+        trial = Trial(one_s, many_s, work, watch)
     choice.measured(seconds, steps * DISKS, ended, trial)
     return began, ended, seconds
 
@@ -74,17 +86,17 @@ def test_a_call_much_slower_than_its_trial_brings_the_next_trial_forward():
     assert call(choice, BUSY)[:2] == (2, 1)
 
 
-def test_a_trial_that_misjudged_is_undone_by_the_calls_own_time():
-    """Beside a busy process a second thread can win its window and lose the call: the steps
-    after the trial run slower than one thread did in its window, and the next call goes back
-    to one thread. A right choice in a call too short to judge its rest is kept."""
+def test_a_trial_that_misjudged_is_undone_within_its_call():
+    """Beside a busy process a second thread can win its window and lose the call: the watch
+    sends the call back to one thread, and the rate of two is the watched one. A right choice
+    is kept."""
     choice = ThreadChoice(2, adaptive=True)
-    assert call(choice, BUSY, seen={2: 0.8e-7, 1: 1e-7})[:2] == (2, 2)  # the trial kept two
-    assert choice.current == 1 and choice.wait == PROBE_SECONDS and choice.switches == 1
-    assert choice.rate[2] > BUSY[1]  # two threads' rate: the call's after the trial
+    assert call(choice, BUSY, seen={2: 0.8e-7, 1: 1e-7})[:2] == (2, 1)  # chose two, went back
+    assert choice.current == 1 and choice.switches == 1
+    assert choice.rate == {1: 1e-7, 2: BUSY[2]}  # two threads' rate: the watched windows'
     assert call(choice, BUSY)[:2] == (1, 1)
-    short = ThreadChoice(2, adaptive=True)
-    assert call(short, BUSY, steps=200)[:2] == (2, 1) and short.current == 1
+    idle = ThreadChoice(2, adaptive=True)
+    assert call(idle, IDLE)[:2] == (2, 2) and idle.rate == {1: IDLE[1], 2: IDLE[2]}
 
 
 def test_a_trial_cut_short_keeps_the_count_and_waits_longer():
