@@ -310,12 +310,15 @@ def run_all(cache: Path, with_lammps: bool = False, repeats: int = 3, steps: int
 
 def round_ratios(rounds: dict[str, list[dict[str, float]]]) -> list[str]:
     """The ratios within each round of ``run_all``, round by round and their median: two
-    threads over one, and crushsim over LAMMPS on as many threads as ranks where LAMMPS ran."""
+    threads over one, crushsim over LAMMPS on as many threads as ranks, and LAMMPS's two ranks
+    over one, where LAMMPS ran."""
     out = []
     pairs = [("crushsim 2", "crushsim 1", "2 threads / 1 thread"),
              ("crushsim auto", "crushsim 1", "automatic choice / 1 thread"),
              ("crushsim 1", "LAMMPS 1", "crushsim / LAMMPS, 1 thread / 1 rank"),
-             ("crushsim 2", "LAMMPS 2", "crushsim / LAMMPS, 2 threads / 2 ranks")]
+             ("crushsim 2", "LAMMPS 2", "crushsim / LAMMPS, 2 threads / 2 ranks"),
+             # the same machine's scaling at that moment, for the ratio of threads above
+             ("LAMMPS 2", "LAMMPS 1", "LAMMPS, 2 ranks / 1 rank")]
     for case, runs in rounds.items():
         for top, bottom, label in pairs:
             if runs and all(top in r and bottom in r for r in runs):

@@ -14,13 +14,15 @@ def test_ratios_are_taken_within_each_round():
         {"crushsim 1": 5.0, "crushsim 2": 9.5, "LAMMPS 1": 2.5, "LAMMPS 2": 4.0},
         {"crushsim 1": 12.0, "crushsim 2": 13.0, "LAMMPS 1": 6.0, "LAMMPS 2": 10.0},
     ]}
-    threads, one, two = round_ratios(rounds)
+    threads, one, two, lammps = round_ratios(rounds)
     assert threads == ("B1 dense bed, 2 threads / 1 thread, by round: 1.80 1.90 1.08 "
                        "(median 1.80)")
     assert one == ("B1 dense bed, crushsim / LAMMPS, 1 thread / 1 rank, by round: "
                    "2.00 2.00 2.00 (median 2.00)")
     assert two == ("B1 dense bed, crushsim / LAMMPS, 2 threads / 2 ranks, by round: "
                    "2.00 2.38 1.30 (median 2.00)")
+    # the machine's own scaling in each round, as LAMMPS met it: what two threads are held to
+    assert lammps == "B1 dense bed, LAMMPS, 2 ranks / 1 rank, by round: 1.80 1.60 1.67 (median 1.67)"
 
 
 def test_without_lammps_only_the_thread_ratio():
