@@ -151,29 +151,33 @@ def _add_halos(chunks, bounds, width, d, bufs, energy, sample):
 
 
 @jit_parallel
-def parallel_integrate(n, chunks, d, params, iparams, energy, sample, last, abuf, sbuf, utiles):
+def parallel_integrate(n, chunks, bounds, d, params, iparams, energy, sample, last, abuf, sbuf,
+                       utiles):
     """``integrate`` on ``chunks`` threads, each over a block of disks with its own energy and
-    sample accumulators, summed afterwards block by block, and its own tile (``utiles[c]``)."""
+    sample accumulators, summed afterwards block by block, and its own tile (``utiles[c]``).
+    The blocks are the contact pass's (``bounds``), so the thread that summed a disk's forces
+    moves it, and the forces stay in that core's cache."""
     bad = np.full(chunks, -1, np.int64)
     moved2 = np.zeros(chunks)
     for c in prange(chunks):
         abuf[c] = 0.0
         sbuf[c] = 0.0
-        bad[c], moved2[c] = integrate(c * n // chunks, (c + 1) * n // chunks, d, params, iparams,
-                                      abuf[c], sbuf[c], last, utiles[c])
+        bad[c], moved2[c] = integrate(bounds[c], bounds[c + 1], d, params, iparams, abuf[c],
+                                      sbuf[c], last, utiles[c])
     _add_sums(chunks, energy, sample, abuf, sbuf)
     return bad.max(), moved2.max()
 
 
 @jit
-def blocked_integrate(n, chunks, d, params, iparams, energy, sample, last, abuf, sbuf, utiles):
+def blocked_integrate(n, chunks, bounds, d, params, iparams, energy, sample, last, abuf, sbuf,
+                      utiles):
     """``parallel_integrate`` on the calling thread alone: the same blocks and sums."""
     bad, moved2 = -1, 0.0
     for c in range(chunks):
         abuf[c] = 0.0
         sbuf[c] = 0.0
-        b, m = integrate(c * n // chunks, (c + 1) * n // chunks, d, params, iparams, abuf[c],
-                         sbuf[c], last, utiles[c])
+        b, m = integrate(bounds[c], bounds[c + 1], d, params, iparams, abuf[c], sbuf[c], last,
+                         utiles[c])
         bad, moved2 = max(bad, b), max(moved2, m)
     _add_sums(chunks, energy, sample, abuf, sbuf)
     return bad, moved2

@@ -310,11 +310,11 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
             largest_force_directions(n, d, w, p, params)
         if chunks > 1:
             if threaded:
-                bad, moved2 = parallel_integrate(n, chunks, d, params, iparams, energy, sample,
-                                                 last, bufs[4], bufs[5], utiles)
+                bad, moved2 = parallel_integrate(n, chunks, bounds, d, params, iparams, energy,
+                                                 sample, last, bufs[4], bufs[5], utiles)
             else:
-                bad, moved2 = blocked_integrate(n, chunks, d, params, iparams, energy, sample,
-                                                last, bufs[4], bufs[5], utiles)
+                bad, moved2 = blocked_integrate(n, chunks, bounds, d, params, iparams, energy,
+                                                sample, last, bufs[4], bufs[5], utiles)
         else:
             bad, moved2 = integrate(np.int64(0), n, d, params, iparams, energy, sample, last,
                                     utiles[0])
