@@ -7,7 +7,7 @@ B2 crushed bed: B1's bed less its 3,000 highest disks, with 400 disks broken int
    8-fragment template and 30 of their R/6 fragments broken again: 15,010 disks, radius ratio
    1:36 (and a timestep 36 times smaller, so the same steps cover less time).
 B3 small systems: 48 and 230 disks settled in a box, wall-clock time per step.
-B4 scaling: B1 and B2 on 1 and 2 threads.
+B4 scaling: B1 and B2 on 1 and 2 threads, in the rounds and in calls alternated within one run.
 B5 a busy machine: B1 beside one competing CPU-bound process (a Python busy loop), on 1 and 2
    threads and on the automatic choice (``threads = 0``: trials within the kernel calls, on the
    faster of one thread and two, crushsim.threads), for five times B1's steps, in as many
@@ -42,6 +42,7 @@ from crushsim.kernels import layout as L
 from crushsim.output.states import load_state, save_state
 from crushsim.scenario import Breakage, loads
 from crushsim.state import disks_from_arrays, make_disks, make_walls
+from crushsim.threads import ThreadChoice
 
 BUSY = "B5 busy B1"
 THREAD_LABELS = {1: "1", 2: "2", 0: "auto"}  # the keys of a round's rates: "crushsim 1" ...
@@ -258,7 +259,8 @@ def run_all(cache: Path, with_lammps: bool = False, repeats: int = 3, steps: int
     within a round (``round_ratios``), which a slow spell of a shared machine moves less than
     it moves ratios of medians taken minutes apart. B5 goes in as many rounds, each one
     thread and the automatic choice (in turn first) and two threads, beside the same competing
-    process."""
+    process. ``extra["alternated"]``: B1's and B2's calls on one thread and two alternated
+    within one run (``alternate``)."""
     bed_path = bed(cache, progress)
     results: list[Result] = []
     for n in (48, 230):
@@ -267,6 +269,7 @@ def run_all(cache: Path, with_lammps: bool = False, repeats: int = 3, steps: int
     builders = {"B1 dense bed": lambda th: from_state(bed_path, th),
                 "B2 crushed bed": lambda th: b2_simulation(bed_path, th)}
     rounds: dict[str, list[dict[str, float]]] = {}
+    alternated: dict[str, list[tuple[float, float]]] = {}
     for case, make in builders.items():
         runs: dict[tuple[str, int], list[Result]] = {}
         rounds[case] = []
@@ -287,6 +290,8 @@ def run_all(cache: Path, with_lammps: bool = False, repeats: int = 3, steps: int
             for code in ("crushsim", "LAMMPS"):
                 if (code, threads) in runs:
                     results.append(_median(runs[(code, threads)]))
+        progress(f"{case}: one thread and two, calls alternated")
+        alternated[case] = alternate(make(2), 2 * repeats, steps // 10)
     busy: dict[int, list[Result]] = {}
     rounds[BUSY] = []
     with competitor():
@@ -303,9 +308,39 @@ def run_all(cache: Path, with_lammps: bool = False, repeats: int = 3, steps: int
             rounds[BUSY].append(this)
     results.extend(_median(busy[threads]) for threads in (1, 2, 0))
     extra = {"peak_memory_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
-             "rounds": rounds}
+             "rounds": rounds, "alternated": alternated}
     extra.update(compile_times())
     return results, extra
+
+
+def alternate(sim: Simulation, pairs: int, steps: int) -> list[tuple[float, float]]:
+    """One run's calls of ``steps`` steps alternately on one thread and on two (which first,
+    in turn), after 200 untimed steps: ``pairs`` pairs of rates, M particle-steps/s. The two
+    settings give the same trajectory bit for bit, so one run serves both, and the two calls of
+    a pair are a fraction of a second apart: a slow spell of a shared machine that lasts
+    seconds falls on both, where the rounds' runs are seconds apart."""
+    sim.run(200)
+    out = []
+    for k in range(pairs):
+        rate = {}
+        for threads in ((1, 2) if k % 2 == 0 else (2, 1)):
+            sim.threads = ThreadChoice(threads, adaptive=False)
+            t0 = time.perf_counter()
+            sim.run(steps)
+            rate[threads] = sim.disks.n * steps / (time.perf_counter() - t0) / 1e6
+        out.append((rate[1], rate[2]))
+    return out
+
+
+def alternated_ratios(alternated: dict[str, list[tuple[float, float]]]) -> list[str]:
+    """Two threads over one in each pair of ``alternate``'s calls, and their median."""
+    out = []
+    for case, pairs in alternated.items():
+        if pairs:
+            each = [two / one for one, two in pairs]
+            out.append(f"{case}, 2 threads / 1 thread, calls alternated in one run: "
+                       f"{' '.join(f'{x:.2f}' for x in each)} (median {float(np.median(each)):.2f})")
+    return out
 
 
 def round_ratios(rounds: dict[str, list[dict[str, float]]]) -> list[str]:

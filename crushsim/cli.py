@@ -577,7 +577,8 @@ def bench(
     results, extra = cases.run_all(cache, with_lammps=lammps, repeats=repeats, steps=steps,
                                    progress=_echo(quiet))
     typer.echo(cases.table(results))
-    for line in cases.ratios(results) + cases.round_ratios(extra["rounds"]):
+    for line in (cases.ratios(results) + cases.round_ratios(extra["rounds"])
+                 + cases.alternated_ratios(extra["alternated"])):
         typer.echo(line)
     typer.echo(f"peak memory {extra['peak_memory_mb']:.0f} MB; first step of a fresh process: "
                f"{extra['cached_start_seconds']:.2f} s with the compile cache, "

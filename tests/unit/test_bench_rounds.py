@@ -2,7 +2,7 @@
 and their median, never a quotient of medians taken from different rounds."""
 import pytest
 
-from crushsim.bench import round_ratios
+from crushsim.bench import alternate, alternated_ratios, round_ratios, small_simulation
 
 
 def test_ratios_are_taken_within_each_round():
@@ -46,3 +46,18 @@ def test_the_busy_case_compares_the_automatic_choice_with_one_thread_by_round():
     assert round_ratios(rounds) == [
         "B5 busy B1, 2 threads / 1 thread, by round: 0.50 0.55 0.55 (median 0.55)",
         "B5 busy B1, automatic choice / 1 thread, by round: 0.99 1.05 1.05 (median 1.05)"]
+
+
+def test_alternated_calls_give_one_ratio_a_pair():
+    pairs = {"B1 dense bed": [(10.0, 19.0), (8.0, 14.0), (12.0, 22.0)], "B2 crushed bed": []}
+    assert alternated_ratios(pairs) == [
+        "B1 dense bed, 2 threads / 1 thread, calls alternated in one run: 1.90 1.75 1.83 "
+        "(median 1.83)"]
+
+
+def test_alternate_times_one_run_on_one_thread_and_two_in_turn():
+    sim = small_simulation(48)  # settled already
+    start = sim.step
+    pairs = alternate(sim, 3, 100)
+    assert len(pairs) == 3 and all(one > 0 and two > 0 for one, two in pairs)
+    assert sim.step == start + 200 + 3 * 2 * 100  # one run: the warm-up, then each call in turn
