@@ -438,21 +438,25 @@ def pair_forces(lo, hi, split, d, p, halo, scratch, acc, sample, params, iparams
 
 
 @jit
-def wall_forces(d, w, p, kbody, acc, sample, params, iparams, last, track):
-    """Disk-wall contacts; the wall is body j: flat, no spin, the velocity of its rigid body.
-    Adds each contact's normal stiffness to ``kbody`` of its wall's body (for the servo) and the
-    force on each segment to ``w.force``. Returns -1 or the disk whose overlap is too large."""
+def wall_contacts(lo, hi, d, w, p, wout, params, iparams, track):
+    """Disk-wall contacts lo..hi-1 of the list (sorted by disk); the wall is body j: flat, no
+    spin, the velocity of its rigid body. Each contact's history row, its disk's contact counts
+    and largest normal force are updated here; what it adds to its disk, its wall and the
+    accumulators goes to its row of ``wout`` (layout.WO_*), added in by ``wall_sums`` and
+    ``add_wall_forces`` in list order, so a block of contacts can run on any thread. Returns
+    -1 or the first disk whose overlap is too large."""
     pos, vel, spin, radius, m_in = d.pos, d.vel, d.spin, d.radius, d.inertial_mass
-    force, torque, coord, wcoord, pmax = d.force, d.torque, d.coord, d.wcoord, d.pmax
-    seg, wbody, bvel, wforce = w.seg, w.body, w.vel, w.force
+    coord, wcoord, pmax = d.coord, d.wcoord, d.pmax
+    seg, wbody, bvel = w.seg, w.body, w.vel
     hist = p.wp_hist
     dt = params[L.DT]
     max_overlap = params[L.MAX_OVERLAP]
     beta_n = dashpot_beta(params, iparams)
     rolling = iparams[L.ROLLING_MODEL] == L.ROLLING_SPRING
-    for k in range(p.wp_count[0]):
+    for k in range(lo, hi):
         i = p.wp_disk[k]
         s = p.wp_wall[k]
+        out = wout[k]
         qx, qy = segment_closest_point(pos[i, 0], pos[i, 1], seg[s, 0], seg[s, 1], seg[s, 2],
                                        seg[s, 3])
         dx = qx - pos[i, 0]
@@ -466,11 +470,12 @@ def wall_forces(d, w, p, kbody, acc, sample, params, iparams, last, track):
         if overlap <= 0.0:
             lost, lost_r = separate(hist[k, L.H_FS], k_s,
                                     hist[k, L.H_MR] if rolling else 0.0, k_r)
-            acc[L.D_FRICTION] += lost
+            out[:] = 0.0
+            out[L.WO_FRICTION] = lost
             hist[k, L.H_FS] = 0.0
             hist[k, L.H_FN] = 0.0
             if rolling:
-                acc[L.D_ROLLING] += lost_r
+                out[L.WO_ROLLING] = lost_r
                 hist[k, L.H_MR] = 0.0
             continue
         if overlap > max_overlap * radius[i]:
@@ -480,9 +485,8 @@ def wall_forces(d, w, p, kbody, acc, sample, params, iparams, last, track):
         tx = -ny
         ty = nx
         arm_i = radius[i] - 0.5 * overlap
-        b = wbody[s]
-        dvx = vel[i, 0] - bvel[b, 0]
-        dvy = vel[i, 1] - bvel[b, 1]
+        dvx = vel[i, 0] - bvel[wbody[s], 0]
+        dvy = vel[i, 1] - bvel[wbody[s], 1]
         vn = dvx * nx + dvy * ny
         vt = dvx * tx + dvy * ty + spin[i] * arm_i
         k_n = series(d.kn[i], w.kn[s])
@@ -492,25 +496,75 @@ def wall_forces(d, w, p, kbody, acc, sample, params, iparams, last, track):
             params[L.MU_ROLL])
         hist[k, L.H_FS] = fs
         hist[k, L.H_FN] = fn_el
-        acc[L.D_FRICTION] += loss
-        acc[L.D_VISCOUS] += visc
         if rolling:
-            acc[L.D_ROLLING] += loss_r
             hist[k, L.H_MR] = m_roll
-        fx = -fn_tot * nx + fs * tx
-        fy = -fn_tot * ny + fs * ty
-        force[i, 0] += fx
-        force[i, 1] += fy
-        torque[i] += arm_i * fs + m_roll
-        wforce[s, 0] -= fx
-        wforce[s, 1] -= fy
-        kbody[b] += k_n
+        out[L.WO_TOUCH] = 1.0
+        out[L.WO_FX] = -fn_tot * nx + fs * tx
+        out[L.WO_FY] = -fn_tot * ny + fs * ty
+        out[L.WO_KN] = k_n
+        out[L.WO_FRICTION] = loss
+        out[L.WO_VISCOUS] = visc
+        out[L.WO_ROLLING] = loss_r if rolling else 0.0
+        out[L.WO_TORQUE] = arm_i * fs + m_roll
+        out[L.WO_FN_EL] = fn_el
+        out[L.WO_FN] = fn_tot
+        out[L.WO_FS] = fs
+        out[L.WO_KS] = k_s
+        out[L.WO_M_ROLL] = m_roll
+        out[L.WO_K_ROLL] = k_r
         coord[i] += 1
         wcoord[i] += 1
         if track:
             _raise_largest(pmax, i, fn_el)
-        if last:
-            _sample_contact(sample, fn_el, fn_tot, fs, k_n, k_s, m_roll, k_r)
+    return -1
+
+
+@jit
+def wall_sums(w, p, wout, kbody, acc, sample, iparams, last):
+    """What the disk-wall contacts (``wall_contacts``) add to the walls (``w.force``, each
+    segment's), to each body's contact stiffness (``kbody``, for the servo), to the losses
+    (``acc``) and, at the last step of a call, to the sample: in list order, as one pass over
+    the contacts would."""
+    rolling = iparams[L.ROLLING_MODEL] == L.ROLLING_SPRING
+    for k in range(p.wp_count[0]):
+        out = wout[k]
+        acc[L.D_FRICTION] += out[L.WO_FRICTION]
+        if out[L.WO_TOUCH] == 1.0:
+            acc[L.D_VISCOUS] += out[L.WO_VISCOUS]
+        if rolling:
+            acc[L.D_ROLLING] += out[L.WO_ROLLING]
+        if out[L.WO_TOUCH] == 1.0:
+            s = p.wp_wall[k]
+            w.force[s, 0] -= out[L.WO_FX]
+            w.force[s, 1] -= out[L.WO_FY]
+            kbody[w.body[s]] += out[L.WO_KN]
+            if last:
+                _sample_contact(sample, out[L.WO_FN_EL], out[L.WO_FN], out[L.WO_FS],
+                                out[L.WO_KN], out[L.WO_KS], out[L.WO_M_ROLL], out[L.WO_K_ROLL])
+
+
+@jit
+def add_wall_forces(lo, hi, p, wout, force, torque):
+    """The forces and moments of disk-wall contacts lo..hi-1 on their disks, in list order."""
+    for k in range(lo, hi):
+        if wout[k, L.WO_TOUCH] == 1.0:
+            i = p.wp_disk[k]
+            force[i, 0] += wout[k, L.WO_FX]
+            force[i, 1] += wout[k, L.WO_FY]
+            torque[i] += wout[k, L.WO_TORQUE]
+
+
+@jit
+def wall_forces(d, w, p, wout, kbody, acc, sample, params, iparams, last, track):
+    """The disk-wall contacts of a step on one thread: ``wall_contacts`` over the whole list,
+    then ``wall_sums`` and ``add_wall_forces``. Returns -1 or the disk whose overlap is too
+    large."""
+    n_wp = p.wp_count[0]
+    bad = wall_contacts(np.int64(0), n_wp, d, w, p, wout, params, iparams, track)
+    if bad >= 0:
+        return bad
+    wall_sums(w, p, wout, kbody, acc, sample, iparams, last)
+    add_wall_forces(np.int64(0), n_wp, p, wout, d.force, d.torque)
     return -1
 
 

@@ -62,6 +62,25 @@ TRIAL_BACK = 20  # out: the step of the call at which its watch went back (-1: i
 TRIAL_NS_WATCH = 21  # out: ns of the watched windows that sent it back, per window (-1: none)
 N_IPARAMS = 22
 
+# what a disk-wall contact adds to its disk, its wall, the losses and the sample: a row of the
+# wall pass's output per contact (``forces.wall_contacts``), added in in list order; the columns
+# the walls and losses read every step come first, in one cache line
+WO_TOUCH = 0  # 1.0: the contact carries a force; 0.0: open (its lost spring energy only)
+WO_FX = 1  # force on the disk, N
+WO_FY = 2
+WO_KN = 3  # its normal stiffness (for the servo's body stiffness)
+WO_FRICTION = 4  # friction loss, J (of an open contact: its shear spring's energy)
+WO_VISCOUS = 5  # dashpot loss, J
+WO_ROLLING = 6  # rolling loss, J (of an open contact: its rolling spring's energy)
+WO_TORQUE = 7  # moment on the disk, N m
+WO_FN_EL = 8  # for the sample: elastic and total normal force, shear force, N
+WO_FN = 9
+WO_FS = 10
+WO_KS = 11  # shear and rolling stiffness
+WO_M_ROLL = 12  # rolling moment, N m
+WO_K_ROLL = 13
+N_WALL_OUT = 16  # two cache lines a row
+
 # the trial's own state within a call (``step._trial_turn``, an int64 array of N_TRIAL_STATE)
 T_PHASE = 0  # T_ONE, T_MANY, T_WATCH or T_OVER
 T_MARK = 1  # the clock at the start of the part being timed, ns

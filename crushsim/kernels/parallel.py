@@ -13,7 +13,7 @@ from numba import prange
 
 from crushsim.kernels import layout as L
 from crushsim.kernels._jit import jit, jit_parallel
-from crushsim.kernels.forces import pair_forces
+from crushsim.kernels.forces import add_wall_forces, pair_forces, wall_contacts
 from crushsim.kernels.motion import integrate
 
 
@@ -53,10 +53,24 @@ def halo_widths(chunks, bounds, rowptr, col, width):
 
 
 @jit
-def split_blocks(n, chunks, rowptr, col, coord, bounds, width):
-    """The blocks of the parallel passes (``balance``) and their halos (``halo_widths``)."""
-    balance(n, chunks, rowptr, coord, bounds)
-    halo_widths(chunks, bounds, rowptr, col, width)
+def wall_blocks(chunks, bounds, n_wp, wp_disk, wbounds):
+    """``wbounds[c]``: the first disk-wall contact of block c's disks (the list is sorted by
+    disk), so that a block's disks and their wall contacts go to the same thread."""
+    k = 0
+    for c in range(chunks):
+        while k < n_wp and wp_disk[k] < bounds[c]:
+            k += 1
+        wbounds[c] = k
+    wbounds[chunks] = n_wp
+
+
+@jit
+def split_blocks(n, chunks, p, coord, bounds, width, wbounds):
+    """The blocks of the parallel passes (``balance``), their halos (``halo_widths``) and
+    their wall contacts (``wall_blocks``)."""
+    balance(n, chunks, p.rowptr, coord, bounds)
+    halo_widths(chunks, bounds, p.rowptr, p.col, width)
+    wall_blocks(chunks, bounds, p.wp_count[0], p.wp_disk, wbounds)
 
 
 @jit
@@ -79,9 +93,11 @@ def serial_contact_forces(n, d, p, energy, sample, params, iparams, last, track,
 
 
 @jit
-def _chunk_forces(c, bounds, d, p, bufs, scratch, width, params, iparams, last, track):
+def _chunk_forces(c, bounds, d, w, p, bufs, scratch, width, wbounds, wout, params, iparams, last,
+                  track):
     """Chunk c of the parallel contact pass: zero its block and its halo (``width[c]`` disks
-    past it), then its pairs."""
+    past it), then its pairs, then its disks' wall contacts (``wall_contacts``). Returns the
+    pass's -1 or bad disk for the pairs and for the wall contacts."""
     fbuf, tbuf, cbuf, pbuf, abuf, sbuf = bufs
     lo = bounds[c]
     hi = bounds[c + 1]
@@ -93,14 +109,15 @@ def _chunk_forces(c, bounds, d, p, bufs, scratch, width, params, iparams, last, 
     abuf[c] = 0.0
     sbuf[c] = 0.0
     tiles, rows, pairs, row_of = scratch
-    return pair_forces(lo, hi, hi, d, p, (fbuf[c], tbuf[c], cbuf[c], pbuf[c]),
-                       (tiles[c], rows[c], pairs[c], row_of), abuf[c], sbuf[c], params, iparams,
-                       last, track)
+    bad = pair_forces(lo, hi, hi, d, p, (fbuf[c], tbuf[c], cbuf[c], pbuf[c]),
+                      (tiles[c], rows[c], pairs[c], row_of), abuf[c], sbuf[c], params, iparams,
+                      last, track)
+    return bad, wall_contacts(wbounds[c], wbounds[c + 1], d, w, p, wout, params, iparams, track)
 
 
 @jit_parallel
-def parallel_contact_forces(n, chunks, bounds, width, d, p, energy, sample, params, iparams,
-                            last, track, bufs, scratch):
+def parallel_contact_forces(n, chunks, bounds, width, wbounds, d, w, p, wout, energy, sample,
+                            params, iparams, last, track, bufs, scratch):
     """``pair_forces`` on ``chunks`` threads without races. Chunk c takes the contiguous block
     of CSR rows [lo, hi) holding about 1/chunks of the pairs; it alone writes the global arrays
     of disks lo..hi-1 (it zeroes them first), and its partners j >= hi go to its own halo
@@ -108,28 +125,44 @@ def parallel_contact_forces(n, chunks, bounds, width, d, p, energy, sample, para
     the chunk, ``width[c]`` disks wide: ``split_blocks``), added in afterwards. As rows hold
     j > i, no chunk ever writes below its own block. With the disks sorted spatially the halos
     span a few hundred disks. Same results as the serial pass within round-off (sums grouped by
-    chunk). The parallel loop only calls
+    chunk). Each chunk then takes its disks' wall contacts, whose rows of ``wout`` the step
+    adds in in list order (``wall_sums``, and ``add_wall_forces`` in the update pass), so the
+    wall contacts touch no disk of another thread's blocks. Returns the bad disk of the pairs
+    (-1: none) and the first of the wall contacts. The parallel loop only calls
     ``_chunk_forces``: numba's parfor pass rewrites array statements in its body, and through
     a named tuple's fields it got a slice assignment wrong."""
     bad = np.full(chunks, -1, np.int64)
+    wbad = np.full(chunks, -1, np.int64)
     for c in prange(chunks):
-        bad[c] = _chunk_forces(np.int64(c), bounds, d, p, bufs, scratch, width, params,
-                               iparams, last, track)  # the blocked pass's int64: one compile
+        bad[c], wbad[c] = _chunk_forces(np.int64(c), bounds, d, w, p, bufs, scratch, width,
+                                        wbounds, wout, params, iparams, last, track)
     _add_halos(chunks, bounds, width, d, bufs, energy, sample)
-    return bad.max()
+    return bad.max(), _first_bad(wbad)
 
 
 @jit
-def blocked_contact_forces(n, chunks, bounds, width, d, p, energy, sample, params, iparams,
-                           last, track, bufs, scratch):
+def blocked_contact_forces(n, chunks, bounds, width, wbounds, d, w, p, wout, energy, sample,
+                           params, iparams, last, track, bufs, scratch):
     """``parallel_contact_forces`` on the calling thread alone: the same blocks and the same
     sums, so the same results bit for bit, without the threading layer's cost."""
     bad = -1
+    wbad = np.full(chunks, -1, np.int64)
     for c in range(chunks):
-        bad = max(bad, _chunk_forces(c, bounds, d, p, bufs, scratch, width, params, iparams,
-                                     last, track))
+        b, wbad[c] = _chunk_forces(c, bounds, d, w, p, bufs, scratch, width, wbounds, wout,
+                                   params, iparams, last, track)
+        bad = max(bad, b)
     _add_halos(chunks, bounds, width, d, bufs, energy, sample)
-    return bad
+    return bad, _first_bad(wbad)
+
+
+@jit
+def _first_bad(wbad):
+    """The wall contacts' bad disk of the lowest block that has one (the first in list order,
+    as one pass over the contacts stops at it); -1: none."""
+    for c in range(wbad.shape[0]):
+        if wbad[c] >= 0:
+            return wbad[c]
+    return -1
 
 
 @jit
@@ -151,17 +184,20 @@ def _add_halos(chunks, bounds, width, d, bufs, energy, sample):
 
 
 @jit_parallel
-def parallel_integrate(n, chunks, bounds, d, params, iparams, energy, sample, last, abuf, sbuf,
-                       utiles):
+def parallel_integrate(n, chunks, bounds, wbounds, d, p, wout, params, iparams, energy, sample,
+                       last, abuf, sbuf, utiles):
     """``integrate`` on ``chunks`` threads, each over a block of disks with its own energy and
     sample accumulators, summed afterwards block by block, and its own tile (``utiles[c]``).
     The blocks are the contact pass's (``bounds``), so the thread that summed a disk's forces
-    moves it, and the forces stay in that core's cache."""
+    moves it, and the forces stay in that core's cache; each block first adds its disks' wall
+    contacts (``add_wall_forces``, in list order: after the pairs and the halos, as a pass over
+    the walls after the contact pass would)."""
     bad = np.full(chunks, -1, np.int64)
     moved2 = np.zeros(chunks)
     for c in prange(chunks):
         abuf[c] = 0.0
         sbuf[c] = 0.0
+        add_wall_forces(wbounds[c], wbounds[c + 1], p, wout, d.force, d.torque)
         bad[c], moved2[c] = integrate(bounds[c], bounds[c + 1], d, params, iparams, abuf[c],
                                       sbuf[c], last, utiles[c])
     _add_sums(chunks, energy, sample, abuf, sbuf)
@@ -169,13 +205,14 @@ def parallel_integrate(n, chunks, bounds, d, params, iparams, energy, sample, la
 
 
 @jit
-def blocked_integrate(n, chunks, bounds, d, params, iparams, energy, sample, last, abuf, sbuf,
-                      utiles):
+def blocked_integrate(n, chunks, bounds, wbounds, d, p, wout, params, iparams, energy, sample,
+                      last, abuf, sbuf, utiles):
     """``parallel_integrate`` on the calling thread alone: the same blocks and sums."""
     bad, moved2 = -1, 0.0
     for c in range(chunks):
         abuf[c] = 0.0
         sbuf[c] = 0.0
+        add_wall_forces(wbounds[c], wbounds[c + 1], p, wout, d.force, d.torque)
         b, m = integrate(bounds[c], bounds[c + 1], d, params, iparams, abuf[c], sbuf[c], last,
                          utiles[c])
         bad, moved2 = max(bad, b), max(moved2, m)

@@ -35,7 +35,7 @@ from crushsim.kernels._jit import jit
 from crushsim.kernels.clock import monotonic_ns
 from crushsim.kernels.disks import counted_contacts, tensile_stress
 from crushsim.kernels.forces import (largest_force_directions, new_scratch, pair_rows,
-                                     wall_forces)
+                                     wall_forces, wall_sums)
 from crushsim.kernels.motion import (boundary_work, cycle_loading, integrate, move_walls,
                                      new_motion_tiles, servo)
 from crushsim.kernels.parallel import (blocked_contact_forces, blocked_integrate,
@@ -245,6 +245,8 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
             np.zeros((chunks, L.N_ENERGY)), np.zeros((chunks, L.N_SAMPLE)))
     bounds = np.zeros(chunks + 1, np.int64)
     width = np.zeros(chunks, np.int64)  # the blocks' halos
+    wbounds = np.zeros(chunks + 1, np.int64)  # and their wall contacts
+    wout = np.zeros((p.wp_disk.shape[0], L.N_WALL_OUT))  # what each wall contact adds
     scratch = new_scratch(chunks, n, p)  # a tile of the pair pass per block
     utiles = new_motion_tiles(chunks)  # and of the update pass
     kbody = np.zeros(w.vel.shape[0])  # the walls' contact stiffness per body, each step
@@ -265,26 +267,33 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
             pair_rows(n, p.rowptr, scratch[3])
             moved2 = 0.0
             if chunks > 1:
-                split_blocks(n, chunks, p.rowptr, p.col, d.coord, bounds, width)
+                split_blocks(n, chunks, p, d.coord, bounds, width, wbounds)
         w.force[:n_walls] = 0.0
         if last:
             sample[:] = 0.0
         if chunks > 1:
             if step % 100 == 0:  # and after each rebuild
-                split_blocks(n, chunks, p.rowptr, p.col, d.coord, bounds, width)
+                split_blocks(n, chunks, p, d.coord, bounds, width, wbounds)
             if threaded:
-                bad = parallel_contact_forces(n, chunks, bounds, width, d, p, energy, sample,
-                                              params, iparams, last, track, bufs, scratch)
+                bad, wbad = parallel_contact_forces(n, chunks, bounds, width, wbounds, d, w, p,
+                                                    wout, energy, sample, params, iparams, last,
+                                                    track, bufs, scratch)
             else:
-                bad = blocked_contact_forces(n, chunks, bounds, width, d, p, energy, sample,
-                                             params, iparams, last, track, bufs, scratch)
+                bad, wbad = blocked_contact_forces(n, chunks, bounds, width, wbounds, d, w, p,
+                                                   wout, energy, sample, params, iparams, last,
+                                                   track, bufs, scratch)
         else:
             bad = serial_contact_forces(n, d, p, energy, sample, params, iparams, last, track,
                                         scratch)
         if bad >= 0:
             return step, L.UNSTABLE_OVERLAP, bad
         kbody[:] = 0.0
-        bad = wall_forces(d, w, p, kbody, energy, sample, params, iparams, last, track)
+        if chunks > 1:  # the blocks took their wall contacts; their sums, in list order
+            bad = wbad
+            if bad < 0:
+                wall_sums(w, p, wout, kbody, energy, sample, iparams, last)
+        else:
+            bad = wall_forces(d, w, p, wout, kbody, energy, sample, params, iparams, last, track)
         if bad >= 0:
             return step, L.UNSTABLE_OVERLAP, bad
         # boundary work by the trapezoidal rule, exact for a linear spring: F(t) acts over half
@@ -310,11 +319,13 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
             largest_force_directions(n, d, w, p, params)
         if chunks > 1:
             if threaded:
-                bad, moved2 = parallel_integrate(n, chunks, bounds, d, params, iparams, energy,
-                                                 sample, last, bufs[4], bufs[5], utiles)
+                bad, moved2 = parallel_integrate(n, chunks, bounds, wbounds, d, p, wout, params,
+                                                 iparams, energy, sample, last, bufs[4], bufs[5],
+                                                 utiles)
             else:
-                bad, moved2 = blocked_integrate(n, chunks, bounds, d, params, iparams, energy,
-                                                sample, last, bufs[4], bufs[5], utiles)
+                bad, moved2 = blocked_integrate(n, chunks, bounds, wbounds, d, p, wout, params,
+                                                iparams, energy, sample, last, bufs[4], bufs[5],
+                                                utiles)
         else:
             bad, moved2 = integrate(np.int64(0), n, d, params, iparams, energy, sample, last,
                                     utiles[0])

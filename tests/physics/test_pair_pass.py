@@ -62,7 +62,8 @@ def contact_pass(sim, track=True):
     bad = serial_contact_forces(n, d, p, energy, sample, sim.params, sim.iparams, True, track,
                                 new_scratch(1, n, p))
     assert bad == -1
-    assert wall_forces(d, w, p, np.zeros(w.vel.shape[0]), energy, sample, sim.params,
+    wout = np.zeros((p.wp_disk.shape[0], L.N_WALL_OUT))
+    assert wall_forces(d, w, p, wout, np.zeros(w.vel.shape[0]), energy, sample, sim.params,
                        sim.iparams, True, track) == -1
     return energy, sample
 

@@ -5,8 +5,10 @@ The step loop is timed from within: a copy of this checkout's ``crushsim`` in a 
 folder gets clock readings (``kernels.clock``) between the phases of ``step.advance``, summed
 into eight extra ``iparams`` slots, and runs in a fresh process on its own compile cache (the
 first run compiles it, a minute or two). Phases, us a step: neighbour lists (the rebuild test,
-the rebuilds and the blocks' split), the contact pass (its region and the halos' sums), the
-wall contacts (serial), the walls' work and servo, the update pass, the walls' motion:
+the rebuilds and the blocks' split), the contact pass (its region and the halos' sums; from
+session 15 on, the blocks' wall contacts too), the wall contacts (serial; from session 15 on,
+their sums in list order only), the walls' work and servo, the update pass (from session 15
+on, with the wall forces on the blocks' disks), the walls' motion:
 
     BED=<bench cache>/bed_15000.h5 python docs/scripts/speed/loop_phases.py
 """
@@ -31,9 +33,9 @@ PATCHES = (
     ("        if bad >= 0:\n            return step, L.UNSTABLE_OVERLAP, bad\n        kbody[:] = 0.0",
      "        t2 = monotonic_ns(clk)\n        iparams[L.PROF0 + 1] += t2 - t1\n"
      "        if bad >= 0:\n            return step, L.UNSTABLE_OVERLAP, bad\n        kbody[:] = 0.0"),
-    ("        bad = wall_forces(d, w, p, kbody, energy, sample, params, iparams, last, track)\n",
-     "        bad = wall_forces(d, w, p, kbody, energy, sample, params, iparams, last, track)\n"
-     "        t3 = monotonic_ns(clk)\n        iparams[L.PROF0 + 2] += t3 - t2\n"),
+    ("        if bad >= 0:\n            return step, L.UNSTABLE_OVERLAP, bad\n        # boundary work",
+     "        t3 = monotonic_ns(clk)\n        iparams[L.PROF0 + 2] += t3 - t2\n"
+     "        if bad >= 0:\n            return step, L.UNSTABLE_OVERLAP, bad\n        # boundary work"),
     ("        if chunks > 1:\n            if threaded:\n                bad, moved2 = parallel_integrate",
      "        t4 = monotonic_ns(clk)\n        iparams[L.PROF0 + 3] += t4 - t3\n"
      "        if chunks > 1:\n            if threaded:\n                bad, moved2 = parallel_integrate"),
