@@ -11,7 +11,11 @@ into the disk arrays, the largest normal force per disk where the step ``track``
 check or the end of a call reads it; its direction, ``largest_force_directions``, only where it
 is read), friction, dashpot and rolling losses into an accumulator, and (at the last step of a
 call) the contacts' share of the energy sample; ``add_stored_energy`` gives what a contact's
-springs hold. Sign conventions are those of ``kernels.contacts``.
+springs hold. The wall pass (``wall_contacts``) updates its disks' counts and largest forces
+but leaves what each contact adds to its disk, wall, losses and sample in a row of its own,
+added in in list order (``wall_sums``, ``add_wall_forces``): a block of wall contacts can then
+run on the thread of its disks' block, with the results of one pass over the list. Sign
+conventions are those of ``kernels.contacts``.
 
 The pair pass, where a step spends most of its time, goes through its pairs in tiles
 (``pair_forces``): it selects the pairs that touch or keep a history, gathers their inputs into

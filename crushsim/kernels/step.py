@@ -11,10 +11,12 @@ Per step, in order (leapfrog / central differences, Cundall & Strack 1979):
    same for the spin;
 4. walls move rigidly with the velocity of their body.
 
-With ``iparams[BLOCKS] = k > 1`` the contact pass and the update pass are split into k
-contiguous blocks of disks (balanced by cost for the contacts), each writing only its own block
+With ``iparams[BLOCKS] = k > 1`` the contact pass and the update pass are split into the same
+k contiguous blocks of disks (balanced by the contacts' cost), each writing only its own block
 and a halo buffer for partners beyond it (``parallel_contact_forces``), so there is no race and
-no shared force array; walls, rebuilds and breakage checks stay serial. The blocks run on as
+no shared force array; each block also takes its disks' wall contacts, whose sums on the walls
+and the losses are taken in list order afterwards (``wall_sums``) and whose forces go onto the
+disks in the block's update pass. Rebuilds and breakage checks stay serial. The blocks run on as
 many of numba's threads as are set (``numba.set_num_threads``; ``iparams[THREADED] = 0``: on
 the calling thread, ``blocked_*``): the sums are grouped by block, never by thread, so the
 results are the same bit for bit on any number of threads. A call can therefore try both
