@@ -135,7 +135,8 @@ def parallel_contact_forces(n, chunks, bounds, width, wbounds, d, w, p, wout, en
     wbad = np.full(chunks, -1, np.int64)
     for c in prange(chunks):
         bad[c], wbad[c] = _chunk_forces(np.int64(c), bounds, d, w, p, bufs, scratch, width,
-                                        wbounds, wout, params, iparams, last, track)
+                                        wbounds, wout, params, iparams, last,
+                                        track)  # the blocked pass's int64: one compile
     _add_halos(chunks, bounds, width, d, bufs, energy, sample)
     return bad.max(), _first_bad(wbad)
 
