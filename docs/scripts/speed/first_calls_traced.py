@@ -19,6 +19,7 @@ _measured = T.ThreadChoice.measured
 
 
 def measured(self, seconds, particle_steps, ended_on, trial=None):
+    """``ThreadChoice.measured``, each call's row kept in ``log`` first."""
     row = [self.current, ended_on, round(particle_steps / seconds / 1e6, 2)]
     if trial is not None:
         row.append(tuple(round(trial.work / s / 1e6, 1) if s else None
@@ -27,23 +28,26 @@ def measured(self, seconds, particle_steps, ended_on, trial=None):
     return _measured(self, seconds, particle_steps, ended_on, trial)
 
 
+def traced_run(bed, threads, steps):
+    """A fresh B1 (history every 1,000 steps) on ``threads`` (0: automatic), one step to load
+    the loop, then ``steps`` timed: (M particle-steps/s, each call's row)."""
+    log.clear()
+    sim = bench.from_state(bed, threads, every=1000)
+    sim.run(1)
+    t0 = time.perf_counter()
+    sim.run(steps)
+    return sim.disks.n * steps / (time.perf_counter() - t0) / 1e6, list(log)
+
+
 def main():
     T.ThreadChoice.measured = measured
     bed = Path(os.environ["BED"])
     with bench.competitor():
         for k in range(int(os.environ.get("ROUNDS", 5))):
-            rates = {}
-            for threads in ((0, 1) if k % 2 == 0 else (1, 0)):
-                log.clear()
-                sim = bench.from_state(bed, threads, every=1000)
-                sim.run(1)
-                t0 = time.perf_counter()
-                sim.run(3000)
-                rates[threads] = sim.disks.n * 3000 / (time.perf_counter() - t0) / 1e6
-                if threads == 0:
-                    trace = list(log)
-            print(f"round {k}: automatic {rates[0]:.2f}, one thread {rates[1]:.2f}, ratio "
-                  f"{rates[0] / rates[1]:.2f}; calls {trace}", flush=True)
+            runs = {th: traced_run(bed, th, 3000) for th in ((0, 1) if k % 2 == 0 else (1, 0))}
+            (auto, trace), (one, _) = runs[0], runs[1]
+            print(f"round {k}: automatic {auto:.2f}, one thread {one:.2f}, ratio "
+                  f"{auto / one:.2f}; calls {trace}", flush=True)
 
 
 if __name__ == "__main__":
