@@ -233,7 +233,7 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
     skin = params[L.SKIN]
     n_walls = w.seg.shape[0]
     chunks = iparams[L.BLOCKS]
-    # a trial of the other thread setting (_trial_turn) where the call is long enough for it
+    # a trial of both thread settings (_trial_turn) where the call is long enough for it
     trial = iparams[L.TRIAL_STEPS]
     trial = trial if chunks > 1 and 1 + 4 * trial <= n_steps else 0
     iparams[L.TRIAL_NS_ONE] = -1
