@@ -64,7 +64,7 @@ N_IPARAMS = 22
 
 # what a disk-wall contact adds to its disk, its wall, the losses and the sample: a row of the
 # wall pass's output per contact (``forces.wall_contacts``), added in in list order; the columns
-# the walls and losses read every step come first, in one cache line
+# the walls and losses read every step come first (64 bytes)
 WO_TOUCH = 0  # 1.0: the contact carries a force; 0.0: open (its lost spring energy only)
 WO_FX = 1  # force on the disk, N
 WO_FY = 2
@@ -79,7 +79,7 @@ WO_FS = 10
 WO_KS = 11  # shear and rolling stiffness
 WO_M_ROLL = 12  # rolling moment, N m
 WO_K_ROLL = 13
-N_WALL_OUT = 16  # two cache lines a row
+N_WALL_OUT = 16  # 128 bytes a row (padded)
 
 # the trial's own state within a call (``step._trial_turn``, an int64 array of N_TRIAL_STATE)
 T_PHASE = 0  # T_ONE, T_MANY, T_WATCH or T_OVER
