@@ -345,7 +345,7 @@ def run_figures(rf: RunFile, summary: dict, out: Path) -> list[Path]:
                                       min(rf.snapshots, ANIMATION_FRAMES)).astype(int))
         frames = (read_snapshot(rf.path, int(k)) for k in picks)
         written.append(write_animation(frames, rf.scenario.run.name,
-                                       out / f"{stem}_animation.gif"))
+                                       out / f"{stem}_animation.gif", note=_partial(rf)))
     return written
 
 

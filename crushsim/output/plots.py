@@ -600,6 +600,9 @@ def partial_label(run: dict, last_step: int | None) -> str:
     return ""
 
 
+PARTIAL_COLOUR = "#b2182b"  # the line that says a figure is of a run that stopped early
+
+
 def mark_partial(fig: Figure, label: str) -> None:
     """Write ``label`` in red above everything ``fig`` holds, so that a figure of a run that
     stopped early is never taken for one of a whole run (the figure is saved in its tight box,
@@ -608,7 +611,7 @@ def mark_partial(fig: Figure, label: str) -> None:
 
     fig.draw_without_rendering()
     top = fig.get_tightbbox(fig._get_renderer()).y1  # inches
-    fig.text(0.5, top + 0.05, label, ha="center", va="bottom", color="#b2182b",
+    fig.text(0.5, top + 0.05, label, ha="center", va="bottom", color=PARTIAL_COLOUR,
              fontweight="bold", fontsize="small",
              transform=blended_transform_factory(fig.transFigure, fig.dpi_scale_trans))
 

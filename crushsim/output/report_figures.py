@@ -14,7 +14,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter, LogLocator
 
 from crushsim.output import style
-from crushsim.output.plots import snapshot_figure
+from crushsim.output.plots import PARTIAL_COLOUR, snapshot_figure
 
 FRAME_INCHES = 5.0
 FRAME_DPI = 80
@@ -69,9 +69,11 @@ def twin_compression_figure(curves: list[tuple[np.ndarray, np.ndarray]], labels:
     return fig
 
 
-def write_animation(snapshots, name: str, path: Path) -> Path:
+def write_animation(snapshots, name: str, path: Path, note: str = "") -> Path:
     """A GIF of ``snapshots`` (an iterable of snapshot dicts), each frame drawn as
-    ``snapshot_figure`` draws it."""
+    ``snapshot_figure`` draws it; ``note`` (a run that stopped early: ``plots.partial_label``)
+    in red at the top of every frame (a frame has a fixed size, not the tight box above which
+    ``plots.mark_partial`` writes it on a figure)."""
     from PIL import Image
 
     frames = []
@@ -79,6 +81,9 @@ def write_animation(snapshots, name: str, path: Path) -> Path:
         fig = snapshot_figure(snap, f"{name}: step {int(snap['step'])}")
         fig.set_size_inches(FRAME_INCHES, FRAME_INCHES)
         fig.set_dpi(FRAME_DPI)
+        if note:  # above the axes' title, where the layout makes room; clear of the legends
+            fig.suptitle(note.replace(": ", ":\n"), x=0.02, ha="left", color=PARTIAL_COLOUR,
+                         fontweight="bold", fontsize="x-small")
         canvas = FigureCanvasAgg(fig)
         canvas.draw()
         frames.append(Image.fromarray(np.asarray(canvas.buffer_rgba())[..., :3]))

@@ -224,10 +224,18 @@ def test_analyzes_figures_of_a_twin_that_stopped_early_say_so(tiny, tmp_path, mo
         texts[path.name] = [t.get_text() for t in fig.texts]
         return path
 
+    notes = {}
+
+    def animate(frames, name, path, note=""):
+        notes[path.name] = note
+        return path
+
     monkeypatch.setattr(report, "_save_figure", keep)
     monkeypatch.setattr("crushsim.output.plots.save_figure", keep)
+    monkeypatch.setattr(report, "write_animation", animate)
     report.analyze([early, tmp_path / "tiny_unbreakable.h5"], tmp_path / "out")
     label = f"step limit reached at step {last:,}: a partial run"
+    assert notes == {"tiny_animation.gif": label, "tiny_unbreakable_animation.gif": ""}
     ours = {n for n in texts if n.startswith("tiny_") and not n.startswith("tiny_unbreakable")}
     assert {"tiny_grading.png", "tiny_energy.png", "tiny_twins.png"} <= ours
     for name in ours - {"tiny_twins.png", "tiny_twins_compression.png"}:
@@ -236,3 +244,25 @@ def test_analyzes_figures_of_a_twin_that_stopped_early_say_so(tiny, tmp_path, mo
         assert f"crushable twin: {label}" in texts[name], name
     whole = [n for n in texts if n.startswith("tiny_unbreakable")]
     assert whole and not any("partial" in t for n in whole for t in texts[n])
+
+
+def test_every_frame_of_a_partial_runs_animation_carries_the_line(tiny, tmp_path):
+    """The animation's frames have a fixed size, so the line goes above the title in them
+    (red, as on the figures), on every frame; a whole run's frames have none."""
+    from PIL import Image
+
+    from crushsim.output.hdf5 import read_snapshot
+    from crushsim.output.report_figures import write_animation
+
+    snaps = [read_snapshot(tiny.crushable, k) for k in (0, -1)]
+    label = "step limit reached at step 10: a partial run"
+    paths = (write_animation(iter(snaps), "tiny", tmp_path / "whole.gif"),
+             write_animation(iter(snaps), "tiny", tmp_path / "partial.gif", note=label))
+    for path, marked in zip(paths, (False, True)):
+        gif = Image.open(path)
+        assert gif.n_frames == 2
+        for k in range(gif.n_frames):
+            gif.seek(k)
+            top = np.asarray(gif.convert("RGB"))[: gif.height // 12].astype(int)
+            red = (top[..., 0] > 140) & (top[..., 1] < 80) & (top[..., 2] < 90)
+            assert (red.sum() > 50) == marked, (path.name, k, red.sum())
