@@ -532,12 +532,11 @@ def wall_sums(w, p, wout, kbody, acc, sample, iparams, last):
     rolling = iparams[L.ROLLING_MODEL] == L.ROLLING_SPRING
     for k in range(p.wp_count[0]):
         out = wout[k]
-        acc[L.D_FRICTION] += out[L.WO_FRICTION]
-        if out[L.WO_TOUCH] == 1.0:
-            acc[L.D_VISCOUS] += out[L.WO_VISCOUS]
+        acc[L.D_FRICTION] += out[L.WO_FRICTION]  # an open contact's lost spring energy too
         if rolling:
             acc[L.D_ROLLING] += out[L.WO_ROLLING]
         if out[L.WO_TOUCH] == 1.0:
+            acc[L.D_VISCOUS] += out[L.WO_VISCOUS]
             s = p.wp_wall[k]
             w.force[s, 0] -= out[L.WO_FX]
             w.force[s, 1] -= out[L.WO_FY]
