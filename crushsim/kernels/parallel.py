@@ -1,9 +1,9 @@
 """The contact and update passes split over numba's threads, without races.
 
 Contiguous blocks of disks (balanced by cost for the contacts); each thread writes only its own
-block and a halo buffer for partners beyond it, so there is no shared force array; the halos are
-added in afterwards, block by block, so the sums do not depend on how many threads ran the
-blocks. ``blocked_*`` run the same blocks on the calling thread alone (the same results, without
+block and a halo buffer for partners beyond it, so there is no shared force array; in the update
+pass each block first adds the halo terms that fall on its disks, in the order of the blocks, so
+the sums do not depend on how many threads ran the blocks. ``blocked_*`` run the same blocks on the calling thread alone (the same results, without
 the threading layer); ``serial_contact_forces`` is the one-block pass the step loop uses below
 ``PARALLEL_MIN_DISKS``.
 """
@@ -122,10 +122,11 @@ def parallel_contact_forces(n, chunks, bounds, width, wbounds, d, w, p, wout, en
     of CSR rows [lo, hi) holding about 1/chunks of the pairs; it alone writes the global arrays
     of disks lo..hi-1 (it zeroes them first), and its partners j >= hi go to its own halo
     buffers (``bufs`` = force, torque, coord, pmax, energy and sample buffers, first axis
-    the chunk, ``width[c]`` disks wide: ``split_blocks``), added in afterwards. As rows hold
-    j > i, no chunk ever writes below its own block. With the disks sorted spatially the halos
-    span a few hundred disks. Same results as the serial pass within round-off (sums grouped by
-    chunk). Each chunk then takes its disks' wall contacts, whose rows of ``wout`` the step
+    the chunk, ``width[c]`` disks wide: ``split_blocks``), added onto their disks by the update
+    pass's blocks (``halos_into``) or, where the forces are read before it, by ``add_halos``;
+    the energy and sample buffers are added in here. As rows hold j > i, no chunk ever writes
+    below its own block. With the disks sorted spatially the halos span a few hundred disks.
+    Same results as the serial pass within round-off (sums grouped by chunk). Each chunk then takes its disks' wall contacts, whose rows of ``wout`` the step
     adds in in list order (``wall_sums``, and ``add_wall_forces`` in the update pass), so the
     wall contacts touch no disk of another thread's blocks. Returns the bad disk of the pairs
     (-1: none) and the first of the wall contacts. The parallel loop only calls
@@ -137,7 +138,7 @@ def parallel_contact_forces(n, chunks, bounds, width, wbounds, d, w, p, wout, en
         bad[c], wbad[c] = _chunk_forces(np.int64(c), bounds, d, w, p, bufs, scratch, width,
                                         wbounds, wout, params, iparams, last,
                                         track)  # the blocked pass's int64: one compile
-    _add_halos(chunks, bounds, width, d, bufs, energy, sample)
+    _add_block_sums(chunks, bufs, energy, sample)
     return bad.max(), _first_bad(wbad)
 
 
@@ -152,7 +153,7 @@ def blocked_contact_forces(n, chunks, bounds, width, wbounds, d, w, p, wout, ene
         b, wbad[c] = _chunk_forces(c, bounds, d, w, p, bufs, scratch, width, wbounds, wout,
                                    params, iparams, last, track)
         bad = max(bad, b)
-    _add_halos(chunks, bounds, width, d, bufs, energy, sample)
+    _add_block_sums(chunks, bufs, energy, sample)
     return bad, _first_bad(wbad)
 
 
@@ -167,58 +168,88 @@ def _first_bad(wbad):
 
 
 @jit
-def _add_halos(chunks, bounds, width, d, bufs, energy, sample):
-    """Add each block's halo buffers and energy and sample accumulators in, block by block."""
-    fbuf, tbuf, cbuf, pbuf, abuf, sbuf = bufs
+def _add_block_sums(chunks, bufs, energy, sample):
+    """Add each block's energy and sample accumulators of the contact pass in, block by block."""
+    _add_sums(chunks, energy, sample, bufs[4], bufs[5])
+
+
+@jit
+def add_halos(chunks, bounds, width, d, bufs):
+    """Add every block's halo buffers in, on the calling thread: each disk's halo terms in the
+    order of the blocks, as ``halos_into`` adds them block by block in the update pass. For the
+    steps whose forces are read before that pass (``step.advance``)."""
+    for k in range(1, chunks):
+        halos_into(k, bounds, width, d, bufs)
+
+
+@jit
+def halos_into(k, bounds, width, d, bufs):
+    """Add what the blocks below block k left in their halo buffers onto block k's disks: for
+    each disk, block 0's term first, then block 1's, and so on, the order of a pass over the
+    blocks one after another (the blocks' loop outside, the disks' inside gives each disk its
+    terms in that order), so the sums do not depend on which thread adds them."""
+    fbuf, tbuf, cbuf, pbuf = bufs[0], bufs[1], bufs[2], bufs[3]
     force, torque, coord, pmax = d.force, d.torque, d.coord, d.pmax
-    for c in range(chunks):
-        hi = bounds[c + 1]
-        for h in range(width[c]):
-            j = hi + h
+    lo = bounds[k]
+    hi = bounds[k + 1]
+    for c in range(k):
+        top = bounds[c + 1]  # block c's halo: disks top .. top + width[c] - 1
+        for j in range(max(lo, top), min(hi, top + width[c])):
+            h = j - top
             force[j, 0] += fbuf[c, h, 0]
             force[j, 1] += fbuf[c, h, 1]
             torque[j] += tbuf[c, h]
             coord[j] += cbuf[c, h]
             pmax[j] = max(pmax[j], pbuf[c, h])
-        energy += abuf[c]
-        sample[: L.N_SAMPLE_OWN] += sbuf[c, : L.N_SAMPLE_OWN]
 
 
 @jit_parallel
-def parallel_integrate(n, chunks, bounds, wbounds, d, p, wout, params, iparams, energy, sample,
-                       last, abuf, sbuf, utiles):
+def parallel_integrate(n, chunks, bounds, width, wbounds, d, p, wout, params, iparams, energy,
+                       sample, last, halos, bufs, utiles):
     """``integrate`` on ``chunks`` threads, each over a block of disks with its own energy and
-    sample accumulators, summed afterwards block by block, and its own tile (``utiles[c]``).
-    The blocks are the contact pass's (``bounds``), so the thread that summed a disk's forces
-    moves it, and the forces stay in that core's cache; each block first adds its disks' wall
-    contacts (``add_wall_forces``, in list order: after the pairs and the halos, as a pass over
-    the walls after the contact pass would)."""
+    sample accumulators (``bufs[4]``, ``bufs[5]``: the contact pass's, added in by then), summed
+    afterwards block by block, and its own tile (``utiles[c]``). The blocks are the contact
+    pass's (``bounds``), so the thread that summed a disk's forces moves it, and the forces stay
+    in that core's cache. Each block first adds, where ``halos``, the halo terms the blocks
+    below it left for its disks (``halos_into``; where the forces are read between the passes,
+    ``step.advance`` has added them already), then its disks' wall contacts (``add_wall_forces``,
+    in list order: after the pairs and the halos, as a pass over the walls after the contact
+    pass would)."""
     bad = np.full(chunks, -1, np.int64)
     moved2 = np.zeros(chunks)
     for c in prange(chunks):
-        abuf[c] = 0.0
-        sbuf[c] = 0.0
-        add_wall_forces(wbounds[c], wbounds[c + 1], p, wout, d.force, d.torque)
-        bad[c], moved2[c] = integrate(bounds[c], bounds[c + 1], d, params, iparams, abuf[c],
-                                      sbuf[c], last, utiles[c])
-    _add_sums(chunks, energy, sample, abuf, sbuf)
+        bad[c], moved2[c] = _update_block(np.int64(c), bounds, width, wbounds, d, p, wout,
+                                          params, iparams, last, halos, bufs, utiles)
+    _add_sums(chunks, energy, sample, bufs[4], bufs[5])
     return bad.max(), moved2.max()
 
 
 @jit
-def blocked_integrate(n, chunks, bounds, wbounds, d, p, wout, params, iparams, energy, sample,
-                      last, abuf, sbuf, utiles):
+def blocked_integrate(n, chunks, bounds, width, wbounds, d, p, wout, params, iparams, energy,
+                      sample, last, halos, bufs, utiles):
     """``parallel_integrate`` on the calling thread alone: the same blocks and sums."""
     bad, moved2 = -1, 0.0
     for c in range(chunks):
-        abuf[c] = 0.0
-        sbuf[c] = 0.0
-        add_wall_forces(wbounds[c], wbounds[c + 1], p, wout, d.force, d.torque)
-        b, m = integrate(bounds[c], bounds[c + 1], d, params, iparams, abuf[c], sbuf[c], last,
-                         utiles[c])
+        b, m = _update_block(c, bounds, width, wbounds, d, p, wout, params, iparams, last,
+                             halos, bufs, utiles)
         bad, moved2 = max(bad, b), max(moved2, m)
-    _add_sums(chunks, energy, sample, abuf, sbuf)
+    _add_sums(chunks, energy, sample, bufs[4], bufs[5])
     return bad, moved2
+
+
+@jit
+def _update_block(c, bounds, width, wbounds, d, p, wout, params, iparams, last, halos, bufs,
+                  utiles):
+    """Block c of the update pass: its halo terms (where ``halos``), its wall contacts' forces,
+    then ``integrate`` over its disks into its accumulators."""
+    abuf, sbuf = bufs[4], bufs[5]
+    abuf[c] = 0.0
+    sbuf[c] = 0.0
+    if halos:
+        halos_into(c, bounds, width, d, bufs)
+    add_wall_forces(wbounds[c], wbounds[c + 1], p, wout, d.force, d.torque)
+    return integrate(bounds[c], bounds[c + 1], d, params, iparams, abuf[c], sbuf[c], last,
+                     utiles[c])
 
 
 @jit

@@ -14,9 +14,11 @@ Per step, in order (leapfrog / central differences, Cundall & Strack 1979):
 With ``iparams[BLOCKS] = k > 1`` the contact pass and the update pass are split into the same
 k contiguous blocks of disks (balanced by the contacts' cost), each writing only its own block
 and a halo buffer for partners beyond it (``parallel_contact_forces``), so there is no race and
-no shared force array; each block also takes its disks' wall contacts, whose sums on the walls
-and the losses are taken in list order afterwards (``wall_sums``) and whose forces go onto the
-disks in the block's update pass. Rebuilds and breakage checks stay serial. The blocks run on as
+no shared force array. The halo terms go onto their disks in the update pass, each block adding
+those on its own (on the calling thread before it, at the steps whose forces are read first:
+a breakage check, a call's last step, a stop). Each block also takes its disks' wall contacts,
+whose sums on the walls and the losses are taken in list order afterwards (``wall_sums``) and
+whose forces go onto the disks in the block's update pass. Rebuilds and breakage checks stay serial. The blocks run on as
 many of numba's threads as are set (``numba.set_num_threads``; ``iparams[THREADED] = 0``: on
 the calling thread, ``blocked_*``): the sums are grouped by block, never by thread, so the
 results are the same bit for bit on any number of threads. A call can therefore try both
@@ -40,7 +42,7 @@ from crushsim.kernels.forces import (largest_force_directions, new_scratch, pair
                                      wall_forces, wall_sums)
 from crushsim.kernels.motion import (boundary_work, cycle_loading, integrate, move_walls,
                                      new_motion_tiles, servo)
-from crushsim.kernels.parallel import (blocked_contact_forces, blocked_integrate,
+from crushsim.kernels.parallel import (add_halos, blocked_contact_forces, blocked_integrate,
                                        parallel_contact_forces, parallel_integrate,
                                        serial_contact_forces, split_blocks)
 from crushsim.kernels.neighbours import (
@@ -273,6 +275,7 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
         w.force[:n_walls] = 0.0
         if last:
             sample[:] = 0.0
+        wbad = -1
         if chunks > 1:
             if step % 100 == 0:  # and after each rebuild
                 split_blocks(n, chunks, p, d.coord, bounds, width, wbounds)
@@ -287,6 +290,11 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
         else:
             bad = serial_contact_forces(n, d, p, energy, sample, params, iparams, last, track,
                                         scratch)
+        # the blocks' halos go onto their disks in the update pass, each block onto its own,
+        # unless the forces are read before it: by a check, at the call's end, on a stop
+        halos_now = chunks > 1 and (track or bad >= 0 or wbad >= 0)
+        if halos_now:
+            add_halos(chunks, bounds, width, d, bufs)
         if bad >= 0:
             return step, L.UNSTABLE_OVERLAP, bad
         kbody[:] = 0.0
@@ -321,13 +329,13 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
             largest_force_directions(n, d, w, p, params)
         if chunks > 1:
             if threaded:
-                bad, moved2 = parallel_integrate(n, chunks, bounds, wbounds, d, p, wout, params,
-                                                 iparams, energy, sample, last, bufs[4], bufs[5],
-                                                 utiles)
+                bad, moved2 = parallel_integrate(n, chunks, bounds, width, wbounds, d, p, wout,
+                                                 params, iparams, energy, sample, last,
+                                                 not halos_now, bufs, utiles)
             else:
-                bad, moved2 = blocked_integrate(n, chunks, bounds, wbounds, d, p, wout, params,
-                                                iparams, energy, sample, last, bufs[4], bufs[5],
-                                                utiles)
+                bad, moved2 = blocked_integrate(n, chunks, bounds, width, wbounds, d, p, wout,
+                                                params, iparams, energy, sample, last,
+                                                not halos_now, bufs, utiles)
         else:
             bad, moved2 = integrate(np.int64(0), n, d, params, iparams, energy, sample, last,
                                     utiles[0])

@@ -148,3 +148,62 @@ def test_halo_widths_reach_the_farthest_partner_of_each_block():
         partners = col[rowptr[lo]:rowptr[hi]]
         assert width[c] == max(0, partners.max() + 1 - hi), c
     assert width[3] == 0 and width[:3].min() > 0
+
+
+@pytest.mark.kernels
+def test_halos_added_in_the_update_pass_give_the_same_step_bit_for_bit(settled):
+    """The step loop adds the blocks' halo terms onto their disks in the update pass, each block
+    onto its own (``halos_into``), and on the calling thread before it only where something
+    reads the forces first (``add_halos``). ``add_halos`` adds each disk's terms in the order of
+    a pass over the blocks one after another; and one step either way, from the same state, on
+    two threads, gives the same forces, counts, largest forces, motion and energy, bit for
+    bit."""
+    from crushsim.kernels.forces import new_scratch
+    from crushsim.kernels.motion import new_motion_tiles
+    from crushsim.kernels.parallel import (add_halos, parallel_contact_forces,
+                                           parallel_integrate, split_blocks)
+
+    chunks = 4
+    out = []
+    for later in (False, True):
+        sim = resume(settled, 2, blocks=chunks)
+        sim.run(10)
+        numba.set_num_threads(2)
+        d, w, p = sim._bundles()
+        n = sim.disks.n
+        bounds, width = np.zeros(chunks + 1, np.int64), np.zeros(chunks, np.int64)
+        wbounds = np.zeros(chunks + 1, np.int64)
+        split_blocks(n, chunks, p, d.coord, bounds, width, wbounds)
+        bufs = (np.zeros((chunks, n, 2)), np.zeros((chunks, n)), np.zeros((chunks, n), np.int64),
+                np.zeros((chunks, n)), np.zeros((chunks, L.N_ENERGY)),
+                np.zeros((chunks, L.N_SAMPLE)))
+        wout = np.zeros((p.wp_disk.shape[0], L.N_WALL_OUT))
+        energy, sample = sim.energy.copy(), sim.sample.copy()
+        bad, wbad = parallel_contact_forces(n, chunks, bounds, width, wbounds, d, w, p, wout,
+                                            energy, sample, sim.params, sim.iparams, True, True,
+                                            bufs, new_scratch(chunks, n, p))
+        assert bad < 0 and wbad < 0
+        if not later:  # as a pass over the blocks one after another adds the halo terms
+            expected = [a[:n].copy() for a in (d.force, d.torque, d.coord, d.pmax)]
+            for c in range(chunks):
+                for h in range(width[c]):
+                    j = bounds[c + 1] + h
+                    for a, buf in zip(expected, bufs[:4]):
+                        a[j] = max(a[j], buf[c, h]) if a is expected[3] else a[j] + buf[c, h]
+            add_halos(chunks, bounds, width, d, bufs)
+            for a, got in zip(expected, (d.force, d.torque, d.coord, d.pmax)):
+                assert np.array_equal(a, got[:n])
+        bad, _ = parallel_integrate(n, chunks, bounds, width, wbounds, d, p, wout, sim.params,
+                                    sim.iparams, energy, sample, True, later, bufs,
+                                    new_motion_tiles(chunks))
+        assert bad < 0
+        out.append({"energy": energy, "sample": sample, "width": width.copy(),
+                    "bounds": bounds.copy(),
+                    **{k: getattr(sim.disks, k)[:n].copy()
+                       for k in ("pos", "vel", "spin", "force", "torque", "coord", "pmax")}})
+    serial, later = out
+    width, bounds = serial["width"], serial["bounds"]
+    assert width[:3].min() > 0  # every block but the last has a halo
+    assert (width[:2] > np.diff(bounds)[1:3]).any()  # and one reaches past the next block
+    for key in serial:
+        assert np.array_equal(serial[key], later[key]), key
