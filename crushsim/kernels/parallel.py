@@ -3,9 +3,11 @@
 Contiguous blocks of disks (balanced by cost for the contacts); each thread writes only its own
 block and a halo buffer for partners beyond it, so there is no shared force array; in the update
 pass each block first adds the halo terms that fall on its disks, in the order of the blocks, so
-the sums do not depend on how many threads ran the blocks. ``blocked_*`` run the same blocks on the calling thread alone (the same results, without
-the threading layer); ``serial_contact_forces`` is the one-block pass the step loop uses below
-``PARALLEL_MIN_DISKS``.
+the sums do not depend on how many threads ran the blocks. ``blocked_*`` run the same blocks on
+the calling thread alone (the same results, without the threading layer);
+``serial_contact_forces`` is the one-block pass the step loop uses below ``PARALLEL_MIN_DISKS``.
+``parallel_step`` runs both passes of a step in one parallel region, the threads meeting between
+them at a barrier of their own (``kernels.atomics``).
 """
 
 import numpy as np
@@ -13,6 +15,7 @@ from numba import prange
 
 from crushsim.kernels import layout as L
 from crushsim.kernels._jit import jit, jit_parallel
+from crushsim.kernels.atomics import LINE, claim, count_up, read, yield_cpu
 from crushsim.kernels.forces import add_wall_forces, pair_forces, wall_contacts
 from crushsim.kernels.motion import integrate
 
@@ -98,7 +101,7 @@ def _chunk_forces(c, bounds, d, w, p, bufs, scratch, width, wbounds, wout, param
     """Chunk c of the parallel contact pass: zero its block and its halo (``width[c]`` disks
     past it), then its pairs, then its disks' wall contacts (``wall_contacts``). Returns the
     pass's -1 or bad disk for the pairs and for the wall contacts."""
-    fbuf, tbuf, cbuf, pbuf, abuf, sbuf = bufs
+    fbuf, tbuf, cbuf, pbuf, abuf, sbuf = bufs[0], bufs[1], bufs[2], bufs[3], bufs[4], bufs[5]
     lo = bounds[c]
     hi = bounds[c + 1]
     _clear(lo, hi, d)
@@ -121,12 +124,14 @@ def parallel_contact_forces(n, chunks, bounds, width, wbounds, d, w, p, wout, en
     """``pair_forces`` on ``chunks`` threads without races. Chunk c takes the contiguous block
     of CSR rows [lo, hi) holding about 1/chunks of the pairs; it alone writes the global arrays
     of disks lo..hi-1 (it zeroes them first), and its partners j >= hi go to its own halo
-    buffers (``bufs`` = force, torque, coord, pmax, energy and sample buffers, first axis
-    the chunk, ``width[c]`` disks wide: ``split_blocks``), added onto their disks by the update
-    pass's blocks (``halos_into``) or, where the forces are read before it, by ``add_halos``;
-    the energy and sample buffers are added in here. As rows hold j > i, no chunk ever writes
-    below its own block. With the disks sorted spatially the halos span a few hundred disks.
-    Same results as the serial pass within round-off (sums grouped by chunk). Each chunk then takes its disks' wall contacts, whose rows of ``wout`` the step
+    buffers (``bufs``: force, torque, coord, pmax, energy and sample buffers of the contact
+    pass, then the energy and sample buffers of the update pass; first axis the chunk, the halo
+    ones ``width[c]`` disks wide: ``split_blocks``). The halos go onto their disks in the
+    update pass's blocks (``halos_into``) or, where the forces are read before it, by
+    ``add_halos``; the energy and sample buffers are added in here. As rows hold j > i, no
+    chunk ever writes below its own block. With the disks sorted spatially the halos span a
+    few hundred disks. Same results as the serial pass within round-off (sums grouped by
+    chunk). Each chunk then takes its disks' wall contacts, whose rows of ``wout`` the step
     adds in in list order (``wall_sums``, and ``add_wall_forces`` in the update pass), so the
     wall contacts touch no disk of another thread's blocks. Returns the bad disk of the pairs
     (-1: none) and the first of the wall contacts. The parallel loop only calls
@@ -138,7 +143,7 @@ def parallel_contact_forces(n, chunks, bounds, width, wbounds, d, w, p, wout, en
         bad[c], wbad[c] = _chunk_forces(np.int64(c), bounds, d, w, p, bufs, scratch, width,
                                         wbounds, wout, params, iparams, last,
                                         track)  # the blocked pass's int64: one compile
-    _add_block_sums(chunks, bufs, energy, sample)
+    add_block_sums(chunks, bufs, energy, sample)
     return bad.max(), _first_bad(wbad)
 
 
@@ -153,7 +158,7 @@ def blocked_contact_forces(n, chunks, bounds, width, wbounds, d, w, p, wout, ene
         b, wbad[c] = _chunk_forces(c, bounds, d, w, p, bufs, scratch, width, wbounds, wout,
                                    params, iparams, last, track)
         bad = max(bad, b)
-    _add_block_sums(chunks, bufs, energy, sample)
+    add_block_sums(chunks, bufs, energy, sample)
     return bad, _first_bad(wbad)
 
 
@@ -168,9 +173,15 @@ def _first_bad(wbad):
 
 
 @jit
-def _add_block_sums(chunks, bufs, energy, sample):
+def add_block_sums(chunks, bufs, energy, sample):
     """Add each block's energy and sample accumulators of the contact pass in, block by block."""
     _add_sums(chunks, energy, sample, bufs[4], bufs[5])
+
+
+@jit
+def add_update_sums(chunks, bufs, energy, sample):
+    """The same for the update pass's accumulators."""
+    _add_sums(chunks, energy, sample, bufs[6], bufs[7])
 
 
 @jit
@@ -207,8 +218,7 @@ def halos_into(k, bounds, width, d, bufs):
 def parallel_integrate(n, chunks, bounds, width, wbounds, d, p, wout, params, iparams, energy,
                        sample, last, halos, bufs, utiles):
     """``integrate`` on ``chunks`` threads, each over a block of disks with its own energy and
-    sample accumulators (``bufs[4]``, ``bufs[5]``: the contact pass's, added in by then), summed
-    afterwards block by block, and its own tile (``utiles[c]``). The blocks are the contact
+    sample accumulators (``bufs[6]``, ``bufs[7]``), summed afterwards block by block, and its own tile (``utiles[c]``). The blocks are the contact
     pass's (``bounds``), so the thread that summed a disk's forces moves it, and the forces stay
     in that core's cache. Each block first adds, where ``halos``, the halo terms the blocks
     below it left for its disks (``halos_into``; where the forces are read between the passes,
@@ -220,7 +230,7 @@ def parallel_integrate(n, chunks, bounds, width, wbounds, d, p, wout, params, ip
     for c in prange(chunks):
         bad[c], moved2[c] = _update_block(np.int64(c), bounds, width, wbounds, d, p, wout,
                                           params, iparams, last, halos, bufs, utiles)
-    _add_sums(chunks, energy, sample, bufs[4], bufs[5])
+    add_update_sums(chunks, bufs, energy, sample)
     return bad.max(), moved2.max()
 
 
@@ -233,7 +243,7 @@ def blocked_integrate(n, chunks, bounds, width, wbounds, d, p, wout, params, ipa
         b, m = _update_block(c, bounds, width, wbounds, d, p, wout, params, iparams, last,
                              halos, bufs, utiles)
         bad, moved2 = max(bad, b), max(moved2, m)
-    _add_sums(chunks, energy, sample, bufs[4], bufs[5])
+    add_update_sums(chunks, bufs, energy, sample)
     return bad, moved2
 
 
@@ -242,7 +252,7 @@ def _update_block(c, bounds, width, wbounds, d, p, wout, params, iparams, last, 
                   utiles):
     """Block c of the update pass: its halo terms (where ``halos``), its wall contacts' forces,
     then ``integrate`` over its disks into its accumulators."""
-    abuf, sbuf = bufs[4], bufs[5]
+    abuf, sbuf = bufs[6], bufs[7]
     abuf[c] = 0.0
     sbuf[c] = 0.0
     if halos:
@@ -250,6 +260,74 @@ def _update_block(c, bounds, width, wbounds, d, p, wout, params, iparams, last, 
     add_wall_forces(wbounds[c], wbounds[c + 1], p, wout, d.force, d.torque)
     return integrate(bounds[c], bounds[c + 1], d, params, iparams, abuf[c], sbuf[c], last,
                      utiles[c])
+
+
+#: reads of the barrier's count between yields of the processor (about 0.1 to 1 ms)
+SPINS = 1 << 16
+
+
+@jit_parallel
+def parallel_step(n, chunks, bounds, width, wbounds, d, w, p, wout, params, iparams, last, track,
+                  bufs, scratch, utiles, flags):
+    """The contact pass and the update pass of a step in one parallel region. Iteration c of
+    its loop takes block c of the contact pass (``_chunk_forces``) and then any other block
+    still unclaimed; the threads meet once every block is done; then the same for the update
+    pass (``_update_block``, halos and wall forces first), unless a block found an overlap too
+    large (the update is then left undone, as the two regions of ``parallel_contact_forces``
+    and ``parallel_integrate`` leave it). The same blocks and sums as those two, so the same
+    results bit for bit, but one region a step instead of two: for the steps whose forces
+    nothing reads between the passes (no ``track``: no check, not a call's last step), with
+    the walls' sums, servo and work of the step taken after the region (they move no disk).
+    ``flags``: the claims and the barrier's count, a cache line each (``(2 chunks + 1) LINE``
+    slots, ``kernels.atomics``).
+
+    numba's static schedule gives each thread a run of iterations, so a thread takes its own
+    blocks first, and one that a busy host slows is helped by the others with the blocks it
+    has not reached; claims are compare-and-swap, so each block runs once. A thread waits at
+    the barrier only for blocks already claimed, which running threads will finish, so the
+    region cannot deadlock however its iterations are spread over threads (interpreted, one
+    after another, the first does every block). The contact pass's energy and sample buffers
+    are added in by the caller (``add_block_sums``), then the walls', then the update pass's
+    (``add_update_sums``), in the order of the two-region step. Returns (the bad disk of the
+    pairs, of the wall contacts, of the update, each -1 for none; the largest squared
+    move)."""
+    bad = np.full(chunks, -1, np.int64)
+    wbad = np.full(chunks, -1, np.int64)
+    ubad = np.full(chunks, -1, np.int64)
+    moved2 = np.zeros(chunks)
+    flags[:] = 0
+    for c in prange(chunks):
+        _step_share(np.int64(c), chunks, bounds, width, wbounds, d, w, p, wout, params, iparams,
+                    last, track, bufs, scratch, utiles, flags, bad, wbad, ubad, moved2)
+    return bad.max(), _first_bad(wbad), ubad.max(), moved2.max()
+
+
+@jit
+def _step_share(first, chunks, bounds, width, wbounds, d, w, p, wout, params, iparams, last,
+                track, bufs, scratch, utiles, flags, bad, wbad, ubad, moved2):
+    """Iteration ``first`` of ``parallel_step``'s loop: block ``first`` of the contact pass,
+    then each other block still unclaimed (``first`` + 1, + 2, ... round the blocks), the
+    barrier, then the same for the update pass."""
+    done = 2 * chunks * LINE
+    for k in range(chunks):
+        c = (first + k) % chunks
+        if claim(flags, c * LINE):
+            bad[c], wbad[c] = _chunk_forces(c, bounds, d, w, p, bufs, scratch, width, wbounds,
+                                            wout, params, iparams, last, track)
+            count_up(flags, done)
+    spins = 0
+    while read(flags, done) < chunks:
+        spins += 1
+        if spins % SPINS == 0:
+            yield_cpu()
+    for c in range(chunks):
+        if bad[c] >= 0 or wbad[c] >= 0:
+            return
+    for k in range(chunks):
+        c = (first + k) % chunks
+        if claim(flags, (chunks + c) * LINE):
+            ubad[c], moved2[c] = _update_block(c, bounds, width, wbounds, d, p, wout, params,
+                                               iparams, last, not track, bufs, utiles)
 
 
 @jit

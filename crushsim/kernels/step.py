@@ -36,15 +36,17 @@ import numpy as np
 
 from crushsim.kernels import layout as L
 from crushsim.kernels._jit import jit
+from crushsim.kernels.atomics import LINE
 from crushsim.kernels.clock import monotonic_ns
 from crushsim.kernels.disks import counted_contacts, tensile_stress
 from crushsim.kernels.forces import (largest_force_directions, new_scratch, pair_rows,
                                      wall_forces, wall_sums)
 from crushsim.kernels.motion import (boundary_work, cycle_loading, integrate, move_walls,
                                      new_motion_tiles, servo)
-from crushsim.kernels.parallel import (add_halos, blocked_contact_forces, blocked_integrate,
+from crushsim.kernels.parallel import (add_block_sums, add_halos, add_update_sums,
+                                       blocked_contact_forces, blocked_integrate,
                                        parallel_contact_forces, parallel_integrate,
-                                       serial_contact_forces, split_blocks)
+                                       parallel_step, serial_contact_forces, split_blocks)
 from crushsim.kernels.neighbours import (
     build_pairs,
     build_wall_pairs,
@@ -246,7 +248,9 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
     size = n if chunks > 1 else 1  # the per-thread buffers, allocated once a call
     bufs = (np.zeros((chunks, size, 2)), np.zeros((chunks, size)),
             np.zeros((chunks, size), np.int64), np.zeros((chunks, size)),
+            np.zeros((chunks, L.N_ENERGY)), np.zeros((chunks, L.N_SAMPLE)),
             np.zeros((chunks, L.N_ENERGY)), np.zeros((chunks, L.N_SAMPLE)))
+    flags = np.zeros((2 * chunks + 1) * LINE, np.int64)  # parallel_step's claims and barrier
     bounds = np.zeros(chunks + 1, np.int64)
     width = np.zeros(chunks, np.int64)  # the blocks' halos
     wbounds = np.zeros(chunks + 1, np.int64)  # and their wall contacts
@@ -276,10 +280,18 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
         if last:
             sample[:] = 0.0
         wbad = -1
+        # both passes in one parallel region where nothing reads the forces between them
+        one_region = chunks > 1 and threaded and not track
+        ubad, umoved2 = -1, 0.0
         if chunks > 1:
             if step % 100 == 0:  # and after each rebuild
                 split_blocks(n, chunks, p, d.coord, bounds, width, wbounds)
-            if threaded:
+            if one_region:
+                bad, wbad, ubad, umoved2 = parallel_step(n, chunks, bounds, width, wbounds, d, w,
+                                                         p, wout, params, iparams, last, track,
+                                                         bufs, scratch, utiles, flags)
+                add_block_sums(chunks, bufs, energy, sample)
+            elif threaded:
                 bad, wbad = parallel_contact_forces(n, chunks, bounds, width, wbounds, d, w, p,
                                                     wout, energy, sample, params, iparams, last,
                                                     track, bufs, scratch)
@@ -327,7 +339,10 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
                                   d.util, now, iparams, params[L.MIN_BREAK_RADIUS])
         if track and (last or over > 0 or turns > 0):  # the call returns: Python reads them
             largest_force_directions(n, d, w, p, params)
-        if chunks > 1:
+        if one_region:  # the disks moved in the region; the update pass's sums, in order
+            add_update_sums(chunks, bufs, energy, sample)
+            bad, moved2 = ubad, umoved2
+        elif chunks > 1:
             if threaded:
                 bad, moved2 = parallel_integrate(n, chunks, bounds, width, wbounds, d, p, wout,
                                                  params, iparams, energy, sample, last,

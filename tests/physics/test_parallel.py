@@ -150,6 +150,63 @@ def test_halo_widths_reach_the_farthest_partner_of_each_block():
     assert width[3] == 0 and width[:3].min() > 0
 
 
+def blocks_of(sim, chunks=4):
+    """What the step loop allocates for the passes in ``chunks`` blocks of ``sim``'s disks, the
+    blocks split as it splits them."""
+    from crushsim.kernels.atomics import LINE
+    from crushsim.kernels.forces import new_scratch
+    from crushsim.kernels.motion import new_motion_tiles
+    from crushsim.kernels.parallel import split_blocks
+
+    d, w, p = sim._bundles()
+    n = sim.disks.n
+    bounds, width = np.zeros(chunks + 1, np.int64), np.zeros(chunks, np.int64)
+    wbounds = np.zeros(chunks + 1, np.int64)
+    split_blocks(n, chunks, p, d.coord, bounds, width, wbounds)
+    bufs = (np.zeros((chunks, n, 2)), np.zeros((chunks, n)), np.zeros((chunks, n), np.int64),
+            np.zeros((chunks, n)), np.zeros((chunks, L.N_ENERGY)), np.zeros((chunks, L.N_SAMPLE)),
+            np.zeros((chunks, L.N_ENERGY)), np.zeros((chunks, L.N_SAMPLE)))
+    return dict(n=n, chunks=chunks, bounds=bounds, width=width, wbounds=wbounds, d=d, w=w, p=p,
+                wout=np.zeros((p.wp_disk.shape[0], L.N_WALL_OUT)), bufs=bufs,
+                scratch=new_scratch(chunks, n, p), utiles=new_motion_tiles(chunks),
+                flags=np.zeros((2 * chunks + 1) * LINE, np.int64),
+                energy=sim.energy.copy(), sample=sim.sample.copy())
+
+
+STATE = ("pos", "vel", "spin", "force", "torque", "coord", "pmax")
+
+
+def contacts(b, sim, last, track):
+    from crushsim.kernels.parallel import parallel_contact_forces
+    return parallel_contact_forces(b["n"], b["chunks"], b["bounds"], b["width"], b["wbounds"],
+                                   b["d"], b["w"], b["p"], b["wout"], b["energy"], b["sample"],
+                                   sim.params, sim.iparams, last, track, b["bufs"], b["scratch"])
+
+
+def update(b, sim, last, halos):
+    from crushsim.kernels.parallel import parallel_integrate
+    return parallel_integrate(b["n"], b["chunks"], b["bounds"], b["width"], b["wbounds"], b["d"],
+                              b["p"], b["wout"], sim.params, sim.iparams, b["energy"],
+                              b["sample"], last, halos, b["bufs"], b["utiles"])
+
+
+def one_region(b, sim, params):
+    """``parallel_step`` and the sums the step loop adds after it, but the walls'."""
+    from crushsim.kernels.parallel import add_block_sums, add_update_sums, parallel_step
+    out = parallel_step(b["n"], b["chunks"], b["bounds"], b["width"], b["wbounds"], b["d"],
+                        b["w"], b["p"], b["wout"], params, sim.iparams, False, False, b["bufs"],
+                        b["scratch"], b["utiles"], b["flags"])
+    add_block_sums(b["chunks"], b["bufs"], b["energy"], b["sample"])
+    add_update_sums(b["chunks"], b["bufs"], b["energy"], b["sample"])
+    return out
+
+
+def state_of(sim, b):
+    n = sim.disks.n
+    return {"energy": b["energy"].copy(), "sample": b["sample"].copy(),
+            **{k: getattr(sim.disks, k)[:n].copy() for k in STATE}}
+
+
 @pytest.mark.kernels
 def test_halos_added_in_the_update_pass_give_the_same_step_bit_for_bit(settled):
     """The step loop adds the blocks' halo terms onto their disks in the update pass, each block
@@ -158,52 +215,101 @@ def test_halos_added_in_the_update_pass_give_the_same_step_bit_for_bit(settled):
     a pass over the blocks one after another; and one step either way, from the same state, on
     two threads, gives the same forces, counts, largest forces, motion and energy, bit for
     bit."""
-    from crushsim.kernels.forces import new_scratch
-    from crushsim.kernels.motion import new_motion_tiles
-    from crushsim.kernels.parallel import (add_halos, parallel_contact_forces,
-                                           parallel_integrate, split_blocks)
+    from crushsim.kernels.parallel import add_halos
 
-    chunks = 4
     out = []
     for later in (False, True):
-        sim = resume(settled, 2, blocks=chunks)
+        sim = resume(settled, 2, blocks=4)
         sim.run(10)
         numba.set_num_threads(2)
-        d, w, p = sim._bundles()
-        n = sim.disks.n
-        bounds, width = np.zeros(chunks + 1, np.int64), np.zeros(chunks, np.int64)
-        wbounds = np.zeros(chunks + 1, np.int64)
-        split_blocks(n, chunks, p, d.coord, bounds, width, wbounds)
-        bufs = (np.zeros((chunks, n, 2)), np.zeros((chunks, n)), np.zeros((chunks, n), np.int64),
-                np.zeros((chunks, n)), np.zeros((chunks, L.N_ENERGY)),
-                np.zeros((chunks, L.N_SAMPLE)))
-        wout = np.zeros((p.wp_disk.shape[0], L.N_WALL_OUT))
-        energy, sample = sim.energy.copy(), sim.sample.copy()
-        bad, wbad = parallel_contact_forces(n, chunks, bounds, width, wbounds, d, w, p, wout,
-                                            energy, sample, sim.params, sim.iparams, True, True,
-                                            bufs, new_scratch(chunks, n, p))
+        b = blocks_of(sim)
+        d, n, bufs, bounds, width = b["d"], b["n"], b["bufs"], b["bounds"], b["width"]
+        bad, wbad = contacts(b, sim, True, True)
         assert bad < 0 and wbad < 0
         if not later:  # as a pass over the blocks one after another adds the halo terms
             expected = [a[:n].copy() for a in (d.force, d.torque, d.coord, d.pmax)]
-            for c in range(chunks):
+            for c in range(4):
                 for h in range(width[c]):
                     j = bounds[c + 1] + h
                     for a, buf in zip(expected, bufs[:4]):
                         a[j] = max(a[j], buf[c, h]) if a is expected[3] else a[j] + buf[c, h]
-            add_halos(chunks, bounds, width, d, bufs)
+            add_halos(4, bounds, width, d, bufs)
             for a, got in zip(expected, (d.force, d.torque, d.coord, d.pmax)):
                 assert np.array_equal(a, got[:n])
-        bad, _ = parallel_integrate(n, chunks, bounds, width, wbounds, d, p, wout, sim.params,
-                                    sim.iparams, energy, sample, True, later, bufs,
-                                    new_motion_tiles(chunks))
+        bad, _ = update(b, sim, True, later)
         assert bad < 0
-        out.append({"energy": energy, "sample": sample, "width": width.copy(),
-                    "bounds": bounds.copy(),
-                    **{k: getattr(sim.disks, k)[:n].copy()
-                       for k in ("pos", "vel", "spin", "force", "torque", "coord", "pmax")}})
+        out.append({"width": width.copy(), "bounds": bounds.copy(), **state_of(sim, b)})
     serial, later = out
     width, bounds = serial["width"], serial["bounds"]
     assert width[:3].min() > 0  # every block but the last has a halo
     assert (width[:2] > np.diff(bounds)[1:3]).any()  # and one reaches past the next block
     for key in serial:
         assert np.array_equal(serial[key], later[key]), key
+
+
+@pytest.mark.kernels
+@pytest.mark.parametrize("threads", [2, 1])
+def test_one_region_step_is_the_two_regions_step_bit_for_bit(settled, threads):
+    """``parallel_step`` (both passes in one region, the threads meeting at a barrier of their
+    own) gives the step of the contact region and the update region, bit for bit, over ten
+    steps; on one thread too, where its iterations run one after another (the first then does
+    every block, and the barrier must not wait for the others)."""
+    from crushsim.kernels.forces import wall_sums
+
+    runs = []
+    for merged in (False, True):
+        sim = resume(settled, threads, blocks=4)
+        sim.run(10)
+        numba.set_num_threads(threads)
+        b = blocks_of(sim)
+        kbody = np.zeros(sim.walls.vel.shape[0])
+        for _ in range(10):
+            if merged:
+                bad, wbad, ubad, _ = one_region(b, sim, sim.params)
+            else:
+                bad, wbad = contacts(b, sim, False, False)
+                ubad, _ = update(b, sim, False, True)
+            assert bad < 0 and wbad < 0 and ubad < 0
+            wall_sums(b["w"], b["p"], b["wout"], kbody, b["energy"], b["sample"], sim.iparams,
+                      False)
+        runs.append(state_of(sim, b))
+    for key in runs[0]:
+        assert np.array_equal(runs[0][key], runs[1][key]), key
+    assert np.count_nonzero(runs[1]["force"]) > 0
+
+
+@pytest.mark.kernels
+def test_one_region_step_moves_no_disk_when_a_block_finds_an_overlap_too_large(settled):
+    """An overlap beyond the limit in any block stops the step before the update: every disk is
+    where it was, and the region says which disk (as the two-region step does)."""
+    sim = resume(settled, 2, blocks=4)
+    sim.run(10)
+    numba.set_num_threads(2)
+    b = blocks_of(sim)
+    before = {k: getattr(sim.disks, k)[: sim.disks.n].copy() for k in ("pos", "vel", "spin")}
+    strict = sim.params.copy()
+    strict[L.MAX_OVERLAP] = 1e-12  # every contact's overlap is too large
+    bad, wbad, ubad, _ = one_region(b, sim, strict)
+    assert max(bad, wbad) >= 0 and ubad < 0
+    for key, value in before.items():
+        assert np.array_equal(getattr(sim.disks, key)[: sim.disks.n], value), key
+
+
+@pytest.mark.kernels
+def test_atomic_claims_counts_and_reads():
+    """``kernels.atomics``: a slot is claimed once, counted up, and read back, compiled (and
+    interpreted, where the module is plain Python)."""
+    from crushsim.kernels._jit import jit
+    from crushsim.kernels.atomics import claim, count_up, read
+
+    @jit
+    def exercise(flags):
+        first = claim(flags, 0)
+        second = claim(flags, 0)
+        for _ in range(5):
+            count_up(flags, 8)
+        return first, second, read(flags, 8), read(flags, 0)
+
+    flags = np.zeros(16, np.int64)
+    assert exercise(flags) == (True, False, 5, 1)
+    assert flags[8] == 5 and flags[0] == 1

@@ -32,6 +32,8 @@ def test_layer_rules(path):
             allowed |= {"collections"}
         if rel == "kernels/clock.py":  # the C library's clock as numba lowers a call (Python's
             allowed |= {"llvmlite", "numba.core", "numba.extending", "time"}  # interpreted)
+        if rel == "kernels/atomics.py":  # LLVM's atomic instructions, the C library's
+            allowed |= {"llvmlite", "numba.core", "numba.extending", "os"}  # sched_yield
         assert found <= allowed, found - allowed
     if rel == "errors.py":
         assert not found, f"the error kinds import nothing: {found}"

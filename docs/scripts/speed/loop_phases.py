@@ -6,9 +6,11 @@ folder gets clock readings (``kernels.clock``) between the phases of ``step.adva
 into eight extra ``iparams`` slots, and runs in a fresh process on its own compile cache (the
 first run compiles it, a minute or two). Phases, us a step: neighbour lists (the rebuild test,
 the rebuilds and the blocks' split), the contact pass (its region and the halos' sums; from
-session 15 on, the blocks' wall contacts too), the wall contacts (serial; from session 15 on,
-their sums in list order only), the walls' work and servo, the update pass (from session 15
-on, with the wall forces on the blocks' disks), the walls' motion:
+session 15 on, the blocks' wall contacts too; from session 16 on, on two threads, the update
+pass too, in the same region, but at a call's last step), the wall contacts (serial; from
+session 15 on, their sums in list order only), the walls' work and servo, the update pass (from
+session 15 on, with the wall forces on the blocks' disks; from session 16 on, with the halos,
+and on two threads its sums only but at a call's last step), the walls' motion:
 
     BED=<bench cache>/bed_15000.h5 python docs/scripts/speed/loop_phases.py
 """
@@ -36,9 +38,9 @@ PATCHES = (
     ("        if bad >= 0:\n            return step, L.UNSTABLE_OVERLAP, bad\n        # boundary work",
      "        t3 = monotonic_ns(clk)\n        iparams[L.PROF0 + 2] += t3 - t2\n"
      "        if bad >= 0:\n            return step, L.UNSTABLE_OVERLAP, bad\n        # boundary work"),
-    ("        if chunks > 1:\n            if threaded:\n                bad, moved2 = parallel_integrate",
+    ("        if one_region:  # the disks moved in the region",
      "        t4 = monotonic_ns(clk)\n        iparams[L.PROF0 + 3] += t4 - t3\n"
-     "        if chunks > 1:\n            if threaded:\n                bad, moved2 = parallel_integrate"),
+     "        if one_region:  # the disks moved in the region"),
     ("        move_walls(n_walls, w.seg, w.body, w.vel, w.disp, dt)\n",
      "        t5 = monotonic_ns(clk)\n        iparams[L.PROF0 + 4] += t5 - t4\n"
      "        move_walls(n_walls, w.seg, w.body, w.vel, w.disp, dt)\n"
