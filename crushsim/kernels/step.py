@@ -18,10 +18,11 @@ no shared force array. The halo terms go onto their disks in the update pass, ea
 those on its own (on the calling thread before it, at the steps whose forces are read first:
 a breakage check, a call's last step, a stop). Each block also takes its disks' wall contacts,
 whose sums on the walls and the losses are taken in list order afterwards (``wall_sums``) and
-whose forces go onto the disks in the block's update pass. Rebuilds and breakage checks stay serial. The blocks run on as
-many of numba's threads as are set (``numba.set_num_threads``; ``iparams[THREADED] = 0``: on
-the calling thread, ``blocked_*``): the sums are grouped by block, never by thread, so the
-results are the same bit for bit on any number of threads. A call can therefore try both
+whose forces go onto the disks in the block's update pass. Rebuilds and breakage checks stay
+serial. The blocks run on as many of numba's threads as are set (``numba.set_num_threads``;
+``iparams[THREADED] = 0``: on the calling thread, ``blocked_*``), both passes in one parallel
+region at the steps that track nothing (``parallel_step``): the sums are grouped by block, never
+by thread, so the results are the same bit for bit on any number of threads. A call can therefore try both
 settings for a few steps and go on with the faster (``iparams[TRIAL_STEPS]``, ``_trial_turn``).
 
 Energy integrals are kept as the step goes (layout.W_*, layout.D_*); the sample at the last step
