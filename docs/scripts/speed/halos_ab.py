@@ -9,25 +9,16 @@ import os
 import time
 from pathlib import Path
 import numba, numpy as np
+from passes import prepared
 from crushsim import bench
-from crushsim.kernels import layout as L
-from crushsim.kernels.forces import new_scratch
-from crushsim.kernels.motion import new_motion_tiles
 from crushsim.kernels.parallel import (parallel_contact_forces, parallel_integrate, blocked_contact_forces,
-                                       blocked_integrate, add_halos, split_blocks)
+                                       blocked_integrate, add_halos)
 bed = Path(os.environ["BED"])  # the bench bed, <bench cache>/bed_15000.h5
 for case, make in (("B1", lambda: bench.from_state(bed, 2)), ("B2", lambda: bench.b2_simulation(bed, 2))):
     sim = make(); sim.run(200)
-    d, w, p = sim._bundles(); n = sim.disks.n; chunks = 4
-    P, I = sim.params, sim.iparams
-    bounds = np.zeros(chunks + 1, np.int64); width = np.zeros(chunks, np.int64)
-    wbounds = np.zeros(chunks + 1, np.int64)
-    split_blocks(n, chunks, p, d.coord, bounds, width, wbounds)
-    bufs = (np.zeros((chunks, n, 2)), np.zeros((chunks, n)), np.zeros((chunks, n), np.int64),
-            np.zeros((chunks, n)), np.zeros((chunks, L.N_ENERGY)), np.zeros((chunks, L.N_SAMPLE)),
-            np.zeros((chunks, L.N_ENERGY)), np.zeros((chunks, L.N_SAMPLE)))
-    sc = new_scratch(chunks, n, p); ut = new_motion_tiles(chunks)
-    wout = np.zeros((p.wp_disk.shape[0], L.N_WALL_OUT))
+    x = prepared(sim)
+    d, w, p, n, chunks, P, I = x.d, x.w, x.p, x.n, x.chunks, x.P, x.I
+    bounds, width, wbounds, bufs, sc, ut, wout = x.bounds, x.width, x.wbounds, x.bufs, x.sc, x.ut, x.wout
     e, s = sim.energy.copy(), sim.sample.copy()
     h0 = p.hist.copy(); st = [a.copy() for a in (d.pos, d.vel, d.spin)]
     for th in (1, 2):

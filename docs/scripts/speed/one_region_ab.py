@@ -10,32 +10,21 @@ import os
 import time
 from pathlib import Path
 import numba, numpy as np
+from passes import prepared
 from crushsim import bench
-from crushsim.kernels import layout as L
-from crushsim.kernels.atomics import LINE
-from crushsim.kernels.forces import new_scratch, wall_sums
-from crushsim.kernels.motion import new_motion_tiles
+from crushsim.kernels.forces import wall_sums
 from crushsim.kernels.parallel import (parallel_contact_forces, parallel_integrate, parallel_step,
-                                       add_block_sums, add_update_sums, split_blocks)
+                                       add_block_sums, add_update_sums)
 bed = Path(os.environ["BED"])  # the bench bed, <bench cache>/bed_15000.h5
 numba.set_num_threads(2)
 for rnd in range(2):
   for case, make in (("B1", lambda: bench.from_state(bed, 2)), ("B2", lambda: bench.b2_simulation(bed, 2))):
     sim = make(); sim.run(200)
-    d, w, p = sim._bundles(); n = sim.disks.n; chunks = 4
-    P, I = sim.params, sim.iparams
-    bounds = np.zeros(chunks + 1, np.int64); width = np.zeros(chunks, np.int64)
-    wbounds = np.zeros(chunks + 1, np.int64)
-    split_blocks(n, chunks, p, d.coord, bounds, width, wbounds)
-    bufs = (np.zeros((chunks, n, 2)), np.zeros((chunks, n)), np.zeros((chunks, n), np.int64),
-            np.zeros((chunks, n)), np.zeros((chunks, L.N_ENERGY)), np.zeros((chunks, L.N_SAMPLE)),
-            np.zeros((chunks, L.N_ENERGY)), np.zeros((chunks, L.N_SAMPLE)))
-    sc = new_scratch(chunks, n, p); ut = new_motion_tiles(chunks)
-    wout = np.zeros((p.wp_disk.shape[0], L.N_WALL_OUT))
-    kbody = np.zeros(w.vel.shape[0])
-    flags = np.zeros((2 * chunks + 1) * LINE, np.int64)
+    x = prepared(sim)
+    d, w, p, n, chunks, P, I = x.d, x.w, x.p, x.n, x.chunks, x.P, x.I
+    bounds, width, wbounds, bufs, sc, ut, wout = x.bounds, x.width, x.wbounds, x.bufs, x.sc, x.ut, x.wout
+    kbody, flags = x.kbody, x.flags
     e, s = sim.energy.copy(), sim.sample.copy()
-    h0 = p.hist.copy(); wh0 = p.wp_hist.copy(); st = [a.copy() for a in (d.pos, d.vel, d.spin)]
     def two():
         parallel_contact_forces(n, chunks, bounds, width, wbounds, d, w, p, wout, e, s, P, I, False, False, bufs, sc)
         wall_sums(w, p, wout, kbody, e, s, I, False)
@@ -45,10 +34,7 @@ for rnd in range(2):
         add_block_sums(chunks, bufs, e, s)
         wall_sums(w, p, wout, kbody, e, s, I, False)
         add_update_sums(chunks, bufs, e, s)
-    def reset():
-        p.hist[:] = h0; p.wp_hist[:] = wh0
-        for a, b in zip((d.pos, d.vel, d.spin), st):
-            a[:] = b
+    reset = x.reset
     out = []
     for f in (two, one):
         reset(); e[:] = sim.energy; s[:] = sim.sample

@@ -6,9 +6,9 @@ blocks, us a call):
     BED=<bench cache>/bed_15000.h5 python docs/scripts/speed/rebuild_parts.py
 """
 import os
-import time
 from pathlib import Path
 import numba, numpy as np
+from passes import best
 from crushsim import bench
 from crushsim.kernels import layout as L
 from crushsim.kernels.neighbours import build_pairs, build_wall_pairs, carry_pair_history, pair_materials
@@ -16,15 +16,8 @@ from crushsim.kernels.forces import pair_rows
 from crushsim.kernels.parallel import split_blocks
 from crushsim.kernels.step import rebuild
 bed = Path(os.environ["BED"])  # the bench bed, <bench cache>/bed_15000.h5
-def best(f, k=20):
-    f(); out = []
-    for _ in range(5):
-        t0 = time.perf_counter()
-        for _ in range(k): f()
-        out.append((time.perf_counter() - t0) / k * 1e6)
-    return min(out)
 sim = bench.from_state(bed, 2); sim.run(200)
-d, w, p = sim._bundles(); n = d.pos.shape[0] if False else sim.disks.n
+d, w, p = sim._bundles(); n = sim.disks.n
 P, I = sim.params, sim.iparams
 npairs = p.rowptr[n]
 print("pairs", npairs, "hist shape", p.hist.shape, "mat", p.mat.shape, "wall pairs", p.wp_count[0])
@@ -46,4 +39,4 @@ b = np.zeros(5, np.int64); wi = np.zeros(4, np.int64); wb = np.zeros(5, np.int64
 print("split_blocks", best(lambda: split_blocks(n, 4, p, d.coord, b, wi, wb)))
 for th in (1, 2):
     numba.set_num_threads(th); I[L.THREADED] = th - 1
-    print(th, "whole rebuild", best(lambda: rebuild(n, d, w, p, P, I), k=5))
+    print(th, "whole rebuild", best(lambda: rebuild(n, d, w, p, P, I), calls=5))

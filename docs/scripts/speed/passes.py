@@ -1,0 +1,51 @@
+"""What session 16's scripts of the passes share (imported from this folder): a prepared
+simulation's buffers for the passes in blocks, as the step loop allocates them, and a best-of
+timing."""
+import time
+from types import SimpleNamespace
+
+import numpy as np
+
+from crushsim.kernels import layout as L
+from crushsim.kernels.atomics import LINE
+from crushsim.kernels.forces import new_scratch
+from crushsim.kernels.motion import new_motion_tiles
+from crushsim.kernels.parallel import split_blocks
+
+
+def prepared(sim, chunks=4):
+    """``sim``'s arrays and the passes' buffers in ``chunks`` blocks, split as the step loop
+    splits them; ``reset()`` puts the disks and the contacts' histories back as they were."""
+    d, w, p = sim._bundles()
+    n = sim.disks.n
+    bounds, width = np.zeros(chunks + 1, np.int64), np.zeros(chunks, np.int64)
+    wbounds = np.zeros(chunks + 1, np.int64)
+    split_blocks(n, chunks, p, d.coord, bounds, width, wbounds)
+    bufs = (np.zeros((chunks, n, 2)), np.zeros((chunks, n)), np.zeros((chunks, n), np.int64),
+            np.zeros((chunks, n)), np.zeros((chunks, L.N_ENERGY)), np.zeros((chunks, L.N_SAMPLE)),
+            np.zeros((chunks, L.N_ENERGY)), np.zeros((chunks, L.N_SAMPLE)))
+    kept = [a.copy() for a in (d.pos, d.vel, d.spin, p.hist, p.wp_hist)]
+
+    def reset():
+        for a, b in zip((d.pos, d.vel, d.spin, p.hist, p.wp_hist), kept):
+            a[:] = b
+
+    return SimpleNamespace(n=n, chunks=chunks, d=d, w=w, p=p, P=sim.params, I=sim.iparams,
+                           bounds=bounds, width=width, wbounds=wbounds, bufs=bufs,
+                           sc=new_scratch(chunks, n, p), ut=new_motion_tiles(chunks),
+                           wout=np.zeros((p.wp_disk.shape[0], L.N_WALL_OUT)),
+                           kbody=np.zeros(w.vel.shape[0]),
+                           flags=np.zeros((2 * chunks + 1) * LINE, np.int64),
+                           e=sim.energy.copy(), s=sim.sample.copy(), reset=reset)
+
+
+def best(f, calls=20, blocks=5):
+    """The best of ``blocks`` blocks of ``calls`` calls of ``f`` (after one), us a call."""
+    f()
+    out = []
+    for _ in range(blocks):
+        t0 = time.perf_counter()
+        for _ in range(calls):
+            f()
+        out.append((time.perf_counter() - t0) / calls * 1e6)
+    return min(out)
