@@ -77,6 +77,17 @@ def split_blocks(n, chunks, p, coord, bounds, width, wbounds):
 
 
 @jit
+def block_buffers(chunks, size):
+    """The passes' buffers of ``chunks`` blocks (``bufs``): each block's halo force, torque,
+    contact count and largest force, ``size`` disks wide, its energy and sample accumulators of
+    the contact pass, then those of the update pass."""
+    return (np.zeros((chunks, size, 2)), np.zeros((chunks, size)),
+            np.zeros((chunks, size), np.int64), np.zeros((chunks, size)),
+            np.zeros((chunks, L.N_ENERGY)), np.zeros((chunks, L.N_SAMPLE)),
+            np.zeros((chunks, L.N_ENERGY)), np.zeros((chunks, L.N_SAMPLE)))
+
+
+@jit
 def _clear(lo, hi, d):
     """Zero what the contact pass accumulates for disks lo..hi-1."""
     d.force[lo:hi] = 0.0

@@ -45,7 +45,7 @@ from crushsim.kernels.forces import (largest_force_directions, new_scratch, pair
 from crushsim.kernels.motion import (boundary_work, cycle_loading, integrate, move_walls,
                                      new_motion_tiles, servo)
 from crushsim.kernels.parallel import (add_block_sums, add_halos, add_update_sums,
-                                       blocked_contact_forces, blocked_integrate,
+                                       block_buffers, blocked_contact_forces, blocked_integrate,
                                        parallel_contact_forces, parallel_integrate,
                                        parallel_step, serial_contact_forces, split_blocks)
 from crushsim.kernels.neighbours import (
@@ -247,10 +247,7 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
     iparams[L.TRIAL_NS_WATCH] = -1
     ts = np.zeros(L.N_TRIAL_STATE, np.int64)  # T_ONE
     size = n if chunks > 1 else 1  # the per-thread buffers, allocated once a call
-    bufs = (np.zeros((chunks, size, 2)), np.zeros((chunks, size)),
-            np.zeros((chunks, size), np.int64), np.zeros((chunks, size)),
-            np.zeros((chunks, L.N_ENERGY)), np.zeros((chunks, L.N_SAMPLE)),
-            np.zeros((chunks, L.N_ENERGY)), np.zeros((chunks, L.N_SAMPLE)))
+    bufs = block_buffers(chunks, size)
     flags = np.zeros((2 * chunks + 1) * LINE, np.int64)  # parallel_step's claims and barrier
     bounds = np.zeros(chunks + 1, np.int64)
     width = np.zeros(chunks, np.int64)  # the blocks' halos

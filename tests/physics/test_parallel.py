@@ -156,16 +156,14 @@ def blocks_of(sim, chunks=4):
     from crushsim.kernels.atomics import LINE
     from crushsim.kernels.forces import new_scratch
     from crushsim.kernels.motion import new_motion_tiles
-    from crushsim.kernels.parallel import split_blocks
+    from crushsim.kernels.parallel import block_buffers, split_blocks
 
     d, w, p = sim._bundles()
     n = sim.disks.n
     bounds, width = np.zeros(chunks + 1, np.int64), np.zeros(chunks, np.int64)
     wbounds = np.zeros(chunks + 1, np.int64)
     split_blocks(n, chunks, p, d.coord, bounds, width, wbounds)
-    bufs = (np.zeros((chunks, n, 2)), np.zeros((chunks, n)), np.zeros((chunks, n), np.int64),
-            np.zeros((chunks, n)), np.zeros((chunks, L.N_ENERGY)), np.zeros((chunks, L.N_SAMPLE)),
-            np.zeros((chunks, L.N_ENERGY)), np.zeros((chunks, L.N_SAMPLE)))
+    bufs = block_buffers(chunks, n)
     return dict(n=n, chunks=chunks, bounds=bounds, width=width, wbounds=wbounds, d=d, w=w, p=p,
                 wout=np.zeros((p.wp_disk.shape[0], L.N_WALL_OUT)), bufs=bufs,
                 scratch=new_scratch(chunks, n, p), utiles=new_motion_tiles(chunks),

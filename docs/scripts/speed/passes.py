@@ -10,7 +10,7 @@ from crushsim.kernels import layout as L
 from crushsim.kernels.atomics import LINE
 from crushsim.kernels.forces import new_scratch
 from crushsim.kernels.motion import new_motion_tiles
-from crushsim.kernels.parallel import split_blocks
+from crushsim.kernels.parallel import block_buffers, split_blocks
 
 
 def prepared(sim, chunks=4):
@@ -21,9 +21,7 @@ def prepared(sim, chunks=4):
     bounds, width = np.zeros(chunks + 1, np.int64), np.zeros(chunks, np.int64)
     wbounds = np.zeros(chunks + 1, np.int64)
     split_blocks(n, chunks, p, d.coord, bounds, width, wbounds)
-    bufs = (np.zeros((chunks, n, 2)), np.zeros((chunks, n)), np.zeros((chunks, n), np.int64),
-            np.zeros((chunks, n)), np.zeros((chunks, L.N_ENERGY)), np.zeros((chunks, L.N_SAMPLE)),
-            np.zeros((chunks, L.N_ENERGY)), np.zeros((chunks, L.N_SAMPLE)))
+    bufs = block_buffers(chunks, n)
     kept = [a.copy() for a in (d.pos, d.vel, d.spin, p.hist, p.wp_hist)]
 
     def reset():
