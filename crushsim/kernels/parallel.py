@@ -229,13 +229,13 @@ def halos_into(k, bounds, width, d, bufs):
 def parallel_integrate(n, chunks, bounds, width, wbounds, d, p, wout, params, iparams, energy,
                        sample, last, halos, bufs, utiles):
     """``integrate`` on ``chunks`` threads, each over a block of disks with its own energy and
-    sample accumulators (``bufs[6]``, ``bufs[7]``), summed afterwards block by block, and its own tile (``utiles[c]``). The blocks are the contact
-    pass's (``bounds``), so the thread that summed a disk's forces moves it, and the forces stay
-    in that core's cache. Each block first adds, where ``halos``, the halo terms the blocks
-    below it left for its disks (``halos_into``; where the forces are read between the passes,
-    ``step.advance`` has added them already), then its disks' wall contacts (``add_wall_forces``,
-    in list order: after the pairs and the halos, as a pass over the walls after the contact
-    pass would)."""
+    sample accumulators (``bufs[6]``, ``bufs[7]``), summed afterwards block by block, and its
+    own tile (``utiles[c]``). The blocks are the contact pass's (``bounds``), so the thread that
+    summed a disk's forces moves it, and the forces stay in that core's cache. Each block first
+    adds, where ``halos``, the halo terms the blocks below it left for its disks
+    (``halos_into``; where the forces are read between the passes, ``step.advance`` has added
+    them already), then its disks' wall contacts (``add_wall_forces``, in list order: after the
+    pairs and the halos, as a pass over the walls after the contact pass would)."""
     bad = np.full(chunks, -1, np.int64)
     moved2 = np.zeros(chunks)
     for c in prange(chunks):

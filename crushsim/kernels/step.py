@@ -22,8 +22,9 @@ whose forces go onto the disks in the block's update pass. Rebuilds and breakage
 serial. The blocks run on as many of numba's threads as are set (``numba.set_num_threads``;
 ``iparams[THREADED] = 0``: on the calling thread, ``blocked_*``), both passes in one parallel
 region at the steps that track nothing (``parallel_step``): the sums are grouped by block, never
-by thread, so the results are the same bit for bit on any number of threads. A call can therefore try both
-settings for a few steps and go on with the faster (``iparams[TRIAL_STEPS]``, ``_trial_turn``).
+by thread, so the results are the same bit for bit on any number of threads. A call can
+therefore try both settings for a few steps and go on with the faster (``iparams[TRIAL_STEPS]``,
+``_trial_turn``).
 
 Energy integrals are kept as the step goes (layout.W_*, layout.D_*); the sample at the last step
 of a call gives kinetic and strain energy at integer time so that their sum with the integrals is
