@@ -273,7 +273,7 @@ def _update_block(c, bounds, width, wbounds, d, p, wout, params, iparams, last, 
                      utiles[c])
 
 
-#: reads of the barrier's count between yields of the processor (about 0.1 to 1 ms)
+#: reads of the barrier's count between yields of the processor
 SPINS = 1 << 16
 
 
