@@ -117,8 +117,8 @@ TILE = 128
 T_DX, T_DY, T_RI, T_RJ, T_DVX, T_DVY, T_WI, T_WJ, T_FS, T_MR, T_KN, T_KS, T_MU, T_ME = range(14)
 # ... and what the law returns: geometry, forces, moments, losses, the pair's state
 (T_NX, T_NY, T_OV, T_VT, T_AI, T_AJ, T_FX, T_FY, T_TI, T_TJ, T_FNEL, T_FN, T_FSN, T_MRN, T_KR,
- T_LOSS, T_VISC, T_RLOSS, T_STATE, T_ROOM) = range(14, 34)
-N_TILE = 34
+ T_LOSS, T_VISC, T_RLOSS, T_STATE) = range(14, 33)
+N_TILE = 33
 OPEN, TOUCHING, BAD = 0.0, 1.0, 2.0  # T_STATE: apart, in contact, no sound state
 _U = np.uint64
 
@@ -202,9 +202,7 @@ def _law_loop(m, tile, dt, beta_n, rolling, mu_r, k_roll, max_overlap, every_fie
         tile[_at(T_FNEL, t)] = fn_el
         tile[_at(T_FSN, t)] = fs
         tile[_at(T_LOSS, t)] = loss if touching else lost
-        room = max_overlap * min(r_i, r_j) - overlap  # < 0 exactly where overlap is larger
-        tile[_at(T_ROOM, t)] = room
-        too_big = touching and room < 0.0
+        too_big = touching and overlap > max_overlap * min(r_i, r_j)
         tile[_at(T_STATE, t)] = BAD if dist == 0.0 or too_big else (
             TOUCHING if touching else OPEN)
         if every_field:
@@ -223,8 +221,8 @@ def _law_loop(m, tile, dt, beta_n, rolling, mu_r, k_roll, max_overlap, every_fie
 
 @jit
 def _plain_law(m, tile, dt, max_overlap):
-    """``_law_loop`` for a scene with neither dashpot, rolling spring nor bonds: 9 fields
-    stored a pair, where ``_full_law`` stores 20."""
+    """``_law_loop`` for a scene with neither dashpot, rolling spring nor bonds: 8 fields
+    stored a pair, where ``_full_law`` stores 19."""
     _law_loop(m, tile, dt, 0.0, False, 0.0, 0.0, max_overlap, False)
 
 
@@ -297,8 +295,8 @@ def pair_forces(lo, hi, split, d, p, halo, scratch, acc, sample, params, iparams
     ``pmax`` is left as zeroed: what a scene without breakage does not need. The direction of
     the largest force is found afterwards where it is read (``largest_force_directions``).
 
-    The pairs go in tiles of TILE (``pair_tile``; ``scratch = (tile, rows, pairs, row_of)``,
-    one block's share of ``new_scratch``), four loops each: *select* the pairs that touch or keep a history
+    The pairs go in tiles of TILE (``scratch = (tile, rows, pairs, row_of)``, one block's
+    share of ``new_scratch``), four loops each: *select* the pairs that touch or keep a history
     (a branch-free compaction: each pair's list index, row, separation, radii and shear force,
     which the select reads anyway, go into the next slot of the tile, and the slot counter
     moves on for a kept pair only; the others are open with nothing to release, their normal
@@ -308,38 +306,6 @@ def pair_forces(lo, hi, split, d, p, halo, scratch, acc, sample, params, iparams
     added in the order of a pass that takes one pair at a time (the same results bit for bit).
     Bonded pairs get their own law between the last two.
     """
-    friction = viscous = roll_loss = released = 0.0
-    room = np.inf
-    bad = -1
-    k = p.rowptr[lo]
-    k_end = p.rowptr[hi]
-    while k < k_end and bad < 0:
-        k, bad, friction, viscous, roll_loss, released, room = pair_tile(
-            k, k_end, split, d, p, halo, scratch, sample, params, iparams, last, track, friction,
-            viscous, roll_loss, released, room)
-    add_losses(acc, friction, viscous, roll_loss, released)
-    return bad
-
-
-@jit
-def add_losses(acc, friction, viscous, roll_loss, released):
-    """The pair pass's losses into its accumulator ``acc``, once a pass: threads must not share
-    a cache line."""
-    acc[L.D_FRICTION] += friction
-    acc[L.D_VISCOUS] += viscous
-    acc[L.D_BONDS] += released
-    acc[L.D_ROLLING] += roll_loss
-
-
-@jit
-def pair_tile(k, k_end, split, d, p, halo, scratch, sample, params, iparams, last, track,
-              friction, viscous, roll_loss, released, room):
-    """One tile of ``pair_forces``: the pairs from list index k on (up to TILE kept ones, none
-    past ``k_end``), selected, gathered, evaluated and scattered. Takes and returns the pass's
-    running losses and ``room``, the least of ``max_overlap min(r_i, r_j) - overlap`` over the
-    pairs kept so far (what the step loop needs to know that no overlap can grow too large at
-    the next step, ``step.advance``). Returns (the next pair's index, -1 or the disk whose
-    overlap is too large, friction, viscous, rolling and bond losses, room)."""
     pos, vel, spin, radius, m_in = d.pos, d.vel, d.spin, d.radius, d.inertial_mass
     force, torque, coord, pmax = d.force, d.torque, d.coord, d.pmax
     hforce, htorque, hcoord, hpmax = halo
@@ -350,118 +316,129 @@ def pair_tile(k, k_end, split, d, p, halo, scratch, sample, params, iparams, las
     bonds = iparams[L.BONDS_MODEL] == L.BONDS_CONTACT
     rolling = iparams[L.ROLLING_MODEL] == L.ROLLING_SPRING
     tile, rows, pairs, row_of = scratch
+    friction = 0.0
+    viscous = 0.0
+    roll_loss = 0.0
+    released = 0.0
     bad = -1
-    m = 0
-    while k < k_end and m < TILE:  # select the pairs that touch or keep a history
-        uk = _U(k)
-        ui = _U(row_of[uk])
-        uj = _U(col[uk])
-        dx = min_image(pos[uj, 0] - pos[ui, 0], period)
-        dy = pos[uj, 1] - pos[ui, 1]
-        r_i = radius[ui]
-        r_j = radius[uj]
-        fs_old = hist[uk, L.H_FS]
-        # touching, by the squared distance with a margin: every pair the law finds in
-        # contact and a few more at a hair's breadth, which it finds open, as if left out
-        reach = r_i + r_j
-        keep = (dx * dx + dy * dy < reach * reach * (1.0 + 1e-12)) | (fs_old != 0.0)
-        if rolling:
-            keep = keep | (hist[uk, L.H_MR] != 0.0)
-        if bonds:
-            keep = keep | (hist[uk, L.H_BN] > 0.0)
-        hist[uk, L.H_FN] = 0.0  # what an open pair keeps; the scatter writes the others'
-        # into the next slot, with what the select has read: a pair left out is
-        # overwritten by the next
-        um = _U(m)
-        pairs[um] = k
-        rows[um] = row_of[uk]
-        tile[_at(T_DX, um)] = dx
-        tile[_at(T_DY, um)] = dy
-        tile[_at(T_RI, um)] = r_i
-        tile[_at(T_RJ, um)] = r_j
-        tile[_at(T_FS, um)] = fs_old
-        m += 1 if keep else 0
-        k += 1
-    for tt in range(m):  # gather the rest of the kept pairs' inputs
-        t = _U(tt)
-        uk = _U(pairs[t])
-        ui = _U(rows[t])
-        uj = _U(col[uk])
-        tile[_at(T_DVX, t)] = vel[ui, 0] - vel[uj, 0]
-        tile[_at(T_DVY, t)] = vel[ui, 1] - vel[uj, 1]
-        tile[_at(T_WI, t)] = spin[ui]
-        tile[_at(T_WJ, t)] = spin[uj]
-        tile[_at(T_KN, t)] = mat[uk, L.M_KN]
-        tile[_at(T_KS, t)] = mat[uk, L.M_KS]
-        tile[_at(T_MU, t)] = mat[uk, L.M_MU]
-        if rolling:
-            tile[_at(T_MR, t)] = hist[uk, L.H_MR]
-        if beta_n > 0.0:
-            tile[_at(T_ME, t)] = m_in[ui] * m_in[uj] / (m_in[ui] + m_in[uj])
-    tile_law(m, tile, dt, beta_n, rolling, bonds, params[L.MU_ROLL], params[L.K_ROLL],
-             params[L.MAX_OVERLAP])
-    if bonds:  # the bonded pairs' own law, over what tile_law left, up to a bad pair
-        for tt in range(m):
+    k = rowptr[lo]
+    k_end = rowptr[hi]
+    while k < k_end:
+        m = 0
+        while k < k_end and m < TILE:  # select the pairs that touch or keep a history
+            uk = _U(k)
+            ui = _U(row_of[uk])
+            uj = _U(col[uk])
+            dx = min_image(pos[uj, 0] - pos[ui, 0], period)
+            dy = pos[uj, 1] - pos[ui, 1]
+            r_i = radius[ui]
+            r_j = radius[uj]
+            fs_old = hist[uk, L.H_FS]
+            # touching, by the squared distance with a margin: every pair the law finds in
+            # contact and a few more at a hair's breadth, which it finds open, as if left out
+            reach = r_i + r_j
+            keep = (dx * dx + dy * dy < reach * reach * (1.0 + 1e-12)) | (fs_old != 0.0)
+            if rolling:
+                keep = keep | (hist[uk, L.H_MR] != 0.0)
+            if bonds:
+                keep = keep | (hist[uk, L.H_BN] > 0.0)
+            hist[uk, L.H_FN] = 0.0  # what an open pair keeps; the scatter writes the others'
+            # into the next slot, with what the select has read: a pair left out is
+            # overwritten by the next
+            um = _U(m)
+            pairs[um] = k
+            rows[um] = row_of[uk]
+            tile[_at(T_DX, um)] = dx
+            tile[_at(T_DY, um)] = dy
+            tile[_at(T_RI, um)] = r_i
+            tile[_at(T_RJ, um)] = r_j
+            tile[_at(T_FS, um)] = fs_old
+            m += 1 if keep else 0
+            k += 1
+        for tt in range(m):  # gather the rest of the kept pairs' inputs
             t = _U(tt)
             uk = _U(pairs[t])
-            if tile[_at(T_STATE, t)] == BAD:
+            ui = _U(rows[t])
+            uj = _U(col[uk])
+            tile[_at(T_DVX, t)] = vel[ui, 0] - vel[uj, 0]
+            tile[_at(T_DVY, t)] = vel[ui, 1] - vel[uj, 1]
+            tile[_at(T_WI, t)] = spin[ui]
+            tile[_at(T_WJ, t)] = spin[uj]
+            tile[_at(T_KN, t)] = mat[uk, L.M_KN]
+            tile[_at(T_KS, t)] = mat[uk, L.M_KS]
+            tile[_at(T_MU, t)] = mat[uk, L.M_MU]
+            if rolling:
+                tile[_at(T_MR, t)] = hist[uk, L.H_MR]
+            if beta_n > 0.0:
+                tile[_at(T_ME, t)] = m_in[ui] * m_in[uj] / (m_in[ui] + m_in[uj])
+        tile_law(m, tile, dt, beta_n, rolling, bonds, params[L.MU_ROLL], params[L.K_ROLL],
+                 params[L.MAX_OVERLAP])
+        if bonds:  # the bonded pairs' own law, over what tile_law left, up to a bad pair
+            for tt in range(m):
+                t = _U(tt)
+                uk = _U(pairs[t])
+                if tile[_at(T_STATE, t)] == BAD:
+                    break
+                if hist[uk, L.H_BN] > 0.0:
+                    released += _hold_tile(tile, t, hist, uk, mat, dt, rolling)
+        for tt in range(m):  # scatter
+            t = _U(tt)
+            uk = _U(pairs[t])
+            r = rows[t]
+            ua = _U(r)
+            state = tile[_at(T_STATE, t)]
+            if state == BAD:
+                bad = r
                 break
-            if hist[uk, L.H_BN] > 0.0:
-                released += _hold_tile(tile, t, hist, uk, mat, dt, rolling)
-    for tt in range(m):  # scatter
-        t = _U(tt)
-        uk = _U(pairs[t])
-        r = rows[t]
-        ua = _U(r)
-        state = tile[_at(T_STATE, t)]
-        if state == BAD:
-            bad = r
+            friction += tile[_at(T_LOSS, t)]
+            if beta_n > 0.0:
+                viscous += tile[_at(T_VISC, t)]
+            if rolling:
+                roll_loss += tile[_at(T_RLOSS, t)]
+            fn_el = tile[_at(T_FNEL, t)]
+            fs = tile[_at(T_FSN, t)]
+            hist[uk, L.H_FS] = fs
+            hist[uk, L.H_FN] = fn_el
+            if rolling:
+                hist[uk, L.H_MR] = tile[_at(T_MRN, t)]
+            c = 1 if state == TOUCHING else 0
+            fx = tile[_at(T_FX, t)]
+            fy = tile[_at(T_FY, t)]
+            force[ua, 0] += fx
+            force[ua, 1] += fy
+            torque[ua] += tile[_at(T_TI, t)]
+            coord[ua] += c
+            if track:
+                _raise_largest(pmax, ua, fn_el)
+            j = col[uk]
+            if j < split:
+                uj = _U(j)
+                force[uj, 0] -= fx
+                force[uj, 1] -= fy
+                torque[uj] += tile[_at(T_TJ, t)]
+                coord[uj] += c
+                if track:
+                    _raise_largest(pmax, uj, fn_el)
+            else:
+                h = j - split
+                hforce[h, 0] -= fx
+                hforce[h, 1] -= fy
+                htorque[h] += tile[_at(T_TJ, t)]
+                hcoord[h] += c
+                if track:
+                    _raise_largest(hpmax, h, fn_el)
+            if last and state == TOUCHING:
+                _sample_contact(sample, fn_el, tile[_at(T_FN, t)] if beta_n > 0.0 else fn_el,
+                                fs, mat[uk, L.M_KN], mat[uk, L.M_KS],
+                                tile[_at(T_MRN, t)] if rolling else 0.0,
+                                tile[_at(T_KR, t)] if rolling else 0.0)
+        if bad >= 0:
             break
-        here = tile[_at(T_ROOM, t)]
-        room = here if here < room else room
-        friction += tile[_at(T_LOSS, t)]
-        if beta_n > 0.0:
-            viscous += tile[_at(T_VISC, t)]
-        if rolling:
-            roll_loss += tile[_at(T_RLOSS, t)]
-        fn_el = tile[_at(T_FNEL, t)]
-        fs = tile[_at(T_FSN, t)]
-        hist[uk, L.H_FS] = fs
-        hist[uk, L.H_FN] = fn_el
-        if rolling:
-            hist[uk, L.H_MR] = tile[_at(T_MRN, t)]
-        c = 1 if state == TOUCHING else 0
-        fx = tile[_at(T_FX, t)]
-        fy = tile[_at(T_FY, t)]
-        force[ua, 0] += fx
-        force[ua, 1] += fy
-        torque[ua] += tile[_at(T_TI, t)]
-        coord[ua] += c
-        if track:
-            _raise_largest(pmax, ua, fn_el)
-        j = col[uk]
-        if j < split:
-            uj = _U(j)
-            force[uj, 0] -= fx
-            force[uj, 1] -= fy
-            torque[uj] += tile[_at(T_TJ, t)]
-            coord[uj] += c
-            if track:
-                _raise_largest(pmax, uj, fn_el)
-        else:
-            h = j - split
-            hforce[h, 0] -= fx
-            hforce[h, 1] -= fy
-            htorque[h] += tile[_at(T_TJ, t)]
-            hcoord[h] += c
-            if track:
-                _raise_largest(hpmax, h, fn_el)
-        if last and state == TOUCHING:
-            _sample_contact(sample, fn_el, tile[_at(T_FN, t)] if beta_n > 0.0 else fn_el,
-                            fs, mat[uk, L.M_KN], mat[uk, L.M_KS],
-                            tile[_at(T_MRN, t)] if rolling else 0.0,
-                            tile[_at(T_KR, t)] if rolling else 0.0)
-    return k, bad, friction, viscous, roll_loss, released, room
+    acc[L.D_FRICTION] += friction
+    acc[L.D_VISCOUS] += viscous
+    acc[L.D_BONDS] += released
+    acc[L.D_ROLLING] += roll_loss
+    return bad
 
 
 @jit
@@ -471,8 +448,7 @@ def wall_contacts(lo, hi, d, w, p, wout, params, iparams, track):
     and largest normal force are updated here; what it adds to its disk, its wall and the
     accumulators goes to its row of ``wout`` (layout.WO_*), added in by ``wall_sums`` and
     ``add_wall_forces`` in list order, so a block of contacts can run on any thread. Returns
-    (-1 or the first disk whose overlap is too large; the least of ``max_overlap r - overlap``
-    over the contacts, the wall pass's ``room`` as ``pair_tile``'s)."""
+    -1 or the first disk whose overlap is too large."""
     pos, vel, spin, radius, m_in = d.pos, d.vel, d.spin, d.radius, d.inertial_mass
     coord, wcoord, pmax = d.coord, d.wcoord, d.pmax
     seg, wbody, bvel = w.seg, w.body, w.vel
@@ -481,7 +457,6 @@ def wall_contacts(lo, hi, d, w, p, wout, params, iparams, track):
     max_overlap = params[L.MAX_OVERLAP]
     beta_n = dashpot_beta(params, iparams)
     rolling = iparams[L.ROLLING_MODEL] == L.ROLLING_SPRING
-    room = np.inf
     for k in range(lo, hi):
         i = p.wp_disk[k]
         s = p.wp_wall[k]
@@ -493,8 +468,7 @@ def wall_contacts(lo, hi, d, w, p, wout, params, iparams, track):
         dist = math.sqrt(dx * dx + dy * dy)
         overlap = radius[i] - dist
         if dist == 0.0:  # the centre on the wall: no normal is defined
-            return i, room
-        room = min(room, max_overlap * radius[i] - overlap)
+            return i
         k_s = series(d.ks[i], w.ks[s])
         k_r = params[L.K_ROLL] * k_s * radius[i] * radius[i] if rolling else 0.0
         if overlap <= 0.0:
@@ -509,7 +483,7 @@ def wall_contacts(lo, hi, d, w, p, wout, params, iparams, track):
                 hist[k, L.H_MR] = 0.0
             continue
         if overlap > max_overlap * radius[i]:
-            return i, room
+            return i
         nx = dx / dist
         ny = dy / dist
         tx = -ny
@@ -546,7 +520,7 @@ def wall_contacts(lo, hi, d, w, p, wout, params, iparams, track):
         wcoord[i] += 1
         if track:
             _raise_largest(pmax, i, fn_el)
-    return -1, room
+    return -1
 
 
 @jit
@@ -589,7 +563,7 @@ def wall_forces(d, w, p, wout, kbody, acc, sample, params, iparams, last, track)
     then ``wall_sums`` and ``add_wall_forces``. Returns -1 or the disk whose overlap is too
     large."""
     n_wp = p.wp_count[0]
-    bad, _ = wall_contacts(np.int64(0), n_wp, d, w, p, wout, params, iparams, track)
+    bad = wall_contacts(np.int64(0), n_wp, d, w, p, wout, params, iparams, track)
     if bad >= 0:
         return bad
     wall_sums(w, p, wout, kbody, acc, sample, iparams, last)

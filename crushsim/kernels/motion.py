@@ -150,8 +150,7 @@ def integrate(lo, hi, d, params, iparams, acc, sample, last, u):
     W_BOUNDARY. It spins freely.
     Returns (-1, or the disk whose velocity became NaN or infinite or would carry it more than
     half the skin in one step, past contacts the neighbour list cannot see coming, left
-    un-updated; the largest squared displacement since the last neighbour-list build, m^2;
-    the largest squared speed of the disks updated, m^2/s^2).
+    un-updated; the largest squared displacement since the last neighbour-list build, m^2).
 
     The disks go in tiles of DTILE (``u``, one of ``new_motion_tiles``), two loops each: their
     new velocities and the work of the step into the tile (``_tile_motion``: no branch,
@@ -171,7 +170,6 @@ def integrate(lo, hi, d, params, iparams, acc, sample, last, u):
     gravity = 0.0
     external = 0.0
     moved2 = 0.0
-    fastest2 = 0.0
     for a in range(lo, hi, DTILE):
         m = min(DTILE, hi - a)
         _tile_motion(a, m, u, d, params, driven)
@@ -196,11 +194,9 @@ def integrate(lo, hi, d, params, iparams, acc, sample, last, u):
             vy = u[_at(U_VY, t)]
             w = u[_at(U_W, t)]
             if not (math.isfinite(vx) and math.isfinite(vy) and math.isfinite(w)):
-                return _finish(acc, damping, gravity, external, ii, moved2, fastest2)
-            speed2 = vx * vx + vy * vy
-            if speed2 * dt * dt > max_move * max_move:
-                return _finish(acc, damping, gravity, external, ii, moved2, fastest2)
-            fastest2 = max(fastest2, speed2)
+                return _finish(acc, damping, gravity, external, ii, moved2)
+            if (vx * vx + vy * vy) * dt * dt > max_move * max_move:
+                return _finish(acc, damping, gravity, external, ii, moved2)
             damping -= u[_at(U_DAMP, t)]
             gravity += u[_at(U_GRAV, t)]
             vel[x] = vx
@@ -216,16 +212,16 @@ def integrate(lo, hi, d, params, iparams, acc, sample, last, u):
                 # strip), so the disk's wall contacts must be looked up again: force a rebuild
                 pos[x] -= period * np.floor(pos[x] / period)
                 moved2 = np.inf
-    return _finish(acc, damping, gravity, external, -1, moved2, fastest2)
+    return _finish(acc, damping, gravity, external, -1, moved2)
 
 
 @jit
-def _finish(acc, damping, gravity, external, bad, moved2, fastest2):
-    """The update pass's sums into ``acc``; its return value (bad, moved2, fastest2)."""
+def _finish(acc, damping, gravity, external, bad, moved2):
+    """The update pass's sums into ``acc``; its return value (bad, moved2)."""
     acc[L.D_DAMPING] += damping
     acc[L.W_GRAVITY] += gravity
     acc[L.W_BOUNDARY] += external
-    return bad, moved2, fastest2
+    return bad, moved2
 
 
 @jit

@@ -16,9 +16,8 @@ from numba import prange
 from crushsim.kernels import layout as L
 from crushsim.kernels._jit import jit, jit_parallel
 from crushsim.kernels.atomics import LINE, claim, count_up, read, yield_cpu
-from crushsim.kernels.forces import (add_losses, add_wall_forces, pair_forces, pair_tile,
-                                     wall_contacts)
-from crushsim.kernels.motion import DTILE, integrate
+from crushsim.kernels.forces import add_wall_forces, pair_forces, wall_contacts
+from crushsim.kernels.motion import integrate
 
 
 @jit
@@ -127,8 +126,7 @@ def _chunk_forces(c, bounds, d, w, p, bufs, scratch, width, wbounds, wout, param
     bad = pair_forces(lo, hi, hi, d, p, (fbuf[c], tbuf[c], cbuf[c], pbuf[c]),
                       (tiles[c], rows[c], pairs[c], row_of), abuf[c], sbuf[c], params, iparams,
                       last, track)
-    wbad, _ = wall_contacts(wbounds[c], wbounds[c + 1], d, w, p, wout, params, iparams, track)
-    return bad, wbad
+    return bad, wall_contacts(wbounds[c], wbounds[c + 1], d, w, p, wout, params, iparams, track)
 
 
 @jit_parallel
@@ -271,223 +269,76 @@ def _update_block(c, bounds, width, wbounds, d, p, wout, params, iparams, last, 
     if halos:
         halos_into(c, bounds, width, d, bufs)
     add_wall_forces(wbounds[c], wbounds[c + 1], p, wout, d.force, d.torque)
-    bad, moved2, _ = integrate(bounds[c], bounds[c + 1], d, params, iparams, abuf[c], sbuf[c],
-                               last, utiles[c])
-    return bad, moved2
+    return integrate(bounds[c], bounds[c + 1], d, params, iparams, abuf[c], sbuf[c], last,
+                     utiles[c])
 
 
 #: reads of the barrier's count between yields of the processor
 SPINS = 1 << 16
 
-# what each block of a step that tracks nothing finds (``found``, int64, -1: none) ...
-F_PAIRS, F_WALLS, F_UPDATE, F_START = range(4)  # bad disks; the first disk it moves early
-N_FOUND = 4
-# ... and measures (``sizes``): its largest squared move since the last build and squared
-# speed, its pairs' and its wall contacts' least room (``pair_tile``, ``wall_contacts``)
-S_MOVED2, S_FASTEST2, S_ROOM, S_WALL_ROOM = range(4)
-N_SIZES = 4
-
-
-@jit
-def step_results(found, sizes):
-    """What the blocks of a step found and measured (``blocked_step``, ``parallel_step``): the
-    bad disk of the pairs, of the wall contacts (the lowest block's: ``_first_bad``) and of
-    the update, each -1 for none; the largest squared move since the last build and squared
-    speed; the least room of the pairs and of the wall contacts."""
-    return (found[:, F_PAIRS].max(), _first_bad(found[:, F_WALLS]), found[:, F_UPDATE].max(),
-            sizes[:, S_MOVED2].max(), sizes[:, S_FASTEST2].max(), sizes[:, S_ROOM].min(),
-            sizes[:, S_WALL_ROOM].min())
-
-
-@jit
-def early_start(c, bounds, width):
-    """The first disk of block c past the halos of the blocks below it. From there on its disks
-    get no force from another block's pairs, and no other block reads them (rows hold j > i),
-    so each can move as soon as the block's own rows up to it are done."""
-    top = bounds[c]
-    for b in range(c):
-        top = max(top, bounds[b + 1] + width[b])
-    return min(top, bounds[c + 1])
-
-
-@jit
-def _first_wall(k, stop, wp_disk, i):
-    """The first of the disk-wall contacts k..stop-1 (sorted by disk) of disk i or later."""
-    while k < stop and wp_disk[k] < i:
-        k += 1
-    return k
-
-
-@jit
-def _move(c, lo, hi, k, wbounds, d, p, wout, params, iparams, bufs, utiles, found, sizes):
-    """Disks lo..hi-1 of block c, whose forces from the pairs are complete: their wall
-    contacts' forces (from contact k on, in list order), then ``integrate`` into the block's
-    update accumulators. Returns the next wall contact."""
-    stop = _first_wall(k, wbounds[c + 1], p.wp_disk, hi)
-    add_wall_forces(k, stop, p, wout, d.force, d.torque)
-    bad, moved2, fastest2 = integrate(lo, hi, d, params, iparams, bufs[6][c], bufs[7][c], False,
-                                      utiles[c])
-    found[c, F_UPDATE] = bad
-    sizes[c, S_MOVED2] = max(sizes[c, S_MOVED2], moved2)
-    sizes[c, S_FASTEST2] = max(sizes[c, S_FASTEST2], fastest2)
-    return stop
-
-
-@jit
-def _contact_block(c, early, bounds, width, wbounds, d, w, p, wout, params, iparams, bufs,
-                   scratch, utiles, found, sizes):
-    """Block c of a step that tracks nothing: zero its disks and halo, its wall contacts (which
-    move nothing: ``wall_contacts``), then its pairs tile by tile (``pair_tile``). With
-    ``early`` its disks from ``early_start`` on move as the pass goes: once the pass has done
-    the rows of DTILE disks or more, up to the row it is in, those disks have every force but
-    their wall contacts', which ``_move`` adds before it moves them, while they are still in
-    the cache. The rest (``_rest_block``) follows after every block's pairs."""
-    fbuf, tbuf, cbuf, pbuf, abuf, sbuf = bufs[0], bufs[1], bufs[2], bufs[3], bufs[4], bufs[5]
-    lo = bounds[c]
-    hi = bounds[c + 1]
-    _clear(lo, hi, d)
-    fbuf[c, : width[c]] = 0.0
-    tbuf[c, : width[c]] = 0.0
-    cbuf[c, : width[c]] = 0
-    pbuf[c, : width[c]] = 0.0
-    abuf[c] = 0.0
-    sbuf[c] = 0.0
-    bufs[6][c] = 0.0
-    bufs[7][c] = 0.0
-    found[c] = -1
-    sizes[c, S_MOVED2] = 0.0
-    sizes[c, S_FASTEST2] = 0.0
-    sizes[c, S_ROOM] = np.inf
-    wbad, wall_room = wall_contacts(wbounds[c], wbounds[c + 1], d, w, p, wout, params, iparams,
-                                    False)
-    found[c, F_WALLS] = wbad
-    sizes[c, S_WALL_ROOM] = wall_room
-    start = early_start(c, bounds, width) if early else hi
-    found[c, F_START] = start
-    if wbad >= 0:
-        return
-    tiles, rows, pairs, row_of = scratch
-    tile = (tiles[c], rows[c], pairs[c], row_of)
-    halo = (fbuf[c], tbuf[c], cbuf[c], pbuf[c])
-    k_wall = _first_wall(wbounds[c], wbounds[c + 1], p.wp_disk, start)
-    friction = viscous = roll_loss = released = 0.0
-    room = np.inf
-    bad = -1
-    moved = start  # disks start..moved-1 have moved
-    k = p.rowptr[lo]
-    k_end = p.rowptr[hi]
-    while k < k_end and bad < 0:
-        k, bad, friction, viscous, roll_loss, released, room = pair_tile(
-            k, k_end, hi, d, p, halo, tile, sbuf[c], params, iparams, False, False, friction,
-            viscous, roll_loss, released, room)
-        done = row_of[k] if k < k_end else hi  # the disks below it have their pairs' forces
-        if bad < 0 and found[c, F_UPDATE] < 0 and done - moved >= DTILE:
-            k_wall = _move(c, moved, done, k_wall, wbounds, d, p, wout, params, iparams, bufs,
-                           utiles, found, sizes)
-            moved = done
-    if bad < 0 and found[c, F_UPDATE] < 0 and moved < hi:  # rows after the block's last pair
-        _move(c, moved, hi, k_wall, wbounds, d, p, wout, params, iparams, bufs, utiles, found,
-              sizes)
-    add_losses(abuf[c], friction, viscous, roll_loss, released)
-    found[c, F_PAIRS] = bad
-    sizes[c, S_ROOM] = room
-
-
-@jit
-def _rest_block(c, bounds, width, wbounds, d, p, wout, params, iparams, bufs, utiles, found,
-                sizes):
-    """The disks of block c that did not move in its contact pass (``_contact_block``; all of
-    them without ``early``), once every block's pairs are done: the halo terms the blocks below
-    left for them (``halos_into``), their wall contacts' forces, then ``integrate``."""
-    lo = bounds[c]
-    start = found[c, F_START]
-    if found[c, F_UPDATE] >= 0 or start == lo:
-        return
-    halos_into(c, bounds, width, d, bufs)
-    _move(c, lo, start, wbounds[c], wbounds, d, p, wout, params, iparams, bufs, utiles, found,
-          sizes)
-
-
-@jit
-def _any_bad(found):
-    """Whether a block's pairs or wall contacts found an overlap too large."""
-    return found[:, F_PAIRS].max() >= 0 or found[:, F_WALLS].max() >= 0
-
-
-@jit
-def blocked_step(n, chunks, bounds, width, wbounds, d, w, p, wout, params, iparams, early, bufs,
-                 scratch, utiles, flags, found, sizes):
-    """``parallel_step`` on the calling thread alone: the same blocks, in order, and the same
-    sums, so the same results bit for bit."""
-    for c in range(chunks):
-        _contact_block(c, early, bounds, width, wbounds, d, w, p, wout, params, iparams, bufs,
-                       scratch, utiles, found, sizes)
-    if _any_bad(found):
-        return
-    for c in range(chunks):
-        _rest_block(c, bounds, width, wbounds, d, p, wout, params, iparams, bufs, utiles, found,
-                    sizes)
-
 
 @jit_parallel
-def parallel_step(n, chunks, bounds, width, wbounds, d, w, p, wout, params, iparams, early, bufs,
-                  scratch, utiles, flags, found, sizes):
-    """The contact pass and the update pass of a step that tracks nothing (no check reads its
-    forces, not a call's last step) in one parallel region. Iteration c of its loop takes block
-    c of the contact pass (``_contact_block``: with ``early``, most of its disks move in it)
-    and then any other block still unclaimed; the threads meet once every block is done; then
-    the same for the rest of the update (``_rest_block``: the disks the halos reach), unless a
-    block found an overlap too large. The walls' sums, servo and work follow the region (they
-    move no disk); the contact pass's energy and sample buffers are added in by the caller
-    (``add_block_sums``), then the walls', then the update's (``add_update_sums``). What the
-    blocks found and measured is in ``found`` and ``sizes`` (``step_results``). ``flags``: the
-    claims and the barrier's count, a cache line each (``(2 chunks + 1) LINE`` slots,
-    ``kernels.atomics``).
-
-    The blocks never touch another block's disks but for the halos, which move after the
-    barrier, so the results do not depend on which thread runs a block (``blocked_step``: the
-    same bit for bit). The disks move with the forces and in the order of the two passes one
-    after the other; only the update's energy sums are grouped otherwise where ``early``. A
-    block that finds an overlap too large stops: without ``early`` no disk has moved (the
-    step loop asks for ``early`` only where no overlap can grow that large in the step).
+def parallel_step(n, chunks, bounds, width, wbounds, d, w, p, wout, params, iparams, last, track,
+                  bufs, scratch, utiles, flags):
+    """The contact pass and the update pass of a step in one parallel region. Iteration c of
+    its loop takes block c of the contact pass (``_chunk_forces``) and then any other block
+    still unclaimed; the threads meet once every block is done; then the same for the update
+    pass (``_update_block``, halos and wall forces first), unless a block found an overlap too
+    large (the update is then left undone, as the two regions of ``parallel_contact_forces``
+    and ``parallel_integrate`` leave it). The same blocks and sums as those two, so the same
+    results bit for bit, but one region a step instead of two: for the steps whose forces
+    nothing reads between the passes (no ``track``: no check, not a call's last step), with
+    the walls' sums, servo and work of the step taken after the region (they move no disk).
+    ``flags``: the claims and the barrier's count, a cache line each (``(2 chunks + 1) LINE``
+    slots, ``kernels.atomics``).
 
     numba's static schedule gives each thread a run of iterations, so a thread takes its own
     blocks first, and one that a busy host slows is helped by the others with the blocks it
     has not reached; claims are compare-and-swap, so each block runs once. A thread waits at
     the barrier only for blocks already claimed, which running threads will finish, so the
     region cannot deadlock however its iterations are spread over threads (interpreted, one
-    after another, the first does every block)."""
+    after another, the first does every block). The contact pass's energy and sample buffers
+    are added in by the caller (``add_block_sums``), then the walls', then the update pass's
+    (``add_update_sums``), in the order of the two-region step. Returns (the bad disk of the
+    pairs, of the wall contacts, of the update, each -1 for none; the largest squared
+    move)."""
+    bad = np.full(chunks, -1, np.int64)
+    wbad = np.full(chunks, -1, np.int64)
+    ubad = np.full(chunks, -1, np.int64)
+    moved2 = np.zeros(chunks)
     flags[:] = 0
     for c in prange(chunks):
-        _step_share(np.int64(c), chunks, early, bounds, width, wbounds, d, w, p, wout, params,
-                    iparams, bufs, scratch, utiles, flags, found, sizes)
+        _step_share(np.int64(c), chunks, bounds, width, wbounds, d, w, p, wout, params, iparams,
+                    last, track, bufs, scratch, utiles, flags, bad, wbad, ubad, moved2)
+    return bad.max(), _first_bad(wbad), ubad.max(), moved2.max()
 
 
 @jit
-def _step_share(first, chunks, early, bounds, width, wbounds, d, w, p, wout, params, iparams,
-                bufs, scratch, utiles, flags, found, sizes):
+def _step_share(first, chunks, bounds, width, wbounds, d, w, p, wout, params, iparams, last,
+                track, bufs, scratch, utiles, flags, bad, wbad, ubad, moved2):
     """Iteration ``first`` of ``parallel_step``'s loop: block ``first`` of the contact pass,
     then each other block still unclaimed (``first`` + 1, + 2, ... round the blocks), the
-    barrier, then the same for the rest of the update."""
+    barrier, then the same for the update pass."""
     done = 2 * chunks * LINE
     for k in range(chunks):
         c = (first + k) % chunks
         if claim(flags, c * LINE):
-            _contact_block(c, early, bounds, width, wbounds, d, w, p, wout, params, iparams,
-                           bufs, scratch, utiles, found, sizes)
+            bad[c], wbad[c] = _chunk_forces(c, bounds, d, w, p, bufs, scratch, width, wbounds,
+                                            wout, params, iparams, last, track)
             count_up(flags, done)
     spins = 0
     while read(flags, done) < chunks:
         spins += 1
         if spins % SPINS == 0:
             yield_cpu()
-    if _any_bad(found):
-        return
+    for c in range(chunks):
+        if bad[c] >= 0 or wbad[c] >= 0:
+            return
     for k in range(chunks):
         c = (first + k) % chunks
         if claim(flags, (chunks + c) * LINE):
-            _rest_block(c, bounds, width, wbounds, d, p, wout, params, iparams, bufs, utiles,
-                        found, sizes)
+            ubad[c], moved2[c] = _update_block(c, bounds, width, wbounds, d, p, wout, params,
+                                               iparams, last, not track, bufs, utiles)
 
 
 @jit

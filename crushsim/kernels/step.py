@@ -45,11 +45,10 @@ from crushsim.kernels.forces import (largest_force_directions, new_scratch, pair
                                      wall_forces, wall_sums)
 from crushsim.kernels.motion import (boundary_work, cycle_loading, integrate, move_walls,
                                      new_motion_tiles, servo)
-from crushsim.kernels.parallel import (N_FOUND, N_SIZES, add_block_sums, add_halos,
-                                       add_update_sums, block_buffers, blocked_contact_forces,
-                                       blocked_integrate, blocked_step, parallel_contact_forces,
-                                       parallel_integrate, parallel_step, serial_contact_forces,
-                                       split_blocks, step_results)
+from crushsim.kernels.parallel import (add_block_sums, add_halos, add_update_sums,
+                                       block_buffers, blocked_contact_forces, blocked_integrate,
+                                       parallel_contact_forces, parallel_integrate,
+                                       parallel_step, serial_contact_forces, split_blocks)
 from crushsim.kernels.neighbours import (
     build_pairs,
     build_wall_pairs,
@@ -130,29 +129,6 @@ def _needs_rebuild(disk_move2, bdisp, bdisp_ref, skin):
     disk = math.sqrt(disk_move2)
     wall = math.sqrt(wall)
     return 2.0 * disk > skin or disk + wall > skin
-
-
-@jit
-def _early_next(fastest2, room, wall_room, far_room, moved2, bvel, dt):
-    """Whether the disks can move in the next step's contact pass (``parallel_step``'s
-    ``early``): whether no overlap can then exceed its limit, from what this step's pass and
-    update measured. A pair's overlap grows in a step by at most what its two disks move, a
-    wall contact's by what its disk and its wall move (the distance to a segment moving
-    rigidly changes by at most both moves). With ``room`` and ``wall_room`` the least of
-    ``max_overlap min(r_i, r_j) - overlap`` over the pairs and the wall contacts of this step
-    (``far_room``: the least of the pairs and contacts its passes skipped, apart), and the
-    fastest disk and wall moving ``dt`` at their speed, the next step is safe with twice the
-    margin this needs, and a billionth of ``far_room`` for the round-off. Not after a disk
-    crossed the periodic boundary (``moved2`` infinite), where its distance to the walls
-    jumps."""
-    wall2 = 0.0
-    for b in range(bvel.shape[0]):
-        wall2 = max(wall2, bvel[b, 0] * bvel[b, 0] + bvel[b, 1] * bvel[b, 1])
-    disk = math.sqrt(fastest2) * dt
-    wall = math.sqrt(wall2) * dt
-    slack = 1e-9 * far_room
-    return (moved2 < np.inf and 4.0 * disk + slack <= min(room, far_room)
-            and 2.0 * (disk + wall) + slack <= min(wall_room, far_room))
 
 
 @jit
@@ -274,8 +250,6 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
     size = n if chunks > 1 else 1  # the per-thread buffers, allocated once a call
     bufs = block_buffers(chunks, size)
     flags = np.zeros((2 * chunks + 1) * LINE, np.int64)  # parallel_step's claims and barrier
-    found = np.full((chunks, N_FOUND), -1, np.int64)  # and what its blocks find and measure
-    sizes = np.zeros((chunks, N_SIZES))
     bounds = np.zeros(chunks + 1, np.int64)
     width = np.zeros(chunks, np.int64)  # the blocks' halos
     wbounds = np.zeros(chunks + 1, np.int64)  # and their wall contacts
@@ -284,9 +258,6 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
     utiles = new_motion_tiles(chunks)  # and of the update pass
     kbody = np.zeros(w.vel.shape[0])  # the walls' contact stiffness per body, each step
     moved2 = _largest_move2(0, n, d.pos, d.pos_ref)  # then kept up to date by the update
-    # the least room the pairs not kept by the pass have before an overlap is too large
-    far_room = params[L.MAX_OVERLAP] * d.radius[:n].min() if n > 0 else 0.0
-    early = False  # whether no overlap can grow too large in this step (_early_next)
     for step in range(n_steps):
         if trial > 0 and step >= 1 and ts[L.T_PHASE] != L.T_OVER:
             _trial_turn(step, trial, ts, iparams)
@@ -308,21 +279,16 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
         if last:
             sample[:] = 0.0
         wbad = -1
-        # both passes at once where nothing reads the forces between them, in one parallel
-        # region; the disks move in the contact pass where no overlap can grow too large
-        one_region = chunks > 1 and not track
-        ubad, umoved2, fastest2, room, wall_room = -1, 0.0, np.inf, 0.0, 0.0
+        # both passes in one parallel region where nothing reads the forces between them
+        one_region = chunks > 1 and threaded and not track
+        ubad, umoved2 = -1, 0.0
         if chunks > 1:
             if step % 100 == 0:  # and after each rebuild
                 split_blocks(n, chunks, p, d.coord, bounds, width, wbounds)
             if one_region:
-                if threaded:
-                    parallel_step(n, chunks, bounds, width, wbounds, d, w, p, wout, params,
-                                  iparams, early, bufs, scratch, utiles, flags, found, sizes)
-                else:
-                    blocked_step(n, chunks, bounds, width, wbounds, d, w, p, wout, params,
-                                 iparams, early, bufs, scratch, utiles, flags, found, sizes)
-                bad, wbad, ubad, umoved2, fastest2, room, wall_room = step_results(found, sizes)
+                bad, wbad, ubad, umoved2 = parallel_step(n, chunks, bounds, width, wbounds, d, w,
+                                                         p, wout, params, iparams, last, track,
+                                                         bufs, scratch, utiles, flags)
                 add_block_sums(chunks, bufs, energy, sample)
             elif threaded:
                 bad, wbad = parallel_contact_forces(n, chunks, bounds, width, wbounds, d, w, p,
@@ -385,12 +351,10 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
                                                 params, iparams, energy, sample, last,
                                                 not halos_now, bufs, utiles)
         else:
-            bad, moved2, _ = integrate(np.int64(0), n, d, params, iparams, energy, sample, last,
-                                       utiles[0])
+            bad, moved2 = integrate(np.int64(0), n, d, params, iparams, energy, sample, last,
+                                    utiles[0])
         if bad >= 0:
             return step, L.UNSTABLE_NAN, bad
-        early = one_region and _early_next(fastest2, room, wall_room, far_room, moved2, w.vel,
-                                           dt)
         move_walls(n_walls, w.seg, w.body, w.vel, w.disp, dt)
         if over > 0:
             return step + 1, L.BREAK, over

@@ -30,8 +30,7 @@ for rnd in range(2):
         wall_sums(w, p, wout, kbody, e, s, I, False)
         parallel_integrate(n, chunks, bounds, width, wbounds, d, p, wout, P, I, e, s, False, True, bufs, ut)
     def one():
-        parallel_step(n, chunks, bounds, width, wbounds, d, w, p, wout, P, I, False, bufs, sc, ut, flags,
-                      x.found, x.sizes)  # (no early moves: the one region as session 16 built it)
+        parallel_step(n, chunks, bounds, width, wbounds, d, w, p, wout, P, I, False, False, bufs, sc, ut, flags)
         add_block_sums(chunks, bufs, e, s)
         wall_sums(w, p, wout, kbody, e, s, I, False)
         add_update_sums(chunks, bufs, e, s)

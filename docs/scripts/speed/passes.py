@@ -10,7 +10,7 @@ from crushsim.kernels import layout as L
 from crushsim.kernels.atomics import LINE
 from crushsim.kernels.forces import new_scratch
 from crushsim.kernels.motion import new_motion_tiles
-from crushsim.kernels.parallel import N_FOUND, N_SIZES, block_buffers, split_blocks
+from crushsim.kernels.parallel import block_buffers, split_blocks
 
 
 def prepared(sim, chunks=4):
@@ -34,8 +34,6 @@ def prepared(sim, chunks=4):
                            wout=np.zeros((p.wp_disk.shape[0], L.N_WALL_OUT)),
                            kbody=np.zeros(w.vel.shape[0]),
                            flags=np.zeros((2 * chunks + 1) * LINE, np.int64),
-                           found=np.full((chunks, N_FOUND), -1, np.int64),
-                           sizes=np.zeros((chunks, N_SIZES)),
                            e=sim.energy.copy(), s=sim.sample.copy(), reset=reset)
 
 
