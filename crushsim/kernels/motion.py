@@ -14,10 +14,9 @@ from crushsim.kernels.neighbours import min_image
 #: disks per tile of the update pass (its fields stay in the L1 cache)
 DTILE = 128
 # the tile's fields, each DTILE long in one flat array: the new velocities and spin, the
-# accelerations, the damping and gravity work of the step, the new position, the squared move
-# since the last neighbour-list build and whether the disk may move (1) or not (0), per disk
-U_VX, U_VY, U_W, U_AX, U_AY, U_AW, U_DAMP, U_GRAV, U_X, U_Y, U_MOVE2, U_SOUND = range(12)
-N_U = 12
+# accelerations, and the damping and gravity work of the step, per disk
+U_VX, U_VY, U_W, U_AX, U_AY, U_AW, U_DAMP, U_GRAV = range(8)
+N_U = 8
 _U = np.uint64
 
 
@@ -75,40 +74,16 @@ def step_work(vx0, vy0, w0, vx, vy, w, dfx, dfy, dtq, mass, gx, gy, dt):
     return damping, mass * (gx * vx + gy * vy) * dt
 
 
-@jit_inline
-def new_place(x0, y0, x_ref, y_ref, vx, vy, w, dt, period, max_move):
-    """Where a disk at (x0, y0) moving at (vx, vy), spinning at w, is after a step: (x, y) (x
-    back into [0, period) where the axis is periodic), its squared move since the last
-    neighbour-list build at (x_ref, y_ref) (infinite where it crossed the periodic boundary:
-    the walls are not periodic, they are drawn beyond the strip, so its wall contacts must be
-    looked up again), and whether it may move at all: 0.0 where its velocity is not finite or
-    would carry it over ``max_move`` in the step (past contacts the neighbour list cannot see
-    coming), else 1.0. No branch: the update pass evaluates it four disks at a time."""
-    x = x0 + vx * dt
-    y = y0 + vy * dt
-    ex = min_image(x - x_ref, period)
-    ey = y - y_ref
-    move2 = ex * ex + ey * ey
-    out = (period > 0.0) & ((x < 0.0) | (x >= period))
-    x = x - period * np.floor(x / period) if out else x
-    move2 = np.inf if out else move2
-    finite = (abs(vx) < np.inf) & (abs(vy) < np.inf) & (abs(w) < np.inf)
-    sound = finite & ((vx * vx + vy * vy) * dt * dt <= max_move * max_move)
-    return x, y, move2, 1.0 if sound else 0.0
-
-
 @jit
 def _tile_motion(lo, m, u, d, params, driven):
-    """The new velocities, accelerations, work and places (``new_place``) of disks
-    lo..lo+m-1 into the tile ``u``, without a branch, so that LLVM evaluates it four disks at
-    a time; the disks themselves are left as they are."""
+    """The new velocities, accelerations and work of disks lo..lo+m-1 into the tile ``u``,
+    without a branch, so that LLVM evaluates it four disks at a time; the disks themselves are
+    left as they are."""
     force, vel = d.force.reshape(-1), d.vel.reshape(-1)  # (x, y) pairs, a constant stride
-    pos, pos_ref = d.pos.reshape(-1), d.pos_ref.reshape(-1)
     torque, spin = d.torque, d.spin
     mass, m_in, inertia = d.mass, d.inertial_mass, d.inertia
     gx, gy, alpha, dt = params[L.GX], params[L.GY], params[L.ALPHA], params[L.DT]
     drive_fx, drive_fy = params[L.DRIVEN_FX], params[L.DRIVEN_FY]
-    period, max_move = params[L.PERIOD], 0.5 * params[L.SKIN]
     for tt in range(m):
         t = _U(tt)
         i = _U(lo + tt)
@@ -131,35 +106,13 @@ def _tile_motion(lo, m, u, d, params, driven):
         u[_at(U_AW, t)] = aw
         u[_at(U_DAMP, t)] = damping
         u[_at(U_GRAV, t)] = gravity
-        x, y, move2, sound = new_place(pos[_U(2) * i], pos[_U(2) * i + _U(1)],
-                                       pos_ref[_U(2) * i], pos_ref[_U(2) * i + _U(1)], vx, vy,
-                                       w, dt, period, max_move)
-        u[_at(U_X, t)] = x
-        u[_at(U_Y, t)] = y
-        u[_at(U_MOVE2, t)] = move2
-        u[_at(U_SOUND, t)] = sound
-
-
-@jit
-def _tile_out(lo, m, u, d):
-    """The new velocities, spins and places of a tile's first m disks (from disk lo) into
-    the disk arrays."""
-    pos, vel, spin = d.pos.reshape(-1), d.vel.reshape(-1), d.spin
-    for tt in range(m):
-        t = _U(tt)
-        i = _U(lo + tt)
-        vel[_U(2) * i] = u[_at(U_VX, t)]
-        vel[_U(2) * i + _U(1)] = u[_at(U_VY, t)]
-        spin[i] = u[_at(U_W, t)]
-        pos[_U(2) * i] = u[_at(U_X, t)]
-        pos[_U(2) * i + _U(1)] = u[_at(U_Y, t)]
 
 
 @jit
 def _drive(i, t, u, d, params):
     """The driven disk of a tile: with ``params[DRIVEN_VX]`` set, its x velocity held at that
-    value by whatever force it takes (its tile entries recomputed, its place too). Returns the
-    work of the applied and holding forces over the step, J."""
+    value by whatever force it takes (its tile entries recomputed). Returns the work of the
+    applied and holding forces over the step, J."""
     vel, spin, mass = d.vel, d.spin, d.mass
     gx, gy, alpha, dt = params[L.GX], params[L.GY], params[L.ALPHA], params[L.DT]
     drive_fx, drive_fy, drive_vx = params[L.DRIVEN_FX], params[L.DRIVEN_FY], params[L.DRIVEN_VX]
@@ -181,13 +134,6 @@ def _drive(i, t, u, d, params):
         u[_at(U_VX, t)] = vx
         u[_at(U_DAMP, t)] = damping
         u[_at(U_GRAV, t)] = gravity
-        x, y, move2, sound = new_place(d.pos[i, 0], d.pos[i, 1], d.pos_ref[i, 0], d.pos_ref[i, 1],
-                                       vx, u[_at(U_VY, t)], u[_at(U_W, t)], dt,
-                                       params[L.PERIOD], 0.5 * params[L.SKIN])
-        u[_at(U_X, t)] = x
-        u[_at(U_Y, t)] = y
-        u[_at(U_MOVE2, t)] = move2
-        u[_at(U_SOUND, t)] = sound
     return ((drive_fx + held) * (2.0 * vel[i, 0] + ax * dt)
             + drive_fy * (2.0 * vel[i, 1] + ay * dt)) * 0.5 * dt
 
@@ -206,19 +152,20 @@ def integrate(lo, hi, d, params, iparams, acc, sample, last, u):
     half the skin in one step, past contacts the neighbour list cannot see coming, left
     un-updated; the largest squared displacement since the last neighbour-list build, m^2).
 
-    The disks go in tiles of DTILE (``u``, one of ``new_motion_tiles``), three loops each:
-    their new velocities, the work of the step and their new places into the tile
-    (``_tile_motion``: no branch, vectorised); then, disk by disk in order, the driven disk's
-    held speed, the sample, the check and the sums, so every sum is added in the order of a
-    loop that takes one disk at a time; then the tile's disks up to the first unsound one
-    into the disk arrays (``_tile_out``, vectorised). The disks are indexed as unsigned
-    integers, as in the pair pass (kernels.forces)."""
+    The disks go in tiles of DTILE (``u``, one of ``new_motion_tiles``), two loops each: their
+    new velocities and the work of the step into the tile (``_tile_motion``: no branch,
+    vectorised), then, disk by disk in order, the checks, the sums and the update of the disks,
+    so every sum is added in the order of a loop that takes one disk at a time. The disks are
+    indexed as unsigned integers, as in the pair pass (kernels.forces)."""
     # the (x, y) arrays flat, x of disk i at 2 i and y at 2 i + 1: a constant stride for LLVM
-    vel, force = d.vel.reshape(-1), d.force.reshape(-1)
+    pos, vel, force, pos_ref = (d.pos.reshape(-1), d.vel.reshape(-1), d.force.reshape(-1),
+                                d.pos_ref.reshape(-1))
     spin, mass, m_in, inertia = d.spin, d.mass, d.inertial_mass, d.inertia
     gx, gy, dt = params[L.GX], params[L.GY], params[L.DT]
+    period = params[L.PERIOD]
     driven = iparams[L.DRIVEN]
     drive_fx, drive_fy = params[L.DRIVEN_FX], params[L.DRIVEN_FY]
+    max_move = 0.5 * params[L.SKIN]
     damping = 0.0
     gravity = 0.0
     external = 0.0
@@ -226,7 +173,6 @@ def integrate(lo, hi, d, params, iparams, acc, sample, last, u):
     for a in range(lo, hi, DTILE):
         m = min(DTILE, hi - a)
         _tile_motion(a, m, u, d, params, driven)
-        stop = m  # the tile's first unsound disk, if any
         for tt in range(m):
             t = _U(tt)
             ii = a + tt
@@ -244,15 +190,28 @@ def integrate(lo, hi, d, params, iparams, acc, sample, last, u):
                 uw = spin[i] + 0.5 * u[_at(U_AW, t)] * dt
                 sample[L.E_KIN_TRANS] += 0.5 * m_in[i] * (ux * ux + uy * uy)
                 sample[L.E_KIN_ROT] += 0.5 * inertia[i] * uw * uw
-            if u[_at(U_SOUND, t)] == 0.0:
-                stop = tt
-                break
+            vx = u[_at(U_VX, t)]
+            vy = u[_at(U_VY, t)]
+            w = u[_at(U_W, t)]
+            if not (math.isfinite(vx) and math.isfinite(vy) and math.isfinite(w)):
+                return _finish(acc, damping, gravity, external, ii, moved2)
+            if (vx * vx + vy * vy) * dt * dt > max_move * max_move:
+                return _finish(acc, damping, gravity, external, ii, moved2)
             damping -= u[_at(U_DAMP, t)]
             gravity += u[_at(U_GRAV, t)]
-            moved2 = max(moved2, u[_at(U_MOVE2, t)])
-        _tile_out(a, stop, u, d)
-        if stop < m:
-            return _finish(acc, damping, gravity, external, a + stop, moved2)
+            vel[x] = vx
+            vel[y] = vy
+            spin[i] = w
+            pos[x] += vx * dt
+            pos[y] += vy * dt
+            ex = min_image(pos[x] - pos_ref[x], period)
+            ey = pos[y] - pos_ref[y]
+            moved2 = max(moved2, ex * ex + ey * ey)
+            if period > 0.0 and (pos[x] < 0.0 or pos[x] >= period):
+                # back into [0, period); the walls are not periodic (they are drawn beyond the
+                # strip), so the disk's wall contacts must be looked up again: force a rebuild
+                pos[x] -= period * np.floor(pos[x] / period)
+                moved2 = np.inf
     return _finish(acc, damping, gravity, external, -1, moved2)
 
 
