@@ -79,7 +79,7 @@ def _tile_motion(lo, m, u, d, params, driven):
     """The new velocities, accelerations and work of disks lo..lo+m-1 into the tile ``u``,
     without a branch, so that LLVM evaluates it four disks at a time; the disks themselves are
     left as they are. Inlined into ``integrate``: called once a tile with the disks' bundle,
-    whose arrays a call passes field by field, it took about 5 % of the pass more
+    whose arrays a call passes field by field, it took about 4 % of the pass more
     (docs/performance.md, session 17)."""
     force, vel = d.force.reshape(-1), d.vel.reshape(-1)  # (x, y) pairs, a constant stride
     torque, spin = d.torque, d.spin
