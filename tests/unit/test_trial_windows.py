@@ -44,8 +44,10 @@ def test_a_trial_times_one_thread_then_all_and_keeps_the_faster():
     assert iparams[L.TRIAL_NS_MANY] < iparams[L.TRIAL_NS_ONE]
     assert iparams[L.TRIAL_NS_ONE] == pytest.approx(T * 0.004e9, rel=0.5)
     assert ts[L.T_PHASE] == L.T_WATCH and iparams[L.TRIAL_BACK] == -1  # still watching
-    # the faster one thread: back to it after the second window, and watched
-    iparams, ts, settings = play(one=0.002, many=0.0025, steps=1 + 8 * T)
+    # the faster one thread: back to it after the second window, and watched (windows of 16 and
+    # 22 ms: a margin a busy test run does not close, as it once closed 8 against 10 ms; and
+    # under the 48 ms that would stop the threads' window early)
+    iparams, ts, settings = play(one=0.004, many=0.0055, steps=1 + 8 * T)
     assert settings[2 * T: 4 * T] == [1] * (2 * T) and settings[4 * T:] == [0] * (4 * T + 1)
     assert iparams[L.TRIAL_BACK] == -1 and iparams[L.TRIAL_NS_WATCH] == -1
 
