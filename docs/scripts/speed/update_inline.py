@@ -14,9 +14,8 @@ import importlib, os, subprocess, sys, tempfile, time
 from pathlib import Path
 import numpy as np
 from crushsim import bench
-from crushsim.kernels import layout as L, motion
-from crushsim.kernels.forces import new_scratch
-from crushsim.kernels.parallel import serial_contact_forces
+from crushsim.kernels import motion
+from update_pass import compare_cases, run, same, settled  # the same harness (this folder)
 
 BEFORE = "cf26e84"
 ROOT = Path(motion.__file__).resolve().parents[2]
@@ -32,77 +31,36 @@ def at(commit, module, name):
     return importlib.import_module(name)
 
 
-before = at(BEFORE, "motion", "motion_before")
+before = at(BEFORE, "motion", f"motion_{BEFORE}")  # (update_pass.py has its own motion_before)
 if os.environ.get("AA"):  # the commit's pass against itself
     motion = at(BEFORE, "motion", "motion_twin")
 
 
-def run(f, tile, sim, st, lo, hi, params, iparams):
-    """One call of ``f`` from the state ``st``: everything it returns and writes."""
-    d = sim._bundles()[0]
-    for a, b in zip((d.pos, d.vel, d.spin), st):
-        a[:] = b
-    e, s = np.arange(L.N_ENERGY) * 0.1, np.arange(L.N_SAMPLE) * 0.1
-    out = f(lo, hi, d, params, iparams, e, s, True, tile)
-    return (np.array(out), d.pos.copy(), d.vel.copy(), d.spin.copy(), e, s)
-
-
-def same(a, b):
-    return all(np.array_equal(x, y, equal_nan=True) for x, y in zip(a, b))
-
-
-def settled(make):
-    sim = make(); sim.run(200)
-    d, w, p = sim._bundles(); n = sim.disks.n
-    serial_contact_forces(n, d, p, sim.energy.copy(), sim.sample.copy(), sim.params,
-                          sim.iparams, False, True, new_scratch(1, n, p))
-    return sim, [a.copy() for a in (d.pos, d.vel, d.spin)], n
-
-
 def main(rounds=41, calls=20):
     bed = Path(os.environ["BED"])
-    fns = {"before": (before.integrate, before.new_motion_tiles(1)[0]),
-           "now": (motion.integrate, motion.new_motion_tiles(1)[0])}
+    tiles = before.new_motion_tiles(1)[0], motion.new_motion_tiles(1)[0]
+    fns = {"before": lambda *a: before.integrate(*a, tiles[0]),
+           "now": lambda *a: motion.integrate(*a, tiles[1])}
     for case, make in (("B1", lambda: bench.from_state(bed, 1)),
                        ("B2", lambda: bench.b2_simulation(bed, 1))):
         sim, st, n = settled(make)
         d = sim._bundles()[0]
         res = {k: [] for k in fns}
         for r in range(rounds):
-            for k, (f, tile) in (fns.items() if r % 2 == 0 else reversed(fns.items())):
-                run(f, tile, sim, st, 0, n, sim.params, sim.iparams)
+            for k, f in (fns.items() if r % 2 == 0 else reversed(fns.items())):
+                run(f, sim, st, 0, n, sim.params, sim.iparams)
                 e, s = sim.energy.copy(), sim.sample.copy()
                 t0 = time.perf_counter()
                 for _ in range(calls):
-                    f(0, n, d, sim.params, sim.iparams, e, s, False, tile)
+                    f(0, n, d, sim.params, sim.iparams, e, s, False)
                 res[k].append((time.perf_counter() - t0) / calls * 1e6)
-        outs = [run(f, tile, sim, st, 0, n, sim.params, sim.iparams) for f, tile in fns.values()]
+        outs = [run(f, sim, st, 0, n, sim.params, sim.iparams) for f in fns.values()]
         b, t = np.median(res["before"]), np.median(res["now"])
         ratio = np.median(np.array(res["now"]) / np.array(res["before"]))
         print(f"{case}: {BEFORE} {b:.1f} us ({b / n * 1e3:.2f} ns/disk), now {t:.1f} us "
               f"({t / n * 1e3:.2f} ns/disk), now/before by round {ratio:.3f}, "
               f"{'the same bit for bit' if same(*outs) else 'DIFFERENT'}", flush=True)
-    sim, st, n = settled(lambda: bench.from_state(bed, 1))
-    P, I = sim.params, sim.iparams
-    held, free, undamped, strip, skin = (P.copy() for _ in range(5))
-    driven = I.copy(); driven[L.DRIVEN] = n // 3
-    for q in (held, free, undamped):
-        q[L.DRIVEN_FX], q[L.DRIVEN_FY], q[L.DRIVEN_VX] = 3.0, -1e4, 0.2
-    free[L.DRIVEN_VX] = np.nan
-    undamped[L.ALPHA] = 0.0
-    strip[L.PERIOD] = 0.5 * sim.disks.pos[:n, 0].max()
-    skin[L.SKIN] = 1e-12
-    cases = [("a block of rows", P, I, 1000, 7777), ("a driven disk, held", held, driven, 0, n),
-             ("a driven disk, free", free, driven, 0, n),
-             ("a driven disk, no damping", undamped, driven, 0, n),
-             ("a periodic strip", strip, I, 0, n), ("too fast for the skin", skin, I, 0, n)]
-    for name, params, iparams, lo, hi in cases:
-        outs = [run(f, tile, sim, st, lo, hi, params, iparams) for f, tile in fns.values()]
-        print(f"{name}: returns {outs[1][0]}, {'the same' if same(*outs) else 'DIFFERENT'}")
-    sim._bundles()[0].force[777, 0] = np.inf
-    outs = [run(f, tile, sim, st, 0, n, P, I) for f, tile in fns.values()]
-    print(f"an infinite force on disk 777: returns {outs[1][0]}, "
-          f"{'the same' if same(*outs) else 'DIFFERENT'}")
+    compare_cases(fns, bed)  # update_pass.py's
 
 
 if __name__ == "__main__":

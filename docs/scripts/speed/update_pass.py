@@ -45,6 +45,24 @@ def settled(make):
     return sim, state(d), n
 
 
+def edge_cases(sim, n):
+    """The cases a bench bed does not meet, from ``sim``'s parameters: (what, params, iparams,
+    first disk, end)."""
+    P, I = sim.params, sim.iparams
+    held, free, undamped, strip, skin = (P.copy() for _ in range(5))
+    driven = I.copy(); driven[L.DRIVEN] = n // 3
+    for q in (held, free, undamped):
+        q[L.DRIVEN_FX], q[L.DRIVEN_FY], q[L.DRIVEN_VX] = 3.0, -1e4, 0.2
+    free[L.DRIVEN_VX] = np.nan
+    undamped[L.ALPHA] = 0.0
+    strip[L.PERIOD] = 0.5 * sim.disks.pos[:n, 0].max()
+    skin[L.SKIN] = 1e-12
+    return [("a block of rows", P, I, 1000, 7777), ("a driven disk, held", held, driven, 0, n),
+            ("a driven disk, free", free, driven, 0, n),
+            ("a driven disk, no damping", undamped, driven, 0, n),
+            ("a periodic strip", strip, I, 0, n), ("too fast for the skin", skin, I, 0, n)]
+
+
 def main(rounds=15, calls=20):
     bed = Path(os.environ["BED"])
     tile = motion.new_motion_tiles(1)[0]
@@ -67,20 +85,16 @@ def main(rounds=15, calls=20):
         print(f"{case}: {BEFORE} {b:.0f} us ({b / n * 1e3:.1f} ns/disk), now {t:.0f} us "
               f"({t / n * 1e3:.1f} ns/disk), now/before {t / b:.2f}, "
               f"{'the same bit for bit' if same(*outs) else 'DIFFERENT'}", flush=True)
+    compare_cases(fns, bed)
+
+
+def compare_cases(fns, bed):
+    """The update passes ``fns`` on the cases a bench bed does not meet (``edge_cases``) and on
+    a disk with an infinite force, from B1 after its contact pass: what each returns, and
+    whether they write the same."""
     sim, st, n = settled(lambda: bench.from_state(bed, 1))
     P, I = sim.params, sim.iparams
-    held, free, undamped, strip, skin = (P.copy() for _ in range(5))
-    driven = I.copy(); driven[L.DRIVEN] = n // 3
-    for q in (held, free, undamped):
-        q[L.DRIVEN_FX], q[L.DRIVEN_FY], q[L.DRIVEN_VX] = 3.0, -1e4, 0.2
-    free[L.DRIVEN_VX] = np.nan
-    undamped[L.ALPHA] = 0.0
-    strip[L.PERIOD] = 0.5 * sim.disks.pos[:n, 0].max()
-    skin[L.SKIN] = 1e-12
-    cases = [("a block of rows", P, I, 1000, 7777), ("a driven disk, held", held, driven, 0, n),
-             ("a driven disk, free", free, driven, 0, n),
-             ("a driven disk, no damping", undamped, driven, 0, n),
-             ("a periodic strip", strip, I, 0, n), ("too fast for the skin", skin, I, 0, n)]
+    cases = edge_cases(sim, n)
     for name, params, iparams, lo, hi in cases:
         outs = [run(f, sim, st, lo, hi, params, iparams) for f in fns.values()]
         print(f"{name}: returns {outs[1][0]}, {'the same' if same(*outs) else 'DIFFERENT'}")
