@@ -363,13 +363,25 @@ def round_ratios(rounds: dict[str, list[dict[str, float]]]) -> list[str]:
     return out
 
 
+# the competing process: a pure-Python busy loop that ends by itself once its parent is gone
+# (killed by a signal that runs no clean-up, it would otherwise burn a core until the machine
+# restarts); it looks about every 20 ms
+BUSY_LOOP = """
+import os
+parent = os.getppid()
+while os.getppid() == parent:
+    for _ in range(300_000):
+        pass
+"""
+
+
 @contextmanager
 def competitor():
-    """A CPU-bound process beside the timed one while the block runs."""
-    proc = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    """A CPU-bound process beside the timed one while the block runs; yields its Popen."""
+    proc = subprocess.Popen([sys.executable, "-c", BUSY_LOOP])
     try:
         time.sleep(0.5)
-        yield
+        yield proc
     finally:
         proc.kill()
         proc.wait()

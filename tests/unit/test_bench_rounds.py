@@ -1,5 +1,9 @@
 """The bench's ratios within a round (crushsim.bench.round_ratios): each round's own quotient,
 and their median, never a quotient of medians taken from different rounds."""
+import subprocess
+import sys
+import time
+
 import pytest
 
 from crushsim.bench import alternate, alternated_ratios, round_ratios, small_simulation
@@ -61,3 +65,30 @@ def test_alternate_times_one_run_on_one_thread_and_two_in_turn():
     pairs = alternate(sim, 3, 100)
     assert len(pairs) == 3 and all(one > 0 and two > 0 for one, two in pairs)
     assert sim.step == start + 200 + 3 * 2 * 100  # one run: the warm-up, then each call in turn
+
+
+def _gone(pid: int) -> bool:
+    """Whether process ``pid`` has ended (gone, or a zombie its new parent has not reaped)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] == "Z"
+    except FileNotFoundError:
+        return True
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_the_competing_process_ends_with_a_bench_killed_outright():
+    # SIGKILL runs no clean-up: the context manager's kill never comes, and the busy loop
+    # must notice by itself that its parent is gone (it used to burn a core from then on)
+    parent = subprocess.Popen(
+        [sys.executable, "-c", "import time\nfrom crushsim.bench import competitor\n"
+         "with competitor() as busy:\n    print(busy.pid, flush=True)\n    time.sleep(60)"],
+        stdout=subprocess.PIPE, text=True)
+    busy = int(parent.stdout.readline())
+    assert not _gone(busy)  # it runs while the bench does
+    parent.kill()
+    parent.wait()
+    deadline = time.monotonic() + 5.0
+    while not _gone(busy) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert _gone(busy)
