@@ -447,8 +447,10 @@ def wall_contacts(lo, hi, d, w, p, wout, params, iparams, track):
     spin, the velocity of its rigid body. Each contact's history row, its disk's contact counts
     and largest normal force are updated here; what it adds to its disk, its wall and the
     accumulators goes to its row of ``wout`` (layout.WO_*), added in by ``wall_sums`` and
-    ``add_wall_forces`` in list order, so a block of contacts can run on any thread. Returns
-    -1 or the first disk whose overlap is too large."""
+    ``add_wall_forces`` in list order, so a block of contacts can run on any thread. Each disk's
+    wall-contact count is zeroed at its first contact (the contact pass zeroes every disk's only
+    where the list is new: ``parallel._clear``). Returns -1 or the first disk whose overlap is
+    too large."""
     pos, vel, spin, radius, m_in = d.pos, d.vel, d.spin, d.radius, d.inertial_mass
     coord, wcoord, pmax = d.coord, d.wcoord, d.pmax
     seg, wbody, bvel = w.seg, w.body, w.vel
@@ -461,6 +463,8 @@ def wall_contacts(lo, hi, d, w, p, wout, params, iparams, track):
         i = p.wp_disk[k]
         s = p.wp_wall[k]
         out = wout[k]
+        if k == lo or p.wp_disk[k - 1] != i:  # the disk's first: its count starts again
+            wcoord[i] = 0
         qx, qy = segment_closest_point(pos[i, 0], pos[i, 1], seg[s, 0], seg[s, 1], seg[s, 2],
                                        seg[s, 3])
         dx = qx - pos[i, 0]

@@ -60,7 +60,11 @@ TRIAL_NS_ONE = 18  # out: ns of the timed steps on the calling thread alone (-1:
 TRIAL_NS_MANY = 19  # out: the same on numba's threads (-1: the same; cut short: scaled to as many)
 TRIAL_BACK = 20  # out: the step of the call at which its watch went back (-1: it did not)
 TRIAL_NS_WATCH = 21  # out: ns of the watched windows that sent it back, per window (-1: none)
-N_IPARAMS = 22
+# what a step's contact pass zeroes besides the forces, moments and contact counts, set by the
+# step loop (``step.advance``) step by step: 1 or 0
+CLEAR_PMAX = 22  # the largest normal forces: where the step tracks them, and the step after
+CLEAR_WCOORD = 23  # every disk's wall-contact count, where the wall list is new to the call
+N_IPARAMS = 24
 
 # what a disk-wall contact adds to its disk, its wall, the losses and the sample: a row of the
 # wall pass's output per contact (``forces.wall_contacts``), added in in list order; the columns

@@ -88,18 +88,25 @@ def block_buffers(chunks, size):
 
 
 @jit
-def _clear(lo, hi, d):
-    """Zero what the contact pass accumulates for disks lo..hi-1."""
+def _clear(lo, hi, d, iparams):
+    """Zero what the contact pass accumulates for disks lo..hi-1: forces, moments and contact
+    counts; the largest normal forces where ``iparams[CLEAR_PMAX]`` (a step that tracks them
+    and the step after it: nothing writes them between), every wall-contact count where
+    ``iparams[CLEAR_WCOORD]`` (else ``wall_contacts`` zeroes those of its listed disks, the
+    only ones a step can count). Elsewhere each is zero already, and the two arrays are a third
+    of the bytes the pass would zero."""
     d.force[lo:hi] = 0.0
     d.torque[lo:hi] = 0.0
     d.coord[lo:hi] = 0
-    d.wcoord[lo:hi] = 0
-    d.pmax[lo:hi] = 0.0
+    if iparams[L.CLEAR_WCOORD] == 1:
+        d.wcoord[lo:hi] = 0
+    if iparams[L.CLEAR_PMAX] == 1:
+        d.pmax[lo:hi] = 0.0
 
 
 @jit
 def serial_contact_forces(n, d, p, energy, sample, params, iparams, last, track, scratch):
-    _clear(np.int64(0), n, d)
+    _clear(np.int64(0), n, d, iparams)
     halo = (d.force, d.torque, d.coord, d.pmax)  # never written: every j < split = n
     tiles, rows, pairs, row_of = scratch
     return pair_forces(np.int64(0), n, n, d, p, halo, (tiles[0], rows[0], pairs[0], row_of),
@@ -115,7 +122,7 @@ def _chunk_forces(c, bounds, d, w, p, bufs, scratch, width, wbounds, wout, param
     fbuf, tbuf, cbuf, pbuf, abuf, sbuf = bufs[0], bufs[1], bufs[2], bufs[3], bufs[4], bufs[5]
     lo = bounds[c]
     hi = bounds[c + 1]
-    _clear(lo, hi, d)
+    _clear(lo, hi, d, iparams)
     fbuf[c, : width[c]] = 0.0
     tbuf[c, : width[c]] = 0.0
     cbuf[c, : width[c]] = 0

@@ -258,6 +258,7 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
     utiles = new_motion_tiles(chunks)  # and of the update pass
     kbody = np.zeros(w.vel.shape[0])  # the walls' contact stiffness per body, each step
     moved2 = _largest_move2(0, n, d.pos, d.pos_ref)  # then kept up to date by the update
+    tracked = True  # whether the last contact pass left largest forces (the last call's did)
     for step in range(n_steps):
         if trial > 0 and step >= 1 and ts[L.T_PHASE] != L.T_OVER:
             _trial_turn(step, trial, ts, iparams)
@@ -266,11 +267,18 @@ def advance(n_steps, n, d, w, p, params, iparams, energy, sample):
         now = iparams[L.STEP0] + step
         check = iparams[L.BREAK_ON] == 1 and now % iparams[L.CHECK_EVERY] == 0
         track = check or last  # the largest contact force per disk: what a check or Python reads
+        # the contact pass zeroes the largest forces where it tracks them and where the last
+        # pass left them (else they are zero: nothing writes them), every disk's wall-contact
+        # count where the wall list is new to the call (else only its listed disks')
+        iparams[L.CLEAR_PMAX] = 1 if track or tracked else 0
+        iparams[L.CLEAR_WCOORD] = 1 if step == 0 else 0
+        tracked = track
         if _needs_rebuild(moved2, w.disp, w.disp_ref, skin):
             code, needed = rebuild(n, d, w, p, params, iparams)
             if code != L.DONE:
                 return step, code, needed
             iparams[L.REBUILDS] += 1
+            iparams[L.CLEAR_WCOORD] = 1
             pair_rows(n, p.rowptr, scratch[3])
             moved2 = 0.0
             if chunks > 1:

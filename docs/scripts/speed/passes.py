@@ -1,12 +1,13 @@
 """What session 16's scripts of the passes share (imported from this folder): a prepared
-simulation's buffers for the passes in blocks, as the step loop allocates them, and a best-of
-timing."""
+simulation's buffers for the passes in blocks, as the step loop allocates them, a best-of
+timing, and the contact pass's clearing as it was before session 18."""
 import time
 from types import SimpleNamespace
 
 import numpy as np
 
 from crushsim.kernels import layout as L
+from crushsim.kernels._jit import jit
 from crushsim.kernels.atomics import LINE
 from crushsim.kernels.forces import new_scratch
 from crushsim.kernels.motion import new_motion_tiles
@@ -35,6 +36,18 @@ def prepared(sim, chunks=4):
                            kbody=np.zeros(w.vel.shape[0]),
                            flags=np.zeros((2 * chunks + 1) * LINE, np.int64),
                            e=sim.energy.copy(), s=sim.sample.copy(), reset=reset)
+
+
+@jit
+def clear_all(lo, hi, d):
+    """What the contact pass zeroed for disks lo..hi-1 before session 18 (every step all five
+    arrays; ``kernels.parallel._clear`` now zeroes the largest forces and wall-contact counts
+    only where they can be other than zero), for the scripts that time a pass as it was then."""
+    d.force[lo:hi] = 0.0
+    d.torque[lo:hi] = 0.0
+    d.coord[lo:hi] = 0
+    d.wcoord[lo:hi] = 0
+    d.pmax[lo:hi] = 0.0
 
 
 def best(f, calls=20, blocks=5):

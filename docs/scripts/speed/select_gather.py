@@ -12,7 +12,7 @@ import numpy as np
 from crushsim import bench
 from crushsim.kernels import forces
 from crushsim.kernels._jit import jit
-from crushsim.kernels.parallel import _clear
+from passes import clear_all  # this folder: the clearing the script was measured with
 from tiled_pass import alternate  # the same harness (this folder)
 
 BEFORE = "ab79ce5"
@@ -34,7 +34,7 @@ before = at(BEFORE, "forces")
 
 @jit
 def run_before(n, d, p, energy, sample, params, iparams, last, track, tiles, rows, pairs):
-    _clear(0, n, d)
+    clear_all(0, n, d)
     return before.pair_forces(0, n, n, d, p, (d.force, d.torque, d.coord, d.pmax),
                               (tiles[0], rows[0], pairs[0]), energy, sample, params, iparams,
                               last, track)
@@ -42,7 +42,7 @@ def run_before(n, d, p, energy, sample, params, iparams, last, track, tiles, row
 
 @jit
 def run_now(n, d, p, energy, sample, params, iparams, last, track, tiles, rows, pairs, row_of):
-    _clear(0, n, d)
+    clear_all(0, n, d)
     return forces.pair_forces(0, n, n, d, p, (d.force, d.torque, d.coord, d.pmax),
                               (tiles[0], rows[0], pairs[0], row_of), energy, sample, params,
                               iparams, last, track)

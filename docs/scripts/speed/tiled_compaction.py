@@ -12,7 +12,7 @@ import numpy as np
 from crushsim import bench
 from crushsim.kernels import forces
 from crushsim.kernels._jit import jit
-from crushsim.kernels.parallel import _clear
+from passes import clear_all  # this folder: the clearing the script was measured with
 from tiled_pass import alternate  # the same harness (this folder)
 
 BEFORE, AFTER = "b0a4f35", "ab79ce5"  # session 9's pass before and after the compaction
@@ -33,14 +33,14 @@ old, new = at(BEFORE, "forces_uncompacted"), at(AFTER, "forces_compacted")
 
 @jit
 def run_old(n, d, p, energy, sample, params, iparams, last, track, tile, rows):
-    _clear(0, n, d)
+    clear_all(0, n, d)
     return old.pair_forces(0, n, n, d, p, (d.force, d.torque, d.coord, d.pmax), (tile, rows),
                            energy, sample, params, iparams, last, track)
 
 
 @jit
 def run_new(n, d, p, energy, sample, params, iparams, last, track, tile, rows, pairs):
-    _clear(0, n, d)
+    clear_all(0, n, d)
     return new.pair_forces(0, n, n, d, p, (d.force, d.torque, d.coord, d.pmax),
                            (tile, rows, pairs), energy, sample, params, iparams, last, track)
 

@@ -11,7 +11,7 @@ import numpy as np
 import crushsim.kernels.forces as forces
 from crushsim import bench
 from crushsim.kernels._jit import jit
-from crushsim.kernels.parallel import _clear
+from passes import clear_all  # this folder: the clearing the script was measured with
 
 SOURCE = Path(forces.__file__).read_text()
 
@@ -37,7 +37,7 @@ def variant_module(name, folder):
 def wrap(pf):
     @jit
     def run(n, d, p, energy, sample, params, iparams, last):
-        _clear(0, n, d)
+        clear_all(0, n, d)
         halo = (d.force, d.torque, d.coord, d.pmax, d.pdir)
         return pf(0, n, n, d, p, halo, energy, sample, params, iparams, last, False)
     return run
