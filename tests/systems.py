@@ -84,6 +84,37 @@ def disks_in_box(n, width, height, seed=0, mu=0.5, wall_mu=0.0, extra="[gravity]
     return Simulation(sc, d, walls)
 
 
+def settled_box(path, n, seed, steps, width=0.05, height=0.08):
+    """``disks_in_box`` (mu 0.5, walls 0.3) settled under gravity for ``steps`` steps and saved
+    as a state at ``path``; returns (its scenario, ``path``), for ``resumed``."""
+    from crushsim.output.states import save_state
+
+    sim = disks_in_box(n, width, height, seed=seed, mu=0.5, wall_mu=0.3)
+    sim.run(steps)
+    save_state(path, sim.disks, sim.walls, sim.contacts, step=sim.step, t=sim.t, dt0=sim.dt0,
+               scenario_toml="", energy=sim.energy, e0=sim.e0)
+    return sim.sc, path
+
+
+def resumed(settled, threads, blocks=1):
+    """The state of ``settled_box`` on ``threads`` threads, fixed, its passes in ``blocks``
+    blocks (set by hand: a run splits only systems of PARALLEL_MIN_DISKS disks and more)."""
+    import dataclasses
+
+    from crushsim.kernels import layout as L
+    from crushsim.output.states import load_state
+    from crushsim.threads import ThreadChoice
+
+    sc, path = settled
+    sc = dataclasses.replace(sc, numerics=dataclasses.replace(sc.numerics, threads=threads))
+    d, w, c, a = load_state(path)
+    sim = Simulation(sc, d, w, contacts=c, step=int(a["step"]), t=float(a["t"]),
+                     dt0=float(a["dt0"]), energy=a["energy"], e0=a["e0"])
+    sim.iparams[L.BLOCKS] = blocks
+    sim.threads = ThreadChoice(threads, adaptive=False)
+    return sim
+
+
 def disk_between_platens(r, speed=1e-8, extra="[damping]\n\n[breakage]", sides=False):
     """One disk on a fixed bottom platen, a top platen touching it that moves down at
     ``speed`` m/step; no gravity. ``sides`` adds side walls 5 % of r clear of the disk, which

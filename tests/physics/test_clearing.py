@@ -5,16 +5,12 @@ every disk's wall-contact count only where the call or its wall list is new
 call of many steps must leave what calls of one step each leave: there every step is the
 first and the last of its call, so every step zeroes everything."""
 
-import dataclasses
-
 import numpy as np
 import pytest
-from systems import disks_in_box
+from systems import resumed, settled_box
 
-from crushsim.engine import Simulation
+from crushsim.engine import UnstableRun
 from crushsim.kernels import layout as L
-from crushsim.output.states import load_state, save_state
-from crushsim.threads import ThreadChoice
 
 STEPS = 3000
 CHECK = 7  # steps between breakage checks: steps that track the largest forces mid-call
@@ -23,25 +19,14 @@ CHECK = 7  # steps between breakage checks: steps that track the largest forces 
 @pytest.fixture(scope="module")
 def settled(tmp_path_factory):
     """A box of 60 disks settled under gravity, saved as a state."""
-    sim = disks_in_box(60, 0.05, 0.08, seed=5, mu=0.5, wall_mu=0.3)
-    sim.run(60_000)
-    path = tmp_path_factory.mktemp("clearing") / "settled.h5"
-    save_state(path, sim.disks, sim.walls, sim.contacts, step=sim.step, t=sim.t, dt0=sim.dt0,
-               scenario_toml="", energy=sim.energy, e0=sim.e0)
-    return sim.sc, path
+    return settled_box(tmp_path_factory.mktemp("clearing") / "settled.h5", 60, 5, 60_000)
 
 
 def shaken(settled, blocks):
     """The settled box with every disk thrown at about 0.5 m/s, so that wall contacts open
     and close and the lists are rebuilt within a call; breakage checks every CHECK steps on
     strengths no disk reaches (each check's ratio, ``util``, is kept for comparison)."""
-    sc, path = settled
-    d, w, c, a = load_state(path)
-    sc = dataclasses.replace(sc, numerics=dataclasses.replace(sc.numerics, threads=1))
-    sim = Simulation(sc, d, w, contacts=c, step=int(a["step"]), t=float(a["t"]),
-                     dt0=float(a["dt0"]), energy=a["energy"], e0=a["e0"])
-    sim.iparams[L.BLOCKS] = blocks
-    sim.threads = ThreadChoice(1, adaptive=False)
+    sim = resumed(settled, 1, blocks)
     n = sim.disks.n
     sim.disks.vel[:n] = np.random.default_rng(3).normal(0.0, 0.5, (n, 2))
     sim.disks.strength[:n] = 1e12
@@ -115,8 +100,6 @@ def test_a_stop_right_after_a_check_leaves_the_largest_forces_zero(settled, bloc
     # a step that tracks nothing leaves the largest forces zero, as ever, even the step right
     # after one that tracked them: a run that stops there hands Python zeros, not the check's
     # forces. One disk driven hard enough to outrun the skin at the step after a check.
-    from crushsim.engine import UnstableRun
-
     sim = shaken(settled, blocks)
     sim.iparams[L.CHECK_EVERY] = 2
     sim.params[L.ALPHA] = 0.0

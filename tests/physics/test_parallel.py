@@ -1,16 +1,12 @@
 """The blocked passes give the same results on any number of threads, bit for bit; blocks
 and spatial sorting change only the order of floating-point sums."""
 
-import dataclasses
-
 import numba
 import numpy as np
 import pytest
-from systems import disks_in_box
+from systems import resumed, settled_box
 
-from crushsim.engine import Simulation
 from crushsim.kernels import layout as L
-from crushsim.output.states import load_state, save_state
 from crushsim import threads as choice_module
 from crushsim.threads import ThreadChoice
 
@@ -20,25 +16,7 @@ R = 0.003
 @pytest.fixture(scope="module")
 def settled(tmp_path_factory):
     """A box of 60 disks settled under gravity, saved as a state."""
-    sim = disks_in_box(60, 0.05, 0.08, seed=4, mu=0.5, wall_mu=0.3)
-    sim.run(80_000)
-    path = tmp_path_factory.mktemp("parallel") / "settled.h5"
-    save_state(path, sim.disks, sim.walls, sim.contacts, step=sim.step, t=sim.t, dt0=sim.dt0,
-               scenario_toml="", energy=sim.energy, e0=sim.e0)
-    return sim.sc, path
-
-
-def resume(settled, threads, blocks=1):
-    """The settled box on ``threads`` threads, its passes in ``blocks`` blocks (set by hand: a
-    run splits only systems of PARALLEL_MIN_DISKS disks and more)."""
-    sc, path = settled
-    sc = dataclasses.replace(sc, numerics=dataclasses.replace(sc.numerics, threads=threads))
-    d, w, c, a = load_state(path)
-    sim = Simulation(sc, d, w, contacts=c, step=int(a["step"]), t=float(a["t"]),
-                     dt0=float(a["dt0"]), energy=a["energy"], e0=a["e0"])
-    sim.iparams[L.BLOCKS] = blocks
-    sim.threads = ThreadChoice(threads, adaptive=False)
-    return sim
+    return settled_box(tmp_path_factory.mktemp("parallel") / "settled.h5", 60, 4, 80_000)
 
 
 def by_id(sim, array):
@@ -48,7 +26,7 @@ def by_id(sim, array):
 
 @pytest.mark.kernels
 def test_blocked_passes_give_the_same_results_on_one_and_two_threads_bit_for_bit(settled):
-    one, two = resume(settled, 1, blocks=4), resume(settled, 2, blocks=4)
+    one, two = resumed(settled, 1, blocks=4), resumed(settled, 2, blocks=4)
     assert one.coordination() > 1.0
     one.run(500)
     two.run(500)
@@ -68,7 +46,7 @@ def test_trials_that_switch_threads_within_a_call_give_the_same_results_bit_for_
     monkeypatch.setattr(choice_module, "TRIAL_WORK", 300)  # 5 timed steps of the 60 disks a window
     monkeypatch.setattr(choice_module, "PROBE_SECONDS", 0.0)  # and a trial in every call
     monkeypatch.setattr(choice_module, "PROBE_MAX_SECONDS", 0.0)
-    one, auto = resume(settled, 1, blocks=4), resume(settled, 2, blocks=4)
+    one, auto = resumed(settled, 1, blocks=4), resumed(settled, 2, blocks=4)
     auto.threads = ThreadChoice(2, adaptive=True)
     for _ in range(10):
         one.run(50)
@@ -84,7 +62,7 @@ def test_trials_that_switch_threads_within_a_call_give_the_same_results_bit_for_
 
 @pytest.mark.kernels
 def test_blocks_change_only_the_order_of_the_sums(settled):
-    one, four = resume(settled, 1), resume(settled, 2, blocks=4)
+    one, four = resumed(settled, 1), resumed(settled, 2, blocks=4)
     one.run(500)
     four.run(500)
     np.testing.assert_allclose(by_id(four, four.disks.pos), by_id(one, one.disks.pos), rtol=0,
@@ -97,7 +75,7 @@ def test_blocks_change_only_the_order_of_the_sums(settled):
 
 @pytest.mark.kernels
 def test_spatial_sort_keeps_the_trajectory_and_the_shear_history(settled):
-    plain, resorted = resume(settled, 1), resume(settled, 1)
+    plain, resorted = resumed(settled, 1), resumed(settled, 1)
     before = resorted.disks.ids[: resorted.disks.n].copy()
     resorted.sort_spatially()
     assert not np.array_equal(resorted.disks.ids[: resorted.disks.n], before)
@@ -217,7 +195,7 @@ def test_halos_added_in_the_update_pass_give_the_same_step_bit_for_bit(settled):
 
     out = []
     for later in (False, True):
-        sim = resume(settled, 2, blocks=4)
+        sim = resumed(settled, 2, blocks=4)
         sim.run(10)
         numba.set_num_threads(2)
         b = blocks_of(sim)
@@ -256,7 +234,7 @@ def test_one_region_step_is_the_two_regions_step_bit_for_bit(settled, threads):
 
     runs = []
     for merged in (False, True):
-        sim = resume(settled, threads, blocks=4)
+        sim = resumed(settled, threads, blocks=4)
         sim.run(10)
         numba.set_num_threads(threads)
         b = blocks_of(sim)
@@ -280,7 +258,7 @@ def test_one_region_step_is_the_two_regions_step_bit_for_bit(settled, threads):
 def test_one_region_step_moves_no_disk_when_a_block_finds_an_overlap_too_large(settled):
     """An overlap beyond the limit in any block stops the step before the update: every disk is
     where it was, and the region says which disk (as the two-region step does)."""
-    sim = resume(settled, 2, blocks=4)
+    sim = resumed(settled, 2, blocks=4)
     sim.run(10)
     numba.set_num_threads(2)
     b = blocks_of(sim)
