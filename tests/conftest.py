@@ -5,6 +5,9 @@
 - ``tests/studies``: whole (shrunk) studies; every test here is marked ``slow`` (run by
   ``make validate``) unless it is marked ``smoke``, a small case ``make test`` runs too.
 
+The session fixture ``settled`` settles a box of 60 disks once and saves it as a state, for the
+physics tests that resume it (``systems.resumed``).
+
 The session fixture ``tiny`` runs one small crushable oedometer and its unbreakable twin once
 per test session (per worker under pytest-xdist) through the command line: a finished run file
 with its figures, its twin, and the recorded sample they start from. Tests that only handle
@@ -37,6 +40,15 @@ class Tiny:
     unbreakable: Path  # the twin's finished run
     sample: Path  # the recorded sample both start from
     output: str  # what `crushsim run --twins` printed
+
+
+@pytest.fixture(scope="session")
+def settled(tmp_path_factory):
+    """A box of 60 disks settled under gravity (80,000 steps), saved as a state: (scenario,
+    path), for ``systems.resumed``."""
+    from systems import settled_box
+
+    return settled_box(tmp_path_factory.mktemp("settled") / "settled.h5", 60, 4, 80_000)
 
 
 @pytest.fixture(scope="session")

@@ -7,19 +7,13 @@ first and the last of its call, so every step zeroes everything."""
 
 import numpy as np
 import pytest
-from systems import resumed, settled_box
+from systems import resumed
 
 from crushsim.engine import UnstableRun
 from crushsim.kernels import layout as L
 
 STEPS = 3000
-CHECK = 7  # steps between breakage checks: steps that track the largest forces mid-call
-
-
-@pytest.fixture(scope="module")
-def settled(tmp_path_factory):
-    """A box of 60 disks settled under gravity, saved as a state."""
-    return settled_box(tmp_path_factory.mktemp("clearing") / "settled.h5", 60, 5, 60_000)
+CHECK = 6  # steps between breakage checks: steps that track the largest forces mid-call
 
 
 def shaken(settled, blocks):

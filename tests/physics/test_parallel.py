@@ -4,19 +4,13 @@ and spatial sorting change only the order of floating-point sums."""
 import numba
 import numpy as np
 import pytest
-from systems import resumed, settled_box
+from systems import resumed
 
 from crushsim.kernels import layout as L
 from crushsim import threads as choice_module
 from crushsim.threads import ThreadChoice
 
 R = 0.003
-
-
-@pytest.fixture(scope="module")
-def settled(tmp_path_factory):
-    """A box of 60 disks settled under gravity, saved as a state."""
-    return settled_box(tmp_path_factory.mktemp("parallel") / "settled.h5", 60, 4, 80_000)
 
 
 def by_id(sim, array):
