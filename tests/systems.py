@@ -1,12 +1,16 @@
 """Tiny named DEM systems for the physics tests, each a Simulation ready to run."""
 
+import dataclasses
 import math
 
 import numpy as np
 
 from crushsim.engine import Simulation
+from crushsim.kernels import layout as L
+from crushsim.output.states import load_state, save_state
 from crushsim.scenario import loads
 from crushsim.state import make_disks, make_walls
+from crushsim.threads import ThreadChoice
 
 BASE = """
 [run]
@@ -87,8 +91,6 @@ def disks_in_box(n, width, height, seed=0, mu=0.5, wall_mu=0.0, extra="[gravity]
 def settled_box(path, n, seed, steps, width=0.05, height=0.08):
     """``disks_in_box`` (mu 0.5, walls 0.3) settled under gravity for ``steps`` steps and saved
     as a state at ``path``; returns (its scenario, ``path``), for ``resumed``."""
-    from crushsim.output.states import save_state
-
     sim = disks_in_box(n, width, height, seed=seed, mu=0.5, wall_mu=0.3)
     sim.run(steps)
     save_state(path, sim.disks, sim.walls, sim.contacts, step=sim.step, t=sim.t, dt0=sim.dt0,
@@ -99,12 +101,6 @@ def settled_box(path, n, seed, steps, width=0.05, height=0.08):
 def resumed(settled, threads, blocks=1):
     """The state of ``settled_box`` on ``threads`` threads, fixed, its passes in ``blocks``
     blocks (set by hand: a run splits only systems of PARALLEL_MIN_DISKS disks and more)."""
-    import dataclasses
-
-    from crushsim.kernels import layout as L
-    from crushsim.output.states import load_state
-    from crushsim.threads import ThreadChoice
-
     sc, path = settled
     sc = dataclasses.replace(sc, numerics=dataclasses.replace(sc.numerics, threads=threads))
     d, w, c, a = load_state(path)

@@ -1,5 +1,8 @@
 """The bench's ratios within a round (crushsim.bench.round_ratios): each round's own quotient,
-and their median, never a quotient of medians taken from different rounds."""
+and their median, never a quotient of medians taken from different rounds; and its competing
+process, which must not outlive it."""
+import os
+import signal
 import subprocess
 import sys
 import time
@@ -85,10 +88,14 @@ def test_the_competing_process_ends_with_a_bench_killed_outright():
          "with competitor() as busy:\n    print(busy.pid, flush=True)\n    time.sleep(60)"],
         stdout=subprocess.PIPE, text=True)
     busy = int(parent.stdout.readline())
-    assert not _gone(busy)  # it runs while the bench does
-    parent.kill()
-    parent.wait()
-    deadline = time.monotonic() + 5.0
-    while not _gone(busy) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    assert _gone(busy)
+    try:
+        assert not _gone(busy)  # it runs while the bench does
+        parent.kill()
+        parent.wait()
+        deadline = time.monotonic() + 5.0
+        while not _gone(busy) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert _gone(busy)
+    finally:  # a loop that failed to notice must not burn a core for the rest of the tests
+        if not _gone(busy):
+            os.kill(busy, signal.SIGKILL)
