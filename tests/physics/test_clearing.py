@@ -12,17 +12,17 @@ from systems import resumed
 from crushsim.engine import UnstableRun
 from crushsim.kernels import layout as L
 
-STEPS = 3000
+STEPS = 1000
 CHECK = 6  # steps between breakage checks: steps that track the largest forces mid-call
 
 
 def shaken(settled, blocks):
-    """The settled box with every disk thrown at about 0.5 m/s, so that wall contacts open
+    """The settled box with every disk thrown at about 1 m/s, so that wall contacts open
     and close and the lists are rebuilt within a call; breakage checks every CHECK steps on
     strengths no disk reaches (each check's ratio, ``util``, is kept for comparison)."""
     sim = resumed(settled, 1, blocks)
     n = sim.disks.n
-    sim.disks.vel[:n] = np.random.default_rng(3).normal(0.0, 0.5, (n, 2))
+    sim.disks.vel[:n] = np.random.default_rng(3).normal(0.0, 1.0, (n, 2))
     sim.disks.strength[:n] = 1e12
     sim.iparams[L.BREAK_ON] = 1
     sim.iparams[L.CHECK_EVERY] = CHECK
