@@ -7,7 +7,10 @@ B2 crushed bed: B1's bed less its 3,000 highest disks, with 400 disks broken int
    8-fragment template and 30 of their R/6 fragments broken again: 15,010 disks, radius ratio
    1:36 (and a timestep 36 times smaller, so the same steps cover less time).
 B3 small systems: 48 and 230 disks settled in a box, wall-clock time per step.
-B4 scaling: B1 and B2 on 1 and 2 threads, in the rounds and in calls alternated within one run.
+B4 scaling: B1 and B2 on 1 and 2 threads, in the rounds and in calls alternated within one run;
+   beside each round's two-thread run, what the machine's two cores give two threads at that
+   moment with nothing of crushsim's in the way (``host_cores``: a vector loop and a memory
+   stream), for a shared machine's cores are not always two whole ones.
 B5 a busy machine: B1 beside one competing CPU-bound process (a Python busy loop), on 1 and 2
    threads and on the automatic choice (``threads = 0``: trials within the kernel calls, on the
    faster of one thread and two, crushsim.threads), for five times B1's steps, in as many
@@ -23,6 +26,7 @@ core cannot pass unseen.
 """
 
 import json
+import math
 from contextlib import contextmanager
 import resource
 import subprocess
@@ -31,12 +35,15 @@ import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+import numba
 import numpy as np
+from numba import prange
 
 from crushsim import lammps
 from crushsim.breakage import break_batch
 from crushsim.assembly.packing import draw_radii, place_disks
 from crushsim.engine import Simulation
+from crushsim.kernels._jit import jit, jit_parallel
 from crushsim.parameters import set_threads
 from crushsim.kernels import layout as L
 from crushsim.output.states import load_state, save_state
@@ -260,7 +267,9 @@ def run_all(cache: Path, with_lammps: bool = False, repeats: int = 3, steps: int
     it moves ratios of medians taken minutes apart. B5 goes in as many rounds, each one
     thread and the automatic choice (in turn first) and two threads, beside the same competing
     process. ``extra["alternated"]``: B1's and B2's calls on one thread and two alternated
-    within one run (``alternate``)."""
+    within one run (``alternate``). After each round's two-thread run, ``host_cores`` probes
+    what the machine's two cores give two threads at that moment (the round's ``host ...``
+    entries)."""
     bed_path = bed(cache, progress)
     results: list[Result] = []
     for n in (48, 230):
@@ -280,6 +289,8 @@ def run_all(cache: Path, with_lammps: bool = False, repeats: int = 3, steps: int
                 r = timed(case, "crushsim", make(threads), steps)
                 runs.setdefault(("crushsim", threads), []).append(r)
                 this[f"crushsim {threads}"] = r.particle_steps_per_second / 1e6
+                if threads == 2:  # what the machine's two cores gave two threads just then
+                    this.update({f"host {name}": x for name, x in host_cores().items()})
                 if with_lammps:
                     progress(f"{case}: LAMMPS, {threads} rank(s)")
                     r = lammps_case(case, make(1), steps, threads, cache / "lammps" / case[:2])
@@ -332,6 +343,72 @@ def alternate(sim: Simulation, pairs: int, steps: int) -> list[tuple[float, floa
     return out
 
 
+@jit
+def _vector_work(x, y, reps):
+    """``reps`` sweeps of square roots and divisions over ``x`` into ``y`` (the contact law's
+    costliest operations; no branch, so LLVM vectorises it): bound by the core's arithmetic."""
+    for _ in range(reps):
+        for i in range(x.shape[0]):
+            y[i] = math.sqrt(x[i] + y[i]) / (y[i] + 1.5)
+    return y[0]
+
+
+@jit
+def _stream_work(x, y, reps):
+    """``reps`` sweeps copying ``x``, scaled, into ``y``: bound by the memory traffic (arrays
+    beyond a core's own caches)."""
+    for _ in range(reps):
+        for i in range(x.shape[0]):
+            y[i] = 1.0000001 * x[i]
+    return y[0]
+
+
+@jit_parallel
+def _halves(stream, xs, ys, reps, out):
+    """Half c of a probe (``xs[c]``, ``ys[c]``) on numba's threads, as many as are set."""
+    for c in prange(xs.shape[0]):
+        out[c] = (_stream_work(xs[c], ys[c], reps) if stream
+                  else _vector_work(xs[c], ys[c], reps))
+
+
+#: the probes of ``host_cores``: (name, memory-bound, doubles a half, sweeps), each about 20 ms
+#: on one thread of the 2-core machine of docs/performance.md
+HOST_PROBES = (("vector loop", False, 1024, 8000), ("memory stream", True, 1 << 19, 12))
+
+
+def host_cores(pairs: int = 5, scale: float = 1.0) -> dict[str, float]:
+    """What the machine's two cores give two threads at this moment, with nothing of crushsim's
+    in the way: for each of ``HOST_PROBES``, the time of both halves on one thread over the
+    time of a half each on two threads (2.0: two whole cores; less where the host runs one of
+    them slower, or the two share a core's arithmetic or their memory with other work), the
+    median of ``pairs`` pairs of calls alternated, each ``scale`` times as long. Empty where
+    numba has fewer than two threads."""
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        return {}
+    before = numba.get_num_threads()
+    out = np.zeros(2)
+    got = {}
+    try:
+        for name, stream, size, sweeps in HOST_PROBES:
+            xs = np.random.default_rng(1).random((2, size))
+            ys = np.ones_like(xs)
+            reps = max(int(sweeps * scale), 1)
+            _halves(stream, xs, ys, 1, out)  # the arrays touched, the threads started
+            each = []
+            for k in range(pairs):
+                took = {}
+                for threads in ((1, 2) if k % 2 == 0 else (2, 1)):
+                    numba.set_num_threads(threads)
+                    t0 = time.perf_counter()
+                    _halves(stream, xs, ys, reps, out)
+                    took[threads] = time.perf_counter() - t0
+                each.append(took[1] / took[2])
+            got[name] = float(np.median(each))
+    finally:
+        numba.set_num_threads(before)
+    return got
+
+
 def alternated_ratios(alternated: dict[str, list[tuple[float, float]]]) -> list[str]:
     """Two threads over one in each pair of ``alternate``'s calls, and their median."""
     out = []
@@ -345,8 +422,9 @@ def alternated_ratios(alternated: dict[str, list[tuple[float, float]]]) -> list[
 
 def round_ratios(rounds: dict[str, list[dict[str, float]]]) -> list[str]:
     """The ratios within each round of ``run_all``, round by round and their median: two
-    threads over one, crushsim over LAMMPS on as many threads as ranks, and LAMMPS's two ranks
-    over one, where LAMMPS ran."""
+    threads over one, crushsim over LAMMPS on as many threads as ranks, LAMMPS's two ranks
+    over one, where LAMMPS ran, and each probe of the machine's two cores (``host_cores``),
+    where the rounds hold it."""
     out = []
     pairs = [("crushsim 2", "crushsim 1", "2 threads / 1 thread"),
              ("crushsim auto", "crushsim 1", "automatic choice / 1 thread"),
@@ -357,10 +435,18 @@ def round_ratios(rounds: dict[str, list[dict[str, float]]]) -> list[str]:
     for case, runs in rounds.items():
         for top, bottom, label in pairs:
             if runs and all(top in r and bottom in r for r in runs):
-                each = [r[top] / r[bottom] for r in runs]
-                out.append(f"{case}, {label}, by round: {' '.join(f'{x:.2f}' for x in each)} "
-                           f"(median {float(np.median(each)):.2f})")
+                out.append(_by_round(case, label, [r[top] / r[bottom] for r in runs]))
+        # and what the machine's two cores gave two threads beside each round's two threads
+        for name, _, _, _ in HOST_PROBES:
+            if runs and all(f"host {name}" in r for r in runs):
+                out.append(_by_round(case, f"the machine's two cores, a {name}, 2 threads / 1 "
+                                           "thread", [r[f"host {name}"] for r in runs]))
     return out
+
+
+def _by_round(case: str, label: str, each: list[float]) -> str:
+    return (f"{case}, {label}, by round: {' '.join(f'{x:.2f}' for x in each)} "
+            f"(median {float(np.median(each)):.2f})")
 
 
 # the competing process: a pure-Python busy loop that ends by itself once its parent is gone

@@ -1,15 +1,17 @@
 """The bench's ratios within a round (crushsim.bench.round_ratios): each round's own quotient,
 and their median, never a quotient of medians taken from different rounds; and its competing
-process, which must not outlive it."""
+process, which must not outlive it; and its probe of the machine's two cores."""
 import os
 import signal
 import subprocess
 import sys
 import time
 
+import numba
 import pytest
 
-from crushsim.bench import alternate, alternated_ratios, round_ratios, small_simulation
+from crushsim.bench import (HOST_PROBES, alternate, alternated_ratios, host_cores, round_ratios,
+                            small_simulation)
 
 
 def test_ratios_are_taken_within_each_round():
@@ -99,3 +101,38 @@ def test_the_competing_process_ends_with_a_bench_killed_outright():
     finally:  # a loop that failed to notice must not burn a core for the rest of the tests
         if not _gone(busy):
             os.kill(busy, signal.SIGKILL)
+
+
+def test_the_probes_of_the_machine_s_cores_come_by_round_after_the_ratios():
+    rounds = {"B1 dense bed": [
+        {"crushsim 1": 10.0, "crushsim 2": 18.0, "host vector loop": 1.98,
+         "host memory stream": 1.91},
+        {"crushsim 1": 10.0, "crushsim 2": 12.0, "host vector loop": 1.12,
+         "host memory stream": 1.87},
+    ]}
+    assert round_ratios(rounds) == [
+        "B1 dense bed, 2 threads / 1 thread, by round: 1.80 1.20 (median 1.50)",
+        "B1 dense bed, the machine's two cores, a vector loop, 2 threads / 1 thread, by round: "
+        "1.98 1.12 (median 1.55)",
+        "B1 dense bed, the machine's two cores, a memory stream, 2 threads / 1 thread, by "
+        "round: 1.91 1.87 (median 1.89)"]
+
+
+def test_a_probe_missing_from_a_round_gives_no_line():
+    rounds = {"B1 dense bed": [{"crushsim 1": 10.0, "crushsim 2": 18.0, "host vector loop": 1.9},
+                               {"crushsim 1": 10.0, "crushsim 2": 18.0}]}
+    assert round_ratios(rounds) == [
+        "B1 dense bed, 2 threads / 1 thread, by round: 1.80 1.80 (median 1.80)"]
+
+
+def test_the_probe_of_the_machine_s_cores_gives_each_probe_a_ratio():
+    # its plumbing, on calls a hundred times shorter: a ratio for each probe, and numba's
+    # thread count left as it was (what a ratio should be is the bench's to measure)
+    before = numba.get_num_threads()
+    got = host_cores(pairs=2, scale=0.01)
+    assert numba.get_num_threads() == before
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        assert got == {}
+    else:
+        assert sorted(got) == sorted(name for name, *_ in HOST_PROBES)
+        assert all(0.0 < x < 10.0 for x in got.values())
