@@ -371,18 +371,21 @@ def _halves(stream, xs, ys, reps, out):
                   else _vector_work(xs[c], ys[c], reps))
 
 
-#: the probes of ``host_cores``: (name, memory-bound, doubles a half, sweeps), each about 20 ms
-#: on one thread of the 2-core machine of docs/performance.md
-HOST_PROBES = (("vector loop", False, 1024, 8000), ("memory stream", True, 1 << 19, 12))
+#: the probes of ``host_cores``: (name, memory-bound, doubles an array of a half, sweeps), each
+#: call about 20 ms on one thread of the 2-core machine of docs/performance.md (session 19); the
+#: stream's 4 MB (two arrays a half) lie beyond a core's own caches, as the bench beds' do
+HOST_PROBES = (("vector loop", False, 1024, 8000), ("memory stream", True, 1 << 17, 400))
 
 
-def host_cores(pairs: int = 5, scale: float = 1.0) -> dict[str, float]:
+def host_cores(pairs: int = 6, scale: float = 1.0) -> dict[str, float]:
     """What the machine's two cores give two threads at this moment, with nothing of crushsim's
     in the way: for each of ``HOST_PROBES``, the time of both halves on one thread over the
     time of a half each on two threads (2.0: two whole cores; less where the host runs one of
     them slower, or the two share a core's arithmetic or their memory with other work), the
-    median of ``pairs`` pairs of calls alternated, each ``scale`` times as long. Empty where
-    numba has fewer than two threads."""
+    median of ``pairs`` pairs of calls, which first in turn (the second call of a pair finds
+    the caches as the first left them, and runs faster or slower for it: an even number of
+    pairs weighs both orders alike), each ``scale`` times as long. Empty where numba has fewer
+    than two threads."""
     if numba.config.NUMBA_NUM_THREADS < 2:
         return {}
     before = numba.get_num_threads()
