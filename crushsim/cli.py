@@ -558,9 +558,11 @@ def bench(
     lammps: Annotated[bool, typer.Option("--lammps", help="run the same cases in LAMMPS")] = False,
     json_out: Annotated[Path | None, typer.Option("--json", help="also write the results as JSON")] = None,
     repeats: Annotated[int, typer.Option(min=1, help="rounds of B1, B2 (each: one thread, two "
-                                         "threads, and LAMMPS beside them) and B5 (one, two "
-                                         "and automatic threads beside a busy loop); medians "
-                                         "are shown, and the ratios within each round")] = 3,
+                                         "threads, what the machine's two cores give two "
+                                         "threads then, and LAMMPS beside them) and B5 (one, "
+                                         "two and automatic threads beside a busy loop); "
+                                         "medians are shown, and the ratios within each "
+                                         "round")] = 3,
     steps: Annotated[int, typer.Option(min=100, help="timed steps of B1 and B2")] = 2000,
     cache: Annotated[Path, typer.Option(help="where the settled bed and LAMMPS files live")] = Path(
         "results/bench"),
