@@ -388,28 +388,35 @@ def host_cores(pairs: int = 6, scale: float = 1.0) -> dict[str, float]:
     than two threads."""
     if numba.config.NUMBA_NUM_THREADS < 2:
         return {}
-    before = numba.get_num_threads()
-    out = np.zeros(2)
     got = {}
+    for name, stream, size, sweeps in HOST_PROBES:
+        times = probe_times(stream, size, max(int(sweeps * scale), 1), pairs)
+        got[name] = float(np.median([one / two for one, two in times]))
+    return got
+
+
+def probe_times(stream: bool, size: int, reps: int, pairs: int) -> list[tuple[float, float]]:
+    """``pairs`` pairs of (seconds on one thread, on two) of ``reps`` sweeps of a probe over
+    two halves of ``size`` doubles an array, which first in turn; numba's thread count is left
+    as it was."""
+    xs = np.random.default_rng(1).random((2, size))
+    ys = np.ones_like(xs)
+    out = np.zeros(2)
+    before = numba.get_num_threads()
+    times = []
     try:
-        for name, stream, size, sweeps in HOST_PROBES:
-            xs = np.random.default_rng(1).random((2, size))
-            ys = np.ones_like(xs)
-            reps = max(int(sweeps * scale), 1)
-            _halves(stream, xs, ys, 1, out)  # the arrays touched, the threads started
-            each = []
-            for k in range(pairs):
-                took = {}
-                for threads in ((1, 2) if k % 2 == 0 else (2, 1)):
-                    numba.set_num_threads(threads)
-                    t0 = time.perf_counter()
-                    _halves(stream, xs, ys, reps, out)
-                    took[threads] = time.perf_counter() - t0
-                each.append(took[1] / took[2])
-            got[name] = float(np.median(each))
+        _halves(stream, xs, ys, 1, out)  # the arrays touched, the threads started
+        for k in range(pairs):
+            took = {}
+            for threads in ((1, 2) if k % 2 == 0 else (2, 1)):
+                numba.set_num_threads(threads)
+                t0 = time.perf_counter()
+                _halves(stream, xs, ys, reps, out)
+                took[threads] = time.perf_counter() - t0
+            times.append((took[1], took[2]))
     finally:
         numba.set_num_threads(before)
-    return got
+    return times
 
 
 def alternated_ratios(alternated: dict[str, list[tuple[float, float]]]) -> list[str]:
