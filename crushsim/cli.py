@@ -19,22 +19,23 @@ from crushsim.stops import clear_stop_requests, request_stop, stop_pending
 from crushsim.errors import InputError, RunFailure, RunInterrupted, exit_status
 from crushsim.scenario import ScenarioError, dump, load, with_settings
 
-#: set by the first SIGINT or SIGTERM a command receives (``_ask_to_stop``)
+#: set by the first SIGINT or SIGTERM a command receives (``_ask_to_stop``; cleared as the
+#: command's handlers go in, ``stop_on_signals``)
 _signalled = threading.Event()
+#: set where the ``crushsim`` program runs the command, whose process ends with it (not where
+#: a test invokes a command in its own process)
+_program = threading.Event()
 
 
 class _Commands(typer.Typer):
     """The command line as the ``crushsim`` program runs it: once a signal has stopped a
-    command, further SIGINT and SIGTERM are ignored while the process ends, so that its exit
-    status is the command's (130), never the signal's (-15) however late the second comes."""
+    command, further SIGINT and SIGTERM are ignored until the process ends
+    (``stop_on_signals``), so that its exit status is the command's (130), never the signal's
+    (-15), however soon the second comes."""
 
     def __call__(self, *args, **kwargs):
-        try:
-            return super().__call__(*args, **kwargs)
-        finally:
-            if _signalled.is_set():
-                for s in (signal.SIGINT, signal.SIGTERM):
-                    signal.signal(s, signal.SIG_IGN)
+        _program.set()
+        return super().__call__(*args, **kwargs)
 
 
 app = _Commands(add_completion=False, no_args_is_help=True, rich_markup_mode=None,
@@ -150,17 +151,26 @@ def stop_on_signals():
     """While a command runs, SIGINT (Ctrl-C) and SIGTERM (a scheduler's or `kill`'s) end its run
     cleanly: the step loop stops at its next chunk boundary, at most a history interval later,
     and the file is closed resumable. Only the command line installs these handlers; a program
-    that calls crushsim.runner keeps its own."""
+    that calls crushsim.runner keeps its own. Afterwards the handlers are those before, but in
+    the ``crushsim`` program once a signal has stopped the command: there SIGINT and SIGTERM
+    are ignored from here on, for the process ends with the command, and the handlers before
+    (the default actions) would let a second signal close on the first end it with -15
+    instead of the command's 130 (seen: about one time in 25, the second 50 ms after the first,
+    beside a busy process)."""
     clear_stop_requests()
     if threading.current_thread() is not threading.main_thread():
         yield
         return
+    _signalled.clear()
     previous = {s: signal.signal(s, _ask_to_stop) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield
     finally:
-        for s, handler in previous.items():
-            signal.signal(s, handler)
+        for s in previous:  # nothing lands while the handlers change
+            signal.signal(s, signal.SIG_IGN)
+        if not (_program.is_set() and _signalled.is_set()):
+            for s, handler in previous.items():
+                signal.signal(s, handler)
         clear_stop_requests()
 
 

@@ -82,3 +82,27 @@ def test_a_second_signal_inside_a_finalizer_leaves_the_pending_stop_to_end_the_r
         with pytest.raises(KeyboardInterrupt):
             _ask_to_stop(signal.SIGTERM, sys._getframe())  # this test's own frame
     assert not stop_pending()
+
+
+def test_in_the_program_a_stopped_command_ignores_further_signals_until_the_process_ends():
+    """Where the ``crushsim`` program runs the command (not a test's CliRunner), the handlers
+    are not put back once a signal has stopped it: a second signal soon after the first must not
+    end the process with -15 instead of the command's 130 while it ends (test_robust_runs.py
+    sends the two to a process). Without a signal, the handlers before come back there too."""
+    from crushsim import cli
+
+    before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    cli._program.set()
+    try:
+        with cli.stop_on_signals():
+            pass
+        assert {s: signal.getsignal(s) for s in before} == before
+        with cli.stop_on_signals():
+            signal.raise_signal(signal.SIGTERM)  # the first asks the run to stop
+        assert all(signal.getsignal(s) == signal.SIG_IGN for s in before)
+        signal.raise_signal(signal.SIGTERM)  # ignored: this process goes on
+    finally:
+        cli._program.clear()
+        cli._signalled.clear()
+        for s, handler in before.items():
+            signal.signal(s, handler)
