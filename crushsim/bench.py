@@ -266,7 +266,8 @@ def run_all(cache: Path, with_lammps: bool = False, repeats: int = 3, steps: int
     within a round (``round_ratios``), which a slow spell of a shared machine moves less than
     it moves ratios of medians taken minutes apart. B5 goes in as many rounds, each one
     thread and the automatic choice (in turn first) and two threads, beside the same competing
-    process. ``extra["alternated"]``: B1's and B2's calls on one thread and two alternated
+    process; a round's ``auto trials`` and ``auto switches`` say what the automatic choice did
+    in its run. ``extra["alternated"]``: B1's and B2's calls on one thread and two alternated
     within one run (``alternate``). After each round's two-thread run, ``host_cores`` probes
     what the machine's two cores give two threads at that moment (the round's ``host ...``
     entries)."""
@@ -316,6 +317,9 @@ def run_all(cache: Path, with_lammps: bool = False, repeats: int = 3, steps: int
                 r = timed(BUSY + (" auto" if threads == 0 else ""), "crushsim", sim, 5 * steps)
                 busy.setdefault(threads, []).append(r)
                 this[f"crushsim {label}"] = r.particle_steps_per_second / 1e6
+                if threads == 0:  # what the choice did, to read a round's ratio by
+                    this["auto trials"] = sim.threads.trials
+                    this["auto switches"] = sim.threads.switches
             rounds[BUSY].append(this)
     results.extend(_median(busy[threads]) for threads in (1, 2, 0))
     extra = {"peak_memory_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
@@ -451,6 +455,10 @@ def round_ratios(rounds: dict[str, list[dict[str, float]]]) -> list[str]:
             if runs and all(f"host {name}" in r for r in runs):
                 out.append(_by_round(case, f"the machine's two cores, a {name}, 2 threads / 1 "
                                            "thread", [r[f"host {name}"] for r in runs]))
+        if runs and all("auto trials" in r for r in runs):
+            out.append(f"{case}, the automatic choice's trials and switches a run (its first "
+                       "trial falls in the untimed start), by round: "
+                       + " ".join(f"{r['auto trials']}/{r['auto switches']}" for r in runs))
     return out
 
 

@@ -22,7 +22,10 @@ as 2.2 windows on one; on the 15,000 disks of B1 a window is 68 steps, about 60 
 come after PROBE_SECONDS of kernel time, each one that loses doubling the wait before the next,
 up to PROBE_MAX_SECONDS; one that wins brings the wait back to PROBE_SECONDS. A call that runs
 SLOWDOWN times slower per particle-step than its count did in the last trial (a competitor has
-come) has the next call hold a trial at once.
+come) has the next call hold a trial at once, where that count is several threads: a call on
+one thread that slows down has lost its core's time to something else, and a second thread
+would find no free core either (one of B5's automatic runs in docs/performance.md, session
+15, held a second trial so, a window on two threads beside the busy process).
 """
 
 from __future__ import annotations
@@ -34,7 +37,7 @@ TRIAL_WORK = 500_000  # particle-steps timed in each window of a trial (as many 
 MIN_TRIAL_STEPS = 4  # the shortest window, steps
 PROBE_SECONDS = 15.0  # kernel time between trials
 PROBE_MAX_SECONDS = 120.0  # the longest wait, after trials that lost in a row
-SLOWDOWN = 1.3  # a call this much slower than its count's trial brings the next trial forward
+SLOWDOWN = 1.3  # a call on several threads this much slower than their trial: the next holds one
 MIN_WORK = 1_000_000  # particle-steps: shorter calls are not compared (start-up dominates)
 
 
@@ -85,9 +88,9 @@ class ThreadChoice:
         began = self.current
         if trial is not None:
             ended_on = self._trial(began, ended_on, trial)
-        elif (particle_steps >= MIN_WORK and began in self.rate
+        elif (began > 1 and particle_steps >= MIN_WORK and began in self.rate
               and seconds / particle_steps > SLOWDOWN * self.rate[began]):
-            self.due = True  # slower than its trial measured: try the other count again
+            self.due = True  # slower than its trial measured: try one thread again
         self.since_probe += seconds
         if self.since_probe >= self.wait:
             self.due = True

@@ -55,6 +55,12 @@ def test_the_busy_case_compares_the_automatic_choice_with_one_thread_by_round():
     assert round_ratios(rounds) == [
         "B5 busy B1, 2 threads / 1 thread, by round: 0.50 0.55 0.55 (median 0.55)",
         "B5 busy B1, automatic choice / 1 thread, by round: 0.99 1.05 1.05 (median 1.05)"]
+    # and what the automatic choice did in each round's run, where the rounds hold it
+    for r, (trials, switches) in zip(rounds["B5 busy B1"], [(1, 1), (2, 1), (1, 1)]):
+        r.update({"auto trials": trials, "auto switches": switches})
+    assert round_ratios(rounds)[2] == (
+        "B5 busy B1, the automatic choice's trials and switches a run (its first trial falls in "
+        "the untimed start), by round: 1/1 2/1 1/1")
 
 
 def test_alternated_calls_give_one_ratio_a_pair():

@@ -86,6 +86,18 @@ def test_a_call_much_slower_than_its_trial_brings_the_next_trial_forward():
     assert call(choice, BUSY)[:2] == (2, 1)
 
 
+def test_a_slow_call_on_one_thread_brings_no_trial_forward():
+    """On one thread, a call slower than its trial has lost its core's time to something
+    else: a second thread would find no core free either, so the trial waits its turn."""
+    choice = ThreadChoice(2, adaptive=True)
+    call(choice, BUSY)
+    assert choice.current == 1 and not choice.due
+    crowded = {2: BUSY[2] * 2, 1: BUSY[1] * 2 * SLOWDOWN}  # a second competitor
+    for _ in range(3):
+        call(choice, crowded)
+        assert not choice.due and choice.trials == 1
+
+
 def test_a_trial_that_misjudged_is_undone_within_its_call():
     """Beside a busy process a second thread can win its window and lose the call: the watch
     sends the call back to one thread, and the rate of two is the watched one. A right choice
