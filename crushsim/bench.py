@@ -40,6 +40,7 @@ import numpy as np
 from numba import prange
 
 from crushsim import lammps
+from crushsim.analysis.statistics import t_interval
 from crushsim.breakage import break_batch
 from crushsim.assembly.packing import draw_radii, place_disks
 from crushsim.engine import Simulation
@@ -424,13 +425,13 @@ def probe_times(stream: bool, size: int, reps: int, pairs: int) -> list[tuple[fl
 
 
 def alternated_ratios(alternated: dict[str, list[tuple[float, float]]]) -> list[str]:
-    """Two threads over one in each pair of ``alternate``'s calls, and their median."""
+    """Two threads over one in each pair of ``alternate``'s calls, their median and mean."""
     out = []
     for case, pairs in alternated.items():
         if pairs:
             each = [two / one for one, two in pairs]
             out.append(f"{case}, 2 threads / 1 thread, calls alternated in one run: "
-                       f"{' '.join(f'{x:.2f}' for x in each)} (median {float(np.median(each)):.2f})")
+                       f"{_spread(each)}")
     return out
 
 
@@ -463,8 +464,18 @@ def round_ratios(rounds: dict[str, list[dict[str, float]]]) -> list[str]:
 
 
 def _by_round(case: str, label: str, each: list[float]) -> str:
-    return (f"{case}, {label}, by round: {' '.join(f'{x:.2f}' for x in each)} "
-            f"(median {float(np.median(each)):.2f})")
+    return f"{case}, {label}, by round: {_spread(each)}"
+
+
+def _spread(each: list[float]) -> str:
+    """Each ratio, their median, and from three on their mean with its 95 % confidence
+    interval (Student's t over the rounds): a target that the median meets or misses may lie
+    within the rounds' scatter. (Two rounds' interval spans several times their difference.)"""
+    text = f"{' '.join(f'{x:.2f}' for x in each)} (median {float(np.median(each)):.2f}"
+    if len(each) > 2:
+        low, high = t_interval(each)
+        text += f"; mean {float(np.mean(each)):.2f}, 95 % CI [{low:.2f}, {high:.2f}]"
+    return text + ")"
 
 
 # the competing process: a pure-Python busy loop that ends by itself once its parent is gone

@@ -17,6 +17,9 @@ unbreakable on the same sample (the pairing removes the sample-to-sample spread 
   mean in 89.8 % of 1000 ensembles of 8, 93.2 % of 16 and 94.0 % of 30; with the exact test,
   3.8 %, 5.3 % and 5.0 % of zero effects were called resolved
   (``docs/scripts/statistics_calibration.py``).
+- A handful of repeated timings (the bench's rounds) gets Student's t interval
+  (``t_interval``), wider than the bootstrap's for so few values; on normal data it covers the
+  mean 95 % of the time.
 - Two groups of different samples (two ways of preparing them) are compared by
   ``unpaired_difference``: each group resampled on its own, and the permutation test of the
   group labels.
@@ -57,6 +60,16 @@ def confidence_interval(values, seed: int = 0) -> tuple[float, float]:
         if math.isfinite(low) and math.isfinite(high):
             return float(low), float(high)
     return math.nan, math.nan
+
+
+def t_interval(values) -> tuple[float, float]:
+    """The 95 % CI of the mean of ``values`` by Student's t (NaN, NaN for fewer than two): for
+    a handful of repeated timings, where the bootstrap's interval is too narrow."""
+    a = _finite(values)
+    if len(a) < 2:
+        return math.nan, math.nan
+    half = stats.t.ppf(0.5 + LEVEL / 2, len(a) - 1) * a.std(ddof=1) / math.sqrt(len(a))
+    return float(a.mean() - half), float(a.mean() + half)
 
 
 def samples_for_target(values) -> float:

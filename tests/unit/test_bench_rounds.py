@@ -25,13 +25,14 @@ def test_ratios_are_taken_within_each_round():
     ]}
     threads, one, two, lammps = round_ratios(rounds)
     assert threads == ("B1 dense bed, 2 threads / 1 thread, by round: 1.80 1.90 1.08 "
-                       "(median 1.80)")
+                       "(median 1.80; mean 1.59, 95 % CI [0.49, 2.70])")
     assert one == ("B1 dense bed, crushsim / LAMMPS, 1 thread / 1 rank, by round: "
-                   "2.00 2.00 2.00 (median 2.00)")
+                   "2.00 2.00 2.00 (median 2.00; mean 2.00, 95 % CI [2.00, 2.00])")
     assert two == ("B1 dense bed, crushsim / LAMMPS, 2 threads / 2 ranks, by round: "
-                   "2.00 2.38 1.30 (median 2.00)")
+                   "2.00 2.38 1.30 (median 2.00; mean 1.89, 95 % CI [0.54, 3.25])")
     # the machine's own scaling in each round, as LAMMPS met it: what two threads are held to
-    assert lammps == "B1 dense bed, LAMMPS, 2 ranks / 1 rank, by round: 1.80 1.60 1.67 (median 1.67)"
+    assert lammps == ("B1 dense bed, LAMMPS, 2 ranks / 1 rank, by round: 1.80 1.60 1.67 "
+                      "(median 1.67; mean 1.69, 95 % CI [1.44, 1.94])")
 
 
 def test_without_lammps_only_the_thread_ratio():
@@ -53,8 +54,10 @@ def test_the_busy_case_compares_the_automatic_choice_with_one_thread_by_round():
         {"crushsim 1": 12.0, "crushsim 2": 6.6, "crushsim auto": 12.6},
     ]}
     assert round_ratios(rounds) == [
-        "B5 busy B1, 2 threads / 1 thread, by round: 0.50 0.55 0.55 (median 0.55)",
-        "B5 busy B1, automatic choice / 1 thread, by round: 0.99 1.05 1.05 (median 1.05)"]
+        "B5 busy B1, 2 threads / 1 thread, by round: 0.50 0.55 0.55 (median 0.55; mean 0.53, "
+        "95 % CI [0.46, 0.61])",
+        "B5 busy B1, automatic choice / 1 thread, by round: 0.99 1.05 1.05 (median 1.05; mean "
+        "1.03, 95 % CI [0.94, 1.12])"]
     # and what the automatic choice did in each round's run, where the rounds hold it
     for r, (trials, switches) in zip(rounds["B5 busy B1"], [(1, 1), (2, 1), (1, 1)]):
         r.update({"auto trials": trials, "auto switches": switches})
@@ -67,7 +70,7 @@ def test_alternated_calls_give_one_ratio_a_pair():
     pairs = {"B1 dense bed": [(10.0, 19.0), (8.0, 14.0), (12.0, 22.0)], "B2 crushed bed": []}
     assert alternated_ratios(pairs) == [
         "B1 dense bed, 2 threads / 1 thread, calls alternated in one run: 1.90 1.75 1.83 "
-        "(median 1.83)"]
+        "(median 1.83; mean 1.83, 95 % CI [1.64, 2.01])"]
 
 
 def test_alternate_times_one_run_on_one_thread_and_two_in_turn():

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from crushsim.analysis.statistics import (RESAMPLES, confidence_interval, describe, mean_band,
-                                          paired_effect, samples_for_target, sign_flip_p)
+                                          paired_effect, samples_for_target, sign_flip_p,
+                                          t_interval)
 
 
 def test_the_interval_covers_the_true_mean_about_95_percent_of_the_time():
@@ -19,6 +20,19 @@ def test_the_interval_covers_the_true_mean_about_95_percent_of_the_time():
         low, high = confidence_interval(rng.normal(10.0, 2.0, n), seed=k)
         hits += low <= 10.0 <= high
     assert 0.88 <= hits / trials <= 0.99  # binomial sd at 95 %: 1.5 %
+
+
+def test_the_t_interval_of_a_few_timings():
+    # 1, 2, 3: mean 2, sd 1, t(0.975, 2 degrees of freedom) = 4.3027
+    low, high = t_interval([1.0, 2.0, 3.0])
+    assert low == pytest.approx(2.0 - 4.302653 / math.sqrt(3)) and high == pytest.approx(
+        2.0 + 4.302653 / math.sqrt(3))
+    assert all(math.isnan(x) for x in t_interval([1.5]))
+    # on normal data it covers the true mean 95 % of the time, five values an interval
+    rng = np.random.default_rng(5)
+    hits = sum(lo <= 1.8 <= hi for lo, hi in
+               (t_interval(rng.normal(1.8, 0.2, 5)) for _ in range(2000)))
+    assert 0.935 <= hits / 2000 <= 0.965  # binomial sd 0.5 %
 
 
 def test_a_zero_effect_is_rarely_resolved_and_a_real_one_is_found():
