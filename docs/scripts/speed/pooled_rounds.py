@@ -2,7 +2,9 @@
 written by `crushsim bench --lammps --json`). For each ratio the bench prints by round, every
 round of every file: their count, median, and mean with its 95 % interval (Student's t, as the
 bench gives each bench's own rounds). The rounds of one bench share its spell of the host, so
-the interval is, if anything, too narrow."""
+the interval is, if anything, too narrow. Then crushsim's two threads over one beside LAMMPS's
+two ranks over one, in the rounds where the host gave two whole cores by LAMMPS's measure and in
+those where it did not."""
 import json
 import sys
 
@@ -32,8 +34,32 @@ def pooled(files):
     return out
 
 
+def by_host(files, quiet=1.85, loud=1.7):
+    """Two threads over one, crushsim's and LAMMPS's, in the rounds where LAMMPS's two ranks
+    gave at least ``quiet`` times one rank (the host gave two whole cores, by the reference
+    code's own measure) and in those where they gave less than ``loud``: (case, group, rounds,
+    crushsim's median, LAMMPS's median)."""
+    rows = []
+    for case in ("B1 dense bed", "B2 crushed bed"):
+        both = [(r["crushsim 2"] / r["crushsim 1"], r["LAMMPS 2"] / r["LAMMPS 1"])
+                for f in files for r in json.load(open(f))["rounds"].get(case, [])
+                if "LAMMPS 2" in r]
+        for group, keep in ((f"LAMMPS >= {quiet}", lambda lam: lam >= quiet),
+                            (f"LAMMPS < {loud}", lambda lam: lam < loud)):
+            sel = [(c, lam) for c, lam in both if keep(lam)]
+            if sel:
+                rows.append((case, group, len(sel), float(np.median([c for c, _ in sel])),
+                             float(np.median([lam for _, lam in sel]))))
+    return rows
+
+
 if __name__ == "__main__":
     print("| ratio | rounds | median | mean, 95 % CI |")
     print("|---|---|---|---|")
     for label, (n, med, mean, low, high) in pooled(sys.argv[1:]).items():
         print(f"| {label} | {n} | {med:.2f} | {mean:.2f} [{low:.2f}, {high:.2f}] |")
+    print()
+    print("| bed | rounds where | rounds | crushsim 2 / 1, median | LAMMPS 2 / 1, median |")
+    print("|---|---|---|---|---|")
+    for case, group, n, c, lam in by_host(sys.argv[1:]):
+        print(f"| {case} | {group} | {n} | {c:.2f} | {lam:.2f} |")
