@@ -470,7 +470,7 @@ def _by_round(case: str, label: str, each: list[float]) -> str:
 def _spread(each: list[float]) -> str:
     """Each ratio, their median, and from three on their mean with its 95 % confidence
     interval (Student's t over the rounds): a target that the median meets or misses may lie
-    within the rounds' scatter. (Two rounds' interval spans several times their difference.)"""
+    within the rounds' scatter. (Two rounds' interval would be 12.7 times their difference.)"""
     text = f"{' '.join(f'{x:.2f}' for x in each)} (median {float(np.median(each)):.2f}"
     if len(each) > 2:
         low, high = t_interval(each)

@@ -24,8 +24,8 @@ up to PROBE_MAX_SECONDS; one that wins brings the wait back to PROBE_SECONDS. A 
 SLOWDOWN times slower per particle-step than its count did in the last trial (a competitor has
 come) has the next call hold a trial at once, where that count is several threads: a call on
 one thread that slows down has lost its core's time to something else, and a second thread
-would find no free core either (one of B5's automatic runs in docs/performance.md, session
-15, held a second trial so, a window on two threads beside the busy process).
+would find no free core either (in docs/performance.md, session 15, one of B5's automatic
+runs held a second trial so: a window on two threads beside the busy process, lost).
 """
 
 from __future__ import annotations
