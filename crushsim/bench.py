@@ -435,20 +435,23 @@ def alternated_ratios(alternated: dict[str, list[tuple[float, float]]]) -> list[
     return out
 
 
+# the ratios taken within each round where its runs hold both: (numerator, denominator, label)
+ROUND_RATIOS = (("crushsim 2", "crushsim 1", "2 threads / 1 thread"),
+                ("crushsim auto", "crushsim 1", "automatic choice / 1 thread"),
+                ("crushsim 1", "LAMMPS 1", "crushsim / LAMMPS, 1 thread / 1 rank"),
+                ("crushsim 2", "LAMMPS 2", "crushsim / LAMMPS, 2 threads / 2 ranks"),
+                # the same machine's scaling at that moment, for the ratio of threads above
+                ("LAMMPS 2", "LAMMPS 1", "LAMMPS, 2 ranks / 1 rank"))
+
+
 def round_ratios(rounds: dict[str, list[dict[str, float]]]) -> list[str]:
     """The ratios within each round of ``run_all``, round by round and their median: two
     threads over one, crushsim over LAMMPS on as many threads as ranks, LAMMPS's two ranks
     over one, where LAMMPS ran, and each probe of the machine's two cores (``host_cores``),
     where the rounds hold it."""
     out = []
-    pairs = [("crushsim 2", "crushsim 1", "2 threads / 1 thread"),
-             ("crushsim auto", "crushsim 1", "automatic choice / 1 thread"),
-             ("crushsim 1", "LAMMPS 1", "crushsim / LAMMPS, 1 thread / 1 rank"),
-             ("crushsim 2", "LAMMPS 2", "crushsim / LAMMPS, 2 threads / 2 ranks"),
-             # the same machine's scaling at that moment, for the ratio of threads above
-             ("LAMMPS 2", "LAMMPS 1", "LAMMPS, 2 ranks / 1 rank")]
     for case, runs in rounds.items():
-        for top, bottom, label in pairs:
+        for top, bottom, label in ROUND_RATIOS:
             if runs and all(top in r and bottom in r for r in runs):
                 out.append(_by_round(case, label, [r[top] / r[bottom] for r in runs]))
         # and what the machine's two cores gave two threads beside each round's two threads

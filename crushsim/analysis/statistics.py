@@ -18,8 +18,8 @@ unbreakable on the same sample (the pairing removes the sample-to-sample spread 
   3.8 %, 5.3 % and 5.0 % of zero effects were called resolved
   (``docs/scripts/statistics_calibration.py``).
 - A handful of repeated timings (the bench's rounds) gets Student's t interval
-  (``t_interval``), wider than the bootstrap's for so few values; on normal data it covers the
-  mean 95 % of the time.
+  (``t_interval``), wider than the bootstrap's for so few values; on normal data it covered the
+  mean in 95.9 % of 2,000 sets of five.
 - Two groups of different samples (two ways of preparing them) are compared by
   ``unpaired_difference``: each group resampled on its own, and the permutation test of the
   group labels.

@@ -11,26 +11,21 @@ import sys
 import numpy as np
 
 from crushsim.analysis.statistics import t_interval
-
-RATIOS = {"B1 crushsim / LAMMPS, 1 thread / 1 rank": ("B1 dense bed", "crushsim 1", "LAMMPS 1"),
-          "B2 crushsim / LAMMPS, 1 thread / 1 rank": ("B2 crushed bed", "crushsim 1", "LAMMPS 1"),
-          "B1 crushsim / LAMMPS, 2 threads / 2 ranks": ("B1 dense bed", "crushsim 2", "LAMMPS 2"),
-          "B2 crushsim / LAMMPS, 2 threads / 2 ranks": ("B2 crushed bed", "crushsim 2",
-                                                        "LAMMPS 2"),
-          "B1 crushsim, 2 threads / 1 thread": ("B1 dense bed", "crushsim 2", "crushsim 1"),
-          "B2 crushsim, 2 threads / 1 thread": ("B2 crushed bed", "crushsim 2", "crushsim 1"),
-          "B1 LAMMPS, 2 ranks / 1 rank": ("B1 dense bed", "LAMMPS 2", "LAMMPS 1"),
-          "B2 LAMMPS, 2 ranks / 1 rank": ("B2 crushed bed", "LAMMPS 2", "LAMMPS 1"),
-          "B5 automatic choice / 1 thread": ("B5 busy B1", "crushsim auto", "crushsim 1")}
+from crushsim.bench import ROUND_RATIOS
 
 
 def pooled(files):
+    """For each case and each of the bench's by-round ratios that every round of it holds, in
+    every file: (rounds, median, mean, low, high)."""
     rounds = [json.load(open(f))["rounds"] for f in files]
     out = {}
-    for label, (case, top, bottom) in RATIOS.items():
-        x = [r[top] / r[bottom] for b in rounds for r in b.get(case, []) if top in r and bottom in r]
-        if len(x) > 2:
-            out[label] = (len(x), float(np.median(x)), float(np.mean(x)), *t_interval(x))
+    for case in dict.fromkeys(c for b in rounds for c in b):
+        for top, bottom, label in ROUND_RATIOS:
+            x = [r[top] / r[bottom] for b in rounds for r in b.get(case, [])
+                 if top in r and bottom in r]
+            if len(x) > 2:
+                out[f"{case}, {label}"] = (len(x), float(np.median(x)), float(np.mean(x)),
+                                           *t_interval(x))
     return out
 
 
