@@ -445,10 +445,11 @@ ROUND_RATIOS = (("crushsim 2", "crushsim 1", "2 threads / 1 thread"),
 
 
 def round_ratios(rounds: dict[str, list[dict[str, float]]]) -> list[str]:
-    """The ratios within each round of ``run_all``, round by round and their median: two
-    threads over one, crushsim over LAMMPS on as many threads as ranks, LAMMPS's two ranks
-    over one, where LAMMPS ran, and each probe of the machine's two cores (``host_cores``),
-    where the rounds hold it."""
+    """The ratios within each round of ``run_all``, round by round, their median and their
+    mean's interval (``_spread``): two threads over one, crushsim over LAMMPS on as many
+    threads as ranks, LAMMPS's two ranks over one, where LAMMPS ran, and each probe of the
+    machine's two cores (``host_cores``), where the rounds hold it; and the automatic choice's
+    trials and switches in B5."""
     out = []
     for case, runs in rounds.items():
         for top, bottom, label in ROUND_RATIOS:

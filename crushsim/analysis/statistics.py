@@ -18,8 +18,8 @@ unbreakable on the same sample (the pairing removes the sample-to-sample spread 
   3.8 %, 5.3 % and 5.0 % of zero effects were called resolved
   (``docs/scripts/statistics_calibration.py``).
 - A handful of repeated timings (the bench's rounds) gets Student's t interval
-  (``t_interval``), wider than the bootstrap's for so few values; on normal data it covered the
-  mean in 95.9 % of 2,000 sets of five.
+  (``t_interval``): on normal data it covered the mean in 95.9 % of 2,000 sets of five, where
+  the bootstrap's covered it in 89.8 % of ensembles of 8 (above).
 - Two groups of different samples (two ways of preparing them) are compared by
   ``unpaired_difference``: each group resampled on its own, and the permutation test of the
   group labels.
@@ -64,7 +64,7 @@ def confidence_interval(values, seed: int = 0) -> tuple[float, float]:
 
 def t_interval(values) -> tuple[float, float]:
     """The 95 % CI of the mean of ``values`` by Student's t (NaN, NaN for fewer than two): for
-    a handful of repeated timings, where the bootstrap's interval is too narrow."""
+    a handful of repeated timings, fewer than the bootstrap's interval covers well."""
     a = _finite(values)
     if len(a) < 2:
         return math.nan, math.nan

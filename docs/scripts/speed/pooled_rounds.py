@@ -3,8 +3,8 @@ written by `crushsim bench --lammps --json`). For each ratio the bench prints by
 round of every file: their count, median, and mean with its 95 % interval (Student's t, as the
 bench gives each bench's own rounds). The rounds of one bench share its spell of the host, so
 the interval is, if anything, too narrow. Then crushsim's two threads over one beside LAMMPS's
-two ranks over one, in the rounds where the host gave two whole cores by LAMMPS's measure and in
-those where it did not."""
+two ranks over one, in the rounds where LAMMPS's ranks gave at least 1.85 times one rank and in
+those where they gave less than 1.7."""
 import json
 import sys
 
