@@ -16,9 +16,14 @@ left-hand side minus E_0, divided by E_0 + |W_boundary| + |W_gravity| (the energ
 the system); it measures the time-integration error of the run.
 """
 
+import math
+from dataclasses import dataclass
+
 import numpy as np
 
 from crushsim.kernels import layout as L
+from crushsim.kernels.contacts import series
+from crushsim.kernels.neighbours import min_image, segment_closest_point
 from crushsim.kernels.energy import strain_energy
 from crushsim.study import registry
 
@@ -125,9 +130,120 @@ def snapshot_arrays(sim) -> dict[str, np.ndarray]:
     }
 
 
+#: an overlap that would have taken more than this many periods of its contact to form, at the
+#: rate its two bodies approach when the run stops, was pressed in by a sustained load, not by
+#: an impact (``overlap_cause``)
+QUASI_STATIC_PERIODS = 10
+
+
+@dataclass
+class Overlap:
+    """Disk row ``disk``'s deepest contact as the run stopped: the partner (a disk's row, or
+    the wall segment), the overlap and the smaller radius (m), the contact's normal stiffness
+    (N/m), the rate the two approach (m/s, positive closing) and their reduced inertial mass
+    (kg)."""
+    disk: int
+    partner: int
+    wall: bool
+    overlap: float
+    radius: float
+    stiffness: float
+    approach: float
+    mass: float
+
+    @property
+    def force(self) -> float:
+        """The normal spring force at this overlap, N."""
+        return self.stiffness * self.overlap
+
+    def steps_to_form(self, dt: float) -> float:
+        """Steps the overlap would take to form at the present approach (inf: not closing)."""
+        step = self.approach * dt
+        return self.overlap / step if step > 0.0 else math.inf
+
+    def period_steps(self, dt: float) -> float:
+        """The contact's period of oscillation, 2 pi sqrt(m / k), in steps."""
+        return 2.0 * math.pi * math.sqrt(self.mass / self.stiffness) / dt
+
+
+def deepest_contact(sim, i: int) -> Overlap | None:
+    """Disk row i's contact, in its row of the pair list (the kernel names a pair's first disk)
+    or its wall contacts, whose overlap over the smaller radius is largest; None where it
+    touches nothing."""
+    d, c, w = sim.disks, sim.contacts, sim.walls
+    period = sim.params[L.PERIOD]
+    best, worst = None, -math.inf
+    for k in range(int(c.rowptr[i]), int(c.rowptr[i + 1])):
+        j = int(c.col[k])
+        dx = float(min_image(d.pos[j, 0] - d.pos[i, 0], period))
+        dy = float(d.pos[j, 1] - d.pos[i, 1])
+        dist = math.hypot(dx, dy)
+        small = float(min(d.radius[i], d.radius[j]))
+        overlap = float(d.radius[i] + d.radius[j]) - dist
+        if dist > 0.0 and overlap / small > worst:
+            m_i, m_j = float(d.inertial_mass[i]), float(d.inertial_mass[j])
+            dv = d.vel[i] - d.vel[j]
+            worst = overlap / small
+            best = Overlap(i, j, False, overlap, small, float(c.mat[k, L.M_KN]),
+                           float(dv[0] * dx + dv[1] * dy) / dist, m_i * m_j / (m_i + m_j))
+    for k in range(int(c.wp_count[0])):
+        if c.wp_disk[k] != i:
+            continue
+        s = int(c.wp_wall[k])
+        qx, qy = segment_closest_point(d.pos[i, 0], d.pos[i, 1], *w.seg[s])
+        dx, dy = float(qx - d.pos[i, 0]), float(qy - d.pos[i, 1])
+        dist = math.hypot(dx, dy)
+        overlap = float(d.radius[i]) - dist
+        if dist > 0.0 and overlap / d.radius[i] > worst:
+            dv = d.vel[i] - w.vel[w.body[s]]
+            worst = overlap / d.radius[i]
+            best = Overlap(i, s, True, overlap, float(d.radius[i]),
+                           float(series(d.kn[i], w.kn[s])),
+                           float(dv[0] * dx + dv[1] * dy) / dist, float(d.inertial_mass[i]))
+    return best
+
+
+def overlap_cause(sim, i: int) -> str | None:
+    """Why disk row i's overlap grew past the limit, where a sustained load pressed it in: the
+    force, and what to change (a smaller step cannot help); None where it came fast enough (in
+    fewer than QUASI_STATIC_PERIODS periods of its contact) to be the dynamics', or from the
+    start (it would have taken longer than the run has run)."""
+    got = deepest_contact(sim, i)
+    if got is None:
+        return None
+    steps = got.steps_to_form(sim.dt)
+    if not QUASI_STATIC_PERIODS * got.period_steps(sim.dt) < steps <= sim.step:
+        return None
+    d = sim.disks
+    ids = d.ids
+    limit = sim.params[L.MIN_BREAK_RADIUS]
+    fragment = sim.iparams[L.BREAK_ON] == 1 and got.radius < limit
+    small = i if got.wall or d.radius[i] <= d.radius[got.partner] else got.partner
+    what = f"disk {int(ids[small])} (r = {got.radius:.3g} m"
+    what += (f", too small to break: the comminution limit is r = {limit:.3g} m)" if fragment
+             else ")")
+    if got.wall:
+        what += f" is pressed into wall segment {got.partner}"
+    else:
+        other = got.partner if small == i else i
+        what += f" is pressed into disk {int(ids[other])} (r = {float(d.radius[other]):.3g} m)"
+    fixes = ["raise [disks] kn (dt falls as 1 / sqrt(kn))", "lower the load"]
+    if fragment:
+        fixes.insert(0, "raise [breakage] min_radius_over_radius (now "
+                        f"{sim.sc.breakage.min_radius_over_radius:g}; a fragment can be as small "
+                        "as a sixth of the smallest disk that breaks)")
+    return (f"{what} by {got.force:.4g} N, what a contact of stiffness {got.stiffness:.3g} N/m "
+            f"carries at an overlap of {got.overlap:.3g} m; the overlap grows "
+            f"{got.approach * sim.dt:.3g} m a step ({steps:,.0f} steps to form it, the "
+            f"contact's period {got.period_steps(sim.dt):.3g} steps): the load overran the "
+            "disk, not the step, so a smaller dt will not help: " + ", ".join(fixes[:-1])
+            + f", or {fixes[-1]}")
+
+
 def instability_message(sim, code: int, i: int) -> str:
     """Why the step loop stopped as unstable (code, disk row i), and what to change."""
     where = f"disk {int(sim.disks.ids[i])} at step {sim.step}, t = {sim.t:.6g} s"
+    fix = "lower [numerics] safety or dt, or slow the loading"
     if code == L.UNSTABLE_NAN:
         d = sim.disks
         g = np.array([0.0, sim.params[L.GY]])
@@ -141,5 +257,6 @@ def instability_message(sim, code: int, i: int) -> str:
     else:
         what = (f"an overlap exceeded {sim.sc.numerics.max_overlap_over_radius:g} of the disk "
                 "radius")
+        fix = overlap_cause(sim, i) or fix
     return (f"unstable run: {what} ({where}, dt = {sim.dt:.4g} s, dt_crit = {sim.dt_crit:.4g} s);"
-            " lower [numerics] safety or dt, or slow the loading")
+            f" {fix}")

@@ -44,6 +44,22 @@ def far_wall():
     return make_walls({"far": [(-10.0, -10.0, -9.0, -10.0)]}, 1e9, 1e9, 0.0)
 
 
+def squeezed_fragment(r, big, speed=1e-7, extra="[damping]"):
+    """A disk of radius r (row 0) between two of radius ``big`` (rows 1, below, and 2, above)
+    in a column on a fixed bottom platen, a top platen touching the upper disk moving down at
+    ``speed`` m/step; no gravity. Every centre on x = 0, so the forces stay vertical and the
+    column stands. Bodies ``bottom``, ``top``."""
+    sc = scenario(extra)
+    y = [2 * big + r, big, 2 * big + 2 * r + big]
+    d = make_disks([0.0] * 3, y, [r, big, big], 2500.0, 1e8, 1e8, 0.7)
+    top = 4 * big + 2 * r
+    walls = make_walls({"bottom": [(-2 * big, 0.0, 2 * big, 0.0)],
+                        "top": [(-2 * big, top, 2 * big, top)]}, 1e9, 1e9, 0.7)
+    sim = Simulation(sc, d, walls)
+    sim.walls.vel[walls.body_index("top")] = (0.0, -speed / sim.dt)
+    return sim
+
+
 def two_disks(r1, r2, speed, gap=1e-5, extra="", kn=1e8, ks=1e8, mu=0.0, density=2500.0):
     """Disks of radii r1 (left) and r2 (right) approaching head-on along x, each at ``speed``,
     with a surface gap ``gap``; no gravity, no damping unless ``extra`` adds them."""

@@ -6,12 +6,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from crushsim import books
+from crushsim.books import QUASI_STATIC_PERIODS
 from crushsim.engine import Simulation, UnstableRun
 from crushsim.output.hdf5 import read_attrs, read_history
 from crushsim.runner import run_scenario
 from crushsim.scenario import loads
 from crushsim.state import make_disks, make_walls
-from systems import disk_between_platens, disks_in_box, far_wall, scenario
+from systems import (disk_between_platens, disks_in_box, far_wall, scenario, squeezed_fragment,
+                     two_disks)
 
 ROOT = Path(__file__).parents[2]
 
@@ -113,11 +116,59 @@ def test_coincident_disks_stop_the_run_naming_the_disk():
     sc = scenario()
     d = make_disks([0.0, 1e-12, 0.1], [0.0, 0.0, 0.0], [0.003] * 3, 2500.0, 1e8, 1e8, 0.5)
     sim = Simulation(sc, d, far_wall())
-    with pytest.raises(UnstableRun, match=r"overlap exceeded .* \(disk 0 at step 0"):
+    with pytest.raises(UnstableRun, match=r"overlap exceeded .* \(disk 0 at step 0") as err:
         sim.run(10)
+    assert "lower [numerics] safety or dt" in str(err.value)  # there from the start: not a load's
     exact = make_disks([0.0, 0.0], [0.0, 0.0], [0.003] * 2, 2500.0, 1e8, 1e8, 0.5)
     with pytest.raises(UnstableRun, match="overlap exceeded"):
         Simulation(sc, exact, far_wall()).run(10)
+
+
+@pytest.mark.kernels
+@pytest.mark.parametrize("extra", ["[damping]",
+                                   "[damping]\n\n[breakage]\nmin_radius_over_radius = 0.5"])
+def test_a_fragment_pressed_slowly_past_its_radius_is_told_apart_from_an_impact(extra):
+    """A disk of r = 0.1 mm between two of 1 mm in a column, the top platen coming down at 1e-7
+    m/step: the small disk's overlaps grow by a few 1e-8 m a step, and the run stops at the
+    force its contacts carry at an overlap of its radius, k r (k the two disks' 1e8 N/m in
+    series), thousands of steps in. The message names the disks and that force and says that
+    a smaller step will not help; with [breakage], that the small disk is below the comminution
+    limit (0.5 x 3 mm) and the limit's key."""
+    r = 1e-4
+    sim = squeezed_fragment(r, 1e-3, extra=extra)
+    with pytest.raises(UnstableRun, match="overlap exceeded") as err:
+        sim.run(20_000)
+    message = str(err.value)
+    k = 0.5e8
+    got = books.deepest_contact(sim, 0)
+    assert not got.wall and got.partner in (1, 2) and got.stiffness == pytest.approx(k)
+    assert 1.0 < got.overlap / r < 1.001  # it stopped at the step that crossed the limit
+    assert 1e-8 < got.approach * sim.dt < 1e-7
+    assert QUASI_STATIC_PERIODS * got.period_steps(sim.dt) < got.steps_to_form(sim.dt) <= sim.step
+    assert got.force == pytest.approx(k * r, rel=1e-3) and f"by {got.force:.4g} N" in message
+    assert f"is pressed into disk {got.partner} (r = 0.001 m) by {got.force:.4g} N" in message
+    assert "a smaller dt will not help" in message
+    assert "lower [numerics] safety or dt" not in message
+    if "[breakage]" in extra:
+        assert ("disk 0 (r = 0.0001 m, too small to break: the comminution limit is r = 0.0015 m)"
+                in message)
+        assert "raise [breakage] min_radius_over_radius (now 0.5;" in message
+    else:
+        assert "disk 0 (r = 0.0001 m) is pressed" in message
+        assert "breakage" not in message and "raise [disks] kn" in message
+
+
+@pytest.mark.kernels
+def test_an_impact_past_the_radius_keeps_the_advice_on_the_step():
+    """Two disks of r = 1 mm meeting head-on at 150 m/s each overlap past their radius within a
+    few steps, far less than ten periods of their contact: the dynamics', so the message
+    advises a smaller step or slower loading."""
+    sim = two_disks(0.001, 0.001, 150.0)
+    with pytest.raises(UnstableRun, match="overlap exceeded") as err:
+        sim.run(1000)
+    got = books.deepest_contact(sim, 0)
+    assert got.steps_to_form(sim.dt) < QUASI_STATIC_PERIODS * got.period_steps(sim.dt)
+    assert str(err.value).endswith("lower [numerics] safety or dt, or slow the loading")
 
 
 @pytest.mark.kernels
