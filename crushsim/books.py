@@ -255,8 +255,11 @@ def instability_message(sim, code: int, i: int) -> str:
         else:
             what = "a velocity became NaN or infinite"
     else:
-        what = (f"an overlap exceeded {sim.sc.numerics.max_overlap_over_radius:g} of the disk "
-                "radius")
+        limit = sim.sc.numerics.max_overlap_over_radius
+        what = f"an overlap exceeded {limit:g} of the disk radius"
+        got = deepest_contact(sim, i)
+        if got is not None and got.wall and got.overlap <= limit * got.radius:
+            what = "a disk's centre came within a step of a wall (pressed on, it would cross it)"
         fix = overlap_cause(sim, i) or fix
     return (f"unstable run: {what} ({where}, dt = {sim.dt:.4g} s, dt_crit = {sim.dt_crit:.4g} s);"
             f" {fix}")

@@ -450,7 +450,9 @@ def wall_contacts(lo, hi, d, w, p, wout, params, iparams, track):
     ``add_wall_forces`` in list order, so a block of contacts can run on any thread. Each disk's
     wall-contact count is zeroed at its first contact (the contact pass zeroes every disk's only
     where the list is new: ``parallel._clear``). Returns -1 or the first disk whose overlap is
-    too large."""
+    too large or whose centre is within a step of the wall (its relative normal speed times
+    dt): a wall's overlap is at most the radius, and a disk pressed that far would cross the
+    wall with the contact's normal turned round, thrown out on the other side."""
     pos, vel, spin, radius, m_in = d.pos, d.vel, d.spin, d.radius, d.inertial_mass
     coord, wcoord, pmax = d.coord, d.wcoord, d.pmax
     seg, wbody, bvel = w.seg, w.body, w.vel
@@ -496,6 +498,8 @@ def wall_contacts(lo, hi, d, w, p, wout, params, iparams, track):
         dvx = vel[i, 0] - bvel[wbody[s], 0]
         dvy = vel[i, 1] - bvel[wbody[s], 1]
         vn = dvx * nx + dvy * ny
+        if dist <= abs(vn) * dt:  # the centre within a step of the wall: it would cross it
+            return i
         vt = dvx * tx + dvy * ty + spin[i] * arm_i
         k_n = series(d.kn[i], w.kn[s])
         fn_el, fn_tot, fs, m_roll, loss, visc, loss_r = touch(

@@ -159,6 +159,40 @@ def test_a_fragment_pressed_slowly_past_its_radius_is_told_apart_from_an_impact(
 
 
 @pytest.mark.kernels
+def test_a_disk_pressed_through_a_wall_stops_before_its_centre_crosses():
+    """A disk-wall overlap is at most the radius, so no overlap guard catches a disk pressed
+    through a wall: a disk of r = 0.1 mm squeezed between platens at 1e-7 m/step was shot out
+    through the top one (before the guard). It stops while its centre is still between them,
+    within a step of a platen, and the message says the load did it."""
+    r = 1e-4
+    sim = disk_between_platens(r, speed=1e-7, extra="[damping]", sides=True)
+    sim.walls.translate_body("top", 0.0, 0.2 * r)
+    with pytest.raises(UnstableRun, match="centre came within a step of a wall") as err:
+        sim.run(10_000)
+    top = sim.walls.segments("top")[0, 1]
+    assert 0.0 < sim.disks.pos[0, 1] < top
+    got = books.deepest_contact(sim, 0)
+    assert got.wall and got.overlap > 0.99 * r
+    assert "is pressed into wall segment" in str(err.value)
+    assert "a smaller dt will not help" in str(err.value)
+
+
+@pytest.mark.kernels
+def test_a_disk_thrown_at_a_wall_stops_before_its_centre_crosses():
+    """A disk of r = 1 mm at 150 m/s onto a floor would overlap it by 1.4 mm at the spring's
+    turning point (v sqrt(m / k)), past its centre: it stops before its centre crosses, and the
+    message advises a smaller step."""
+    sc = scenario()
+    d = make_disks([0.0], [0.00105], [0.001], 2500.0, 1e8, 1e8, 0.5)
+    d.vel[0, 1] = -150.0
+    sim = Simulation(sc, d, make_walls({"floor": [(-0.1, 0.0, 0.1, 0.0)]}, 1e9, 1e9, 0.5))
+    with pytest.raises(UnstableRun, match="centre came within a step of a wall") as err:
+        sim.run(100)
+    assert sim.disks.pos[0, 1] > 0.0
+    assert str(err.value).endswith("lower [numerics] safety or dt, or slow the loading")
+
+
+@pytest.mark.kernels
 def test_an_impact_past_the_radius_keeps_the_advice_on_the_step():
     """Two disks of r = 1 mm meeting head-on at 150 m/s each overlap past their radius within a
     few steps, far less than ten periods of their contact: the dynamics', so the message
