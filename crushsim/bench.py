@@ -10,7 +10,8 @@ B3 small systems: 48 and 230 disks settled in a box, wall-clock time per step.
 B4 scaling: B1 and B2 on 1 and 2 threads, in the rounds and in calls alternated within one run;
    beside each round's two-thread run, what the machine's two cores give two threads at that
    moment with nothing of crushsim's in the way (``host_cores``: a vector loop and a memory
-   stream), for a shared machine's cores are not always two whole ones.
+   stream), for a shared machine's cores are not always two whole ones; and during each run,
+   crushsim's and LAMMPS's, the share of the CPUs' time the host took (its steal, /proc/stat).
 B5 a busy machine: B1 beside one competing CPU-bound process (a Python busy loop), on 1 and 2
    threads and on the automatic choice (``threads = 0``: trials within the kernel calls, on the
    faster of one thread and two, crushsim.threads), for five times B1's steps, in as many
@@ -259,6 +260,37 @@ def compile_times() -> dict[str, float]:
     return out
 
 
+#: the kernel's count of the time every CPU of the machine spent, by kind (Linux)
+PROC_STAT = Path("/proc/stat")
+
+
+def cpu_ticks(path: Path = PROC_STAT) -> tuple[int, int] | None:
+    """(clock ticks the host took from this machine's CPUs while it wanted to run them, its
+    ``steal``; ticks of every kind), summed over the CPUs, from the first line of ``path``
+    (/proc/stat: user, nice, system, idle, iowait, irq, softirq, steal, then guest and
+    guest_nice, which user and nice hold already); None where there is no such line."""
+    try:
+        fields = path.read_text().split("\n", 1)[0].split()
+    except OSError:
+        return None
+    if len(fields) < 9 or fields[0] != "cpu":
+        return None
+    ticks = [int(x) for x in fields[1:9]]
+    return ticks[7], sum(ticks)
+
+
+@contextmanager
+def stolen(into: dict, key: str, path: Path = PROC_STAT):
+    """``into[key]``: the share of the machine's CPU time the host took (``cpu_ticks``) while
+    the block ran, 0 to 1 (where ``path`` tells it): what a shared machine's own probes cannot
+    see, that a vCPU was not there when the run wanted it."""
+    before = cpu_ticks(path)
+    yield
+    after = cpu_ticks(path)
+    if before is not None and after is not None and after[1] > before[1]:
+        into[key] = (after[0] - before[0]) / (after[1] - before[1])
+
+
 def run_all(cache: Path, with_lammps: bool = False, repeats: int = 3, steps: int = 2000,
             progress=print) -> tuple[list[Result], dict]:
     """Every case. B1 and B2 go in ``repeats`` rounds, each round one thread, (LAMMPS on one
@@ -271,7 +303,8 @@ def run_all(cache: Path, with_lammps: bool = False, repeats: int = 3, steps: int
     in its run. ``extra["alternated"]``: B1's and B2's calls on one thread and two alternated
     within one run (``alternate``). After each round's two-thread run, ``host_cores`` probes
     what the machine's two cores give two threads at that moment (the round's ``host ...``
-    entries)."""
+    entries), and each timed run of B1 and B2 records the share of the CPUs' time the host
+    took meanwhile (``stolen``: the round's ``steal ...`` entries, where /proc/stat tells)."""
     bed_path = bed(cache, progress)
     results: list[Result] = []
     for n in (48, 230):
@@ -288,14 +321,18 @@ def run_all(cache: Path, with_lammps: bool = False, repeats: int = 3, steps: int
             this = {}
             for threads in (1, 2):
                 progress(f"{case}: crushsim, {threads} thread(s)")
-                r = timed(case, "crushsim", make(threads), steps)
+                sim = make(threads)
+                with stolen(this, f"steal crushsim {threads}"):
+                    r = timed(case, "crushsim", sim, steps)
                 runs.setdefault(("crushsim", threads), []).append(r)
                 this[f"crushsim {threads}"] = r.particle_steps_per_second / 1e6
                 if threads == 2:  # what the machine's two cores gave two threads just then
                     this.update({f"host {name}": x for name, x in host_cores().items()})
                 if with_lammps:
                     progress(f"{case}: LAMMPS, {threads} rank(s)")
-                    r = lammps_case(case, make(1), steps, threads, cache / "lammps" / case[:2])
+                    sim = make(1)
+                    with stolen(this, f"steal LAMMPS {threads}"):
+                        r = lammps_case(case, sim, steps, threads, cache / "lammps" / case[:2])
                     runs.setdefault(("LAMMPS", threads), []).append(r)
                     this[f"LAMMPS {threads}"] = r.particle_steps_per_second / 1e6
             rounds[case].append(this)
@@ -444,12 +481,16 @@ ROUND_RATIOS = (("crushsim 2", "crushsim 1", "2 threads / 1 thread"),
                 ("LAMMPS 2", "LAMMPS 1", "LAMMPS, 2 ranks / 1 rank"))
 
 
+#: the runs of a round whose steal is recorded (``run_all``), as its keys name them
+STEAL_RUNS = ("crushsim 1", "crushsim 2", "LAMMPS 1", "LAMMPS 2")
+
+
 def round_ratios(rounds: dict[str, list[dict[str, float]]]) -> list[str]:
     """The ratios within each round of ``run_all``, round by round, their median and their
     mean's interval (``_spread``): two threads over one, crushsim over LAMMPS on as many
     threads as ranks, LAMMPS's two ranks over one, where LAMMPS ran, and each probe of the
-    machine's two cores (``host_cores``), where the rounds hold it; and the automatic choice's
-    trials and switches in B5."""
+    machine's two cores (``host_cores``), and the host's steal during each run (``stolen``),
+    where the rounds hold them; and the automatic choice's trials and switches in B5."""
     out = []
     for case, runs in rounds.items():
         for top, bottom, label in ROUND_RATIOS:
@@ -460,6 +501,10 @@ def round_ratios(rounds: dict[str, list[dict[str, float]]]) -> list[str]:
             if runs and all(f"host {name}" in r for r in runs):
                 out.append(_by_round(case, f"the machine's two cores, a {name}, 2 threads / 1 "
                                            "thread", [r[f"host {name}"] for r in runs]))
+        for run in STEAL_RUNS:
+            if runs and all(f"steal {run}" in r for r in runs):
+                out.append(_by_round(case, f"the host's steal during {run}, % of the CPUs' time",
+                                     [100.0 * r[f"steal {run}"] for r in runs]))
         if runs and all("auto trials" in r for r in runs):
             out.append(f"{case}, the automatic choice's trials and switches a run (its first "
                        "trial falls in the untimed start), by round: "

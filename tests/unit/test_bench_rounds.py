@@ -1,6 +1,6 @@
 """The bench's ratios within a round (crushsim.bench.round_ratios): each round's own quotient,
 and their median, never a quotient of medians taken from different rounds; and its competing
-process, which must not outlive it; and its probe of the machine's two cores."""
+process, which must not outlive it; its probe of the machine's two cores; and the host's steal."""
 import os
 import signal
 import subprocess
@@ -10,8 +10,8 @@ import time
 import numba
 import pytest
 
-from crushsim.bench import (HOST_PROBES, alternate, alternated_ratios, host_cores, round_ratios,
-                            small_simulation)
+from crushsim.bench import (HOST_PROBES, alternate, alternated_ratios, cpu_ticks, host_cores,
+                            round_ratios, small_simulation, stolen)
 
 
 def test_ratios_are_taken_within_each_round():
@@ -145,3 +145,43 @@ def test_the_probe_of_the_machine_s_cores_gives_each_probe_a_ratio():
     else:
         assert sorted(got) == sorted(name for name, *_ in HOST_PROBES)
         assert all(0.0 < x < 10.0 for x in got.values())
+
+
+def test_the_host_s_steal_is_read_from_the_first_line_of_proc_stat(tmp_path):
+    stat = tmp_path / "stat"
+    # user nice system idle iowait irq softirq steal guest guest_nice (the last two held in
+    # user and nice already, so not added again)
+    stat.write_text("cpu  2956562 966 87731 940821 4411 0 1331 91323 7 9\n"
+                    "cpu0 1 2 3 4 5 6 7 8 0 0\n")
+    assert cpu_ticks(stat) == (91323, 2956562 + 966 + 87731 + 940821 + 4411 + 0 + 1331 + 91323)
+    stat.write_text("intr 1 2 3\n")
+    assert cpu_ticks(stat) is None
+    assert cpu_ticks(tmp_path / "none") is None
+
+
+def test_the_steal_of_a_block_is_its_share_of_the_ticks_that_passed(tmp_path):
+    stat = tmp_path / "stat"
+    stat.write_text("cpu  100 0 0 900 0 0 0 0 0 0\n")
+    got = {}
+    with stolen(got, "steal crushsim 2", stat):
+        stat.write_text("cpu  260 0 0 1000 0 0 0 40 0 0\n")  # 300 ticks, 40 of them stolen
+    assert got == {"steal crushsim 2": pytest.approx(40 / 300)}
+    none = {}
+    with stolen(none, "steal crushsim 2", tmp_path / "none"):
+        pass
+    assert none == {}  # not Linux: nothing recorded, nothing made up
+
+
+def test_the_steal_comes_by_round_in_percent_where_every_round_has_it():
+    rounds = {"B1 dense bed": [
+        {"crushsim 1": 10.0, "crushsim 2": 18.0, "steal crushsim 1": 0.0,
+         "steal crushsim 2": 0.052, "steal LAMMPS 1": 0.01},
+        {"crushsim 1": 10.0, "crushsim 2": 12.0, "steal crushsim 1": 0.003,
+         "steal crushsim 2": 0.1},
+    ]}
+    assert round_ratios(rounds) == [
+        "B1 dense bed, 2 threads / 1 thread, by round: 1.80 1.20 (median 1.50)",
+        "B1 dense bed, the host's steal during crushsim 1, % of the CPUs' time, by round: "
+        "0.00 0.30 (median 0.15)",
+        "B1 dense bed, the host's steal during crushsim 2, % of the CPUs' time, by round: "
+        "5.20 10.00 (median 7.60)"]

@@ -4,7 +4,9 @@ round of every file: their count, median, and mean with its 95 % interval (Stude
 bench gives each bench's own rounds). The rounds of one bench share its spell of the host, so
 the interval is, if anything, too narrow. Then crushsim's two threads over one beside LAMMPS's
 two ranks over one, in the rounds where LAMMPS's ranks gave at least 1.85 times one rank and in
-those where they gave less than 1.7."""
+those where they gave less than 1.7. Then, from the benches that record it (session 21 on), each
+code's two over one in the rounds where the host took less than 0.5 % of the CPUs' time (its
+steal) during both of that code's runs, and in the others."""
 import json
 import sys
 
@@ -48,6 +50,25 @@ def by_host(files, quiet=1.85, loud=1.7):
     return rows
 
 
+def by_steal(files, quiet=0.005):
+    """Two threads over one of each code, in the rounds where the host's steal during both of
+    its runs (one thread and two, one rank and two) was below ``quiet`` and in those where it
+    was not; only rounds that record it: (case, code, group, rounds, median)."""
+    rows = []
+    for case in ("B1 dense bed", "B2 crushed bed"):
+        runs = [r for f in files for r in json.load(open(f))["rounds"].get(case, [])]
+        for code in ("crushsim", "LAMMPS"):
+            keys = [f"steal {code} 1", f"steal {code} 2"]
+            held = [(r[f"{code} 2"] / r[f"{code} 1"], max(r[k] for k in keys)) for r in runs
+                    if all(k in r for k in keys)]
+            for group, keep in ((f"steal < {100 * quiet:g} %", lambda x: x < quiet),
+                                (f"steal >= {100 * quiet:g} %", lambda x: x >= quiet)):
+                sel = [ratio for ratio, x in held if keep(x)]
+                if sel:
+                    rows.append((case, code, group, len(sel), float(np.median(sel))))
+    return rows
+
+
 if __name__ == "__main__":
     print("| ratio | rounds | median | mean, 95 % CI |")
     print("|---|---|---|---|")
@@ -58,3 +79,10 @@ if __name__ == "__main__":
     print("|---|---|---|---|---|")
     for case, group, n, c, lam in by_host(sys.argv[1:]):
         print(f"| {case} | {group} | {n} | {c:.2f} | {lam:.2f} |")
+    steal = by_steal(sys.argv[1:])
+    if steal:
+        print()
+        print("| bed | code | rounds where | rounds | 2 / 1, median |")
+        print("|---|---|---|---|---|")
+        for case, code, group, n, med in steal:
+            print(f"| {case} | {code} | {group} | {n} | {med:.2f} |")
