@@ -23,8 +23,8 @@ import numpy as np
 
 from crushsim.kernels import layout as L
 from crushsim.kernels.contacts import series
-from crushsim.kernels.neighbours import min_image, segment_closest_point
 from crushsim.kernels.energy import strain_energy
+from crushsim.kernels.neighbours import min_image, segment_closest_point
 from crushsim.study import registry
 
 
@@ -203,14 +203,14 @@ def deepest_contact(sim, i: int) -> Overlap | None:
     return best
 
 
-def overlap_cause(sim, i: int) -> str | None:
-    """Why disk row i's overlap grew past the limit, where a sustained load pressed it in: the
-    force, and what to change (a smaller step cannot help); None where it came fast enough (in
-    fewer than QUASI_STATIC_PERIODS periods of its contact) to be the dynamics', or from the
-    start (it would have taken longer than the run has run)."""
-    got = deepest_contact(sim, i)
+def overlap_cause(sim, got: Overlap | None) -> str | None:
+    """Why the deepest contact ``got`` (``deepest_contact``) grew past the limit, where a
+    sustained load pressed it in: the force, and what to change (a smaller step cannot help);
+    None where it came fast enough (in fewer than QUASI_STATIC_PERIODS periods of its contact)
+    to be the dynamics', or from the start (it would have taken longer than the run has run)."""
     if got is None:
         return None
+    i = got.disk
     steps = got.steps_to_form(sim.dt)
     if not QUASI_STATIC_PERIODS * got.period_steps(sim.dt) < steps <= sim.step:
         return None
@@ -260,6 +260,6 @@ def instability_message(sim, code: int, i: int) -> str:
         got = deepest_contact(sim, i)
         if got is not None and got.wall and got.overlap <= limit * got.radius:
             what = "a disk's centre came within a step of a wall (pressed on, it would cross it)"
-        fix = overlap_cause(sim, i) or fix
+        fix = overlap_cause(sim, got) or fix
     return (f"unstable run: {what} ({where}, dt = {sim.dt:.4g} s, dt_crit = {sim.dt_crit:.4g} s);"
             f" {fix}")
