@@ -304,7 +304,8 @@ def run_all(cache: Path, with_lammps: bool = False, repeats: int = 3, steps: int
     within one run (``alternate``). After each round's two-thread run, ``host_cores`` probes
     what the machine's two cores give two threads at that moment (the round's ``host ...``
     entries), and each timed run of B1 and B2 records the share of the CPUs' time the host
-    took meanwhile (``stolen``: the round's ``steal ...`` entries, where /proc/stat tells)."""
+    took meanwhile (``stolen``: the round's ``steal ...`` entries, where /proc/stat tells; for
+    crushsim the window also holds ``timed``'s untimed start and its rebuilds)."""
     bed_path = bed(cache, progress)
     results: list[Result] = []
     for n in (48, 230):
